@@ -1,0 +1,414 @@
+"""The two-agent biped balance task as a PettingZoo ``ParallelEnv`` (paper §4, Fig. 7).
+
+This module ties the robot, gait, ZMP and feedback modules together; it holds no physics of
+its own. The user's documentation is the README's "Environment API" section and the
+docstring of ``biped_walk_v0``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, replace
+
+import gymnasium
+import numpy as np
+from pettingzoo import ParallelEnv
+
+from agents.paper import SWING_LIMIT_DEG
+
+from .disturbances import DisturbanceConfig, sample_episode
+from .feedback import crisp_feedback, fuzzy_feedback
+from .gait import GaitConfig, plan_gait, swing_joint_targets
+from .geometry import DEFAULT_GEOMETRY, LEG_JOINTS
+from .robot import BipedRobot, PhysicsConfig
+from .zmp import LOADED_THRESHOLD_N, ModelZmp, support_extents
+
+AGENTS = ("agent_x", "agent_y")
+"""agent_x balances the sagittal plane (x), agent_y the frontal plane (y)."""
+AGENT_JOINTS = {"agent_x": ("hip_pitch", "knee", "ankle_pitch"),
+                "agent_y": ("hip_roll", "ankle_roll")}
+"""Each agent's joint set, on both legs (left first)."""
+OBS_MODES = ("paper", "full")
+ACTION_MODES = ("swing", "joints")
+FEEDBACKS = ("crisp", "fuzzy")
+JOINT_OFFSET_LIMIT_DEG = 10.0
+"""Box bound of each per-joint offset in ``action_mode="joints"`` (degrees)."""
+SIGNAL_TIME_CONSTANT_S = 0.02
+"""Low-pass on the measured ZMP error before differencing (sensor anti-alias filter, s)."""
+RATE_TIME_CONSTANT_S = 0.05
+"""Low-pass on the ZMP error rate Δżmp (s)."""
+SUCCESS_DISTANCE_FRACTION = 0.8
+"""A walk succeeds if it lasts max_walk_time_s without a fall and covers this much of the
+planned distance."""
+
+
+def default_disturbances() -> DisturbanceConfig:
+    """The calibrated default task (README, "Task calibration")."""
+    from .tasks import DEFAULT_DISTURBANCES
+    return DEFAULT_DISTURBANCES
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines a biped_walk_v0 env."""
+
+    obs_mode: str = "paper"
+    """"paper": [Δzmp/pos_scale, Δżmp/rate_scale]; "full" adds joints, trunk, contacts."""
+    action_mode: str = "swing"
+    """"swing": body-swing angle θ (degrees); "joints": per-joint offsets (degrees)."""
+    feedback: str = "crisp"
+    """"crisp" (Eq. 12) or "fuzzy" (Table 4): each agent's reward."""
+    disturbances: DisturbanceConfig = field(default_factory=default_disturbances)
+    """Disturbance ranges; the default is the calibrated task."""
+    control_hz: int = 60
+    """Control (agent decision) rate; must divide physics_hz and be >= 50."""
+    max_walk_time_s: float = 120.0
+    """Truncation time (s); the paper's success criterion is 120 s."""
+    gait: GaitConfig = field(default_factory=GaitConfig)
+    """The nominal walk."""
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    """Simulation constants."""
+    render_mode: str | None = None
+    """None, "rgb_array" (offscreen H×W×3 uint8) or "human" (pybullet GUI)."""
+    swing_time_constant_s: float = 0.1
+    """Bandwidth of the body-swing actuation: commands pass a first-order lag (s)."""
+
+    def __post_init__(self) -> None:
+        for name, allowed in (("obs_mode", OBS_MODES), ("action_mode", ACTION_MODES),
+                              ("feedback", FEEDBACKS)):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"EnvConfig.{name} must be one of {allowed}, got "
+                                 f"{getattr(self, name)!r}")
+        if self.render_mode not in (None, "rgb_array", "human"):
+            raise ValueError("EnvConfig.render_mode must be None, 'rgb_array' or 'human', got "
+                             f"{self.render_mode!r}")
+        if not isinstance(self.control_hz, int) or self.control_hz < 50 or \
+                self.physics.physics_hz % self.control_hz:
+            raise ValueError(f"EnvConfig.control_hz must be an integer >= 50 dividing "
+                             f"physics_hz={self.physics.physics_hz}, got {self.control_hz!r}")
+        if not (math.isfinite(self.max_walk_time_s) and self.max_walk_time_s > 0):
+            raise ValueError(f"EnvConfig.max_walk_time_s must be > 0, got "
+                             f"{self.max_walk_time_s!r}")
+        if not isinstance(self.disturbances, DisturbanceConfig):
+            raise ValueError("EnvConfig.disturbances must be a DisturbanceConfig, got "
+                             f"{type(self.disturbances).__name__}")
+
+    def to_dict(self) -> dict:
+        """Plain nested dict, for config files."""
+        return asdict(self)
+
+
+class BipedWalkEnv(ParallelEnv):
+    """Two balance agents on a walking 12 kg biped. See ``biped_walk_v0`` for the full doc."""
+
+    metadata = {"name": "biped_walk_v0", "render_modes": ["rgb_array", "human"],
+                "is_parallelizable": True, "render_fps": 30}
+
+    def __init__(self, config: EnvConfig | None = None, **kwargs) -> None:
+        if config is None:
+            config = EnvConfig(**kwargs)
+        elif kwargs:
+            config = replace(config, **kwargs)
+        self.config = config
+        self.render_mode = config.render_mode
+        self.possible_agents = list(AGENTS)
+        self.agents: list[str] = []
+        self.geo = DEFAULT_GEOMETRY
+        self._substeps = config.physics.physics_hz // config.control_hz
+        self.control_dt_s = 1.0 / config.control_hz
+        horizon = config.max_walk_time_s + config.gait.preview_s + 1.0
+        self.plan = plan_gait(config.gait, horizon, config.physics.dt_s, self.geo)
+        tau = math.sqrt(self.plan.com_height_m / 9.81)
+        half_length, half_width = self.geo.foot_size_m[0] / 2, self.geo.foot_size_m[1] / 2
+        # §5.1: normalise so that ZMP errors lie in [-1, 1]: half the foot (x: length, y:
+        # width); a rate crosses that half foot in one LIPM time constant sqrt(z_c / g).
+        self.pos_scale_m = {"agent_x": half_length, "agent_y": half_width}
+        self.rate_scale_m_s = {a: s / tau for a, s in self.pos_scale_m.items()}
+        self.rate_limit_m_s = dict(self.rate_scale_m_s)  # v_u of Eq. 12
+        self._plane = {"agent_x": 0, "agent_y": 1}
+        self._joint_index = {a: [leg * 5 + LEG_JOINTS.index(j) for leg in range(2)
+                                 for j in AGENT_JOINTS[a]] for a in AGENTS}
+        self._observation_spaces = {a: self._make_obs_space(a) for a in AGENTS}
+        self._action_spaces = {a: self._make_action_space(a) for a in AGENTS}
+        self.state_space = gymnasium.spaces.Box(-np.inf, np.inf, (16,), np.float32)
+        self._seed_seq = np.random.SeedSequence()
+        self.robot: BipedRobot | None = None
+        self._ended = True
+
+    # ------------------------------------------------------------------ spaces
+    def _make_obs_space(self, agent: str) -> gymnasium.spaces.Box:
+        if self.config.obs_mode == "paper":
+            return gymnasium.spaces.Box(-1.0, 1.0, (2,), np.float32)
+        n = 2 + 2 * len(self._joint_index[agent]) + 5 + 2
+        low = np.full(n, -np.inf, np.float32)
+        high = np.full(n, np.inf, np.float32)
+        low[:2], high[:2] = -1.0, 1.0
+        low[-2:], high[-2:] = 0.0, 1.0
+        return gymnasium.spaces.Box(low, high, (n,), np.float32)
+
+    def _make_action_space(self, agent: str) -> gymnasium.spaces.Box:
+        if self.config.action_mode == "swing":
+            return gymnasium.spaces.Box(-SWING_LIMIT_DEG, SWING_LIMIT_DEG, (1,), np.float32)
+        n = len(self._joint_index[agent])
+        return gymnasium.spaces.Box(-JOINT_OFFSET_LIMIT_DEG, JOINT_OFFSET_LIMIT_DEG, (n,),
+                                    np.float32)
+
+    def observation_space(self, agent: str) -> gymnasium.spaces.Box:
+        """The agent's observation space (the same object on every call)."""
+        return self._observation_spaces[self._check_agent(agent)]
+
+    def action_space(self, agent: str) -> gymnasium.spaces.Box:
+        """The agent's action space (the same object on every call)."""
+        return self._action_spaces[self._check_agent(agent)]
+
+    def _check_agent(self, agent: str) -> str:
+        if agent not in AGENTS:
+            raise ValueError(f"unknown agent {agent!r}; expected one of {list(AGENTS)}")
+        return agent
+
+    # ------------------------------------------------------------------ episode
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start a new walk. The same ``seed`` gives the same disturbances and trajectory."""
+        if seed is not None:
+            if not isinstance(seed, (int, np.integer)) or seed < 0:
+                raise ValueError(f"reset: seed must be a non-negative int, got {seed!r}")
+            seq = np.random.SeedSequence(int(seed))
+        else:
+            seq = self._seed_seq.spawn(1)[0]
+        disturbance_seq, noise_seq = seq.spawn(2)
+        self.episode = sample_episode(self.config.disturbances,
+                                      np.random.default_rng(disturbance_seq),
+                                      self.config.max_walk_time_s)
+        if self.robot is None:
+            self.robot = BipedRobot(self.geo, self.config.physics,
+                                    gui=self.render_mode == "human")
+        start = self.plan.trunk_m[0] + np.array([0.0, 0.0, 0.0005])
+        self.robot.load(self.episode, start, self.plan.joints_rad[0],
+                        np.random.default_rng(noise_seq))
+        self._model_zmp = ModelZmp(self.control_dt_s, self.episode.gravity_m_s2())
+        self._index = 0
+        self._start_x = float(self.plan.trunk_m[0, 0])
+        self._error = {a: 0.0 for a in AGENTS}
+        self._rate = {a: 0.0 for a in AGENTS}
+        self._alpha_signal = self.control_dt_s / (SIGNAL_TIME_CONSTANT_S + self.control_dt_s)
+        self._alpha_rate = self.control_dt_s / (RATE_TIME_CONSTANT_S + self.control_dt_s)
+        self._primed = False
+        self._applied = {a: np.zeros(self._action_spaces[a].shape) for a in AGENTS}
+        tau = self.config.swing_time_constant_s
+        self._alpha_swing = 1.0 if tau <= 0 else self.control_dt_s / (tau + self.control_dt_s)
+        self.agents = list(AGENTS)
+        self._ended = False
+        self._fell = False
+        reading = self.robot.read(with_joints=self.config.obs_mode == "full")
+        self._measure(reading)
+        return self._observations(reading), self._infos(reading, {a: 0.0 for a in AGENTS},
+                                                         {a: 0.0 for a in AGENTS})
+
+    def step(self, actions: dict):
+        """Apply both agents' actions for one control period (1 / control_hz s)."""
+        if self._ended:
+            raise RuntimeError("step() called after the episode ended (a fall or "
+                               "max_walk_time_s); call reset() first")
+        commands = self._validated(actions)
+        next_index = self._index + self._substeps
+        lag = self._alpha_swing
+        for agent in AGENTS:
+            self._applied[agent] = self._applied[agent] + lag * (commands[agent]
+                                                                 - self._applied[agent])
+        if self.config.action_mode == "swing":
+            targets = swing_joint_targets(self.plan, next_index, self._applied["agent_x"][0],
+                                          self._applied["agent_y"][0], self.geo)
+        else:
+            targets = self.plan.joints_rad[next_index].copy().reshape(-1)
+            for agent in AGENTS:
+                targets[self._joint_index[agent]] += np.radians(self._applied[agent])
+            targets = targets.reshape(2, 5)
+        robot = self.robot
+        robot.set_joint_targets(targets)
+        robot.step(self._substeps)
+        self._index = next_index
+        reading = robot.read(with_joints=self.config.obs_mode == "full")
+        fell = robot.fallen(reading)
+        if not fell:
+            self._measure(reading)
+            fell = not all(math.isfinite(v) for v in self._error.values())
+        self._fell = fell
+        r_crisp, r_fuzzy = self._feedback(fell)
+        rewards = r_crisp if self.config.feedback == "crisp" else r_fuzzy
+        out_of_time = self.walk_time_s >= self.config.max_walk_time_s - 1e-9
+        terminations = {a: fell for a in AGENTS}
+        truncations = {a: (out_of_time and not fell) for a in AGENTS}
+        observations = self._observations(reading)
+        infos = self._infos(reading, r_crisp, r_fuzzy)
+        if fell or out_of_time:
+            self.agents = []
+            self._ended = True
+        return observations, rewards, terminations, truncations, infos
+
+    def _validated(self, actions) -> dict:
+        if not isinstance(actions, dict):
+            raise ValueError(f"actions must be a dict keyed by agent, got "
+                             f"{type(actions).__name__}")
+        unknown = set(actions) - set(AGENTS)
+        if unknown:
+            raise ValueError(f"actions has unknown agent key(s) {sorted(map(str, unknown))}; "
+                             f"expected {list(AGENTS)}")
+        commands = {}
+        for agent in AGENTS:
+            if agent not in actions:
+                raise ValueError(f"actions is missing agent {agent!r}; expected keys "
+                                 f"{list(AGENTS)}")
+            space = self._action_spaces[agent]
+            try:
+                value = np.asarray(actions[agent], dtype=np.float64).reshape(-1)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"action of {agent} must be numeric with shape "
+                                 f"{space.shape}, got {actions[agent]!r}") from exc
+            if value.shape != space.shape:
+                raise ValueError(f"action of {agent} must have shape {space.shape} "
+                                 f"({self.config.action_mode} mode), got shape "
+                                 f"{np.shape(actions[agent])}")
+            if not np.all(np.isfinite(value)):
+                raise ValueError(f"action of {agent} must be finite, got {value.tolist()}")
+            commands[agent] = np.clip(value, space.low, space.high)  # documented clipping
+        return commands
+
+    # ------------------------------------------------------------------ measuring
+    def _measure(self, reading) -> None:
+        """Update ZMPs, support area and filtered errors from one reading."""
+        forces, points = reading.foot_forces_n, reading.sensor_xy_m
+        total = forces.sum()
+        if total > 1e-9:
+            self.zmp_m = forces @ points / total
+        elif not hasattr(self, "zmp_m") or self._index == 0:
+            self.zmp_m = np.array(reading.com_m[:2])
+        self.support = support_extents(forces, points)
+        self.zmp_model_m = self._model_zmp.update(reading.com_m, reading.com_velocity_m_s)
+        plan, i = self.plan, self._index
+        feet = points.reshape(2, 4, 2).mean(axis=1)
+        w = plan.zmp_weight_left[i]
+        slip = w * (feet[0] - plan.ankle_m[i, 0, :2]) + (1 - w) * (feet[1] - plan.ankle_m[i, 1, :2])
+        self.zmp_desired_m = plan.zmp_desired_m[i] + slip
+        a_sig, a_rate, dt = self._alpha_signal, self._alpha_rate, self.control_dt_s
+        for agent, axis in self._plane.items():
+            raw = float(self.zmp_m[axis] - self.zmp_desired_m[axis])
+            if not self._primed:
+                self._error[agent], self._rate[agent] = raw, 0.0
+                continue
+            previous = self._error[agent]
+            error = previous + a_sig * (raw - previous)
+            self._error[agent] = error
+            self._rate[agent] += a_rate * ((error - previous) / dt - self._rate[agent])
+        self._primed = True
+
+    def _feedback(self, fell: bool):
+        r_crisp, r_fuzzy = {}, {}
+        for agent, axis in self._plane.items():
+            if fell:
+                r_crisp[agent], r_fuzzy[agent] = -1.0, -1.0
+                continue
+            low, high = self.support[2 * axis], self.support[2 * axis + 1]
+            r_crisp[agent] = crisp_feedback(self.zmp_model_m[axis], low, high,
+                                            self._rate[agent], self.rate_limit_m_s[agent])
+            r_fuzzy[agent] = fuzzy_feedback(self._error[agent] / self.pos_scale_m[agent],
+                                            self._rate[agent] / self.rate_scale_m_s[agent])
+        return r_crisp, r_fuzzy
+
+    def _paper_obs(self, agent: str) -> np.ndarray:
+        e = self._error[agent] / self.pos_scale_m[agent]
+        de = self._rate[agent] / self.rate_scale_m_s[agent]
+        if not (math.isfinite(e) and math.isfinite(de)):
+            e = de = 0.0
+        return np.array([min(1.0, max(-1.0, e)), min(1.0, max(-1.0, de))], np.float32)
+
+    def _observations(self, reading) -> dict:
+        obs = {a: self._paper_obs(a) for a in AGENTS}
+        if self.config.obs_mode == "paper":
+            return obs
+        loaded = reading.foot_forces_n.reshape(2, 4).sum(axis=1) > LOADED_THRESHOLD_N
+        trunk = [reading.trunk_rpy_rad[0], reading.trunk_rpy_rad[1], *reading.trunk_rates_rad_s]
+        q = reading.joint_angles_rad.reshape(-1)
+        dq = reading.joint_velocities_rad_s.reshape(-1)
+        for a in AGENTS:
+            idx = self._joint_index[a]
+            extra = np.concatenate([q[idx], dq[idx], trunk, loaded.astype(float)])
+            obs[a] = np.nan_to_num(np.concatenate([obs[a], extra])).astype(np.float32)
+        return obs
+
+    def _infos(self, reading, r_crisp: dict, r_fuzzy: dict) -> dict:
+        distance = float(reading.trunk_m[0] - self._start_x)
+        if not math.isfinite(distance):
+            distance = 0.0
+        planned = self.plan.planned_distance_m(self._index)
+        forces = reading.foot_forces_n.copy()
+        infos = {}
+        for agent, axis in self._plane.items():
+            infos[agent] = {
+                "walk_time_s": self.walk_time_s,
+                "distance_m": distance,
+                "planned_distance_m": planned,
+                "zmp_m": float(self.zmp_m[axis]),
+                "zmp_desired_m": float(self.zmp_desired_m[axis]),
+                "zmp_model_m": float(self.zmp_model_m[axis]),
+                "support_m": (float(self.support[2 * axis]), float(self.support[2 * axis + 1])),
+                "zmp_error_m": self._error[agent],
+                "zmp_error_rate_m_s": self._rate[agent],
+                "r_crisp": r_crisp[agent],
+                "r_fuzzy": r_fuzzy[agent],
+                "fell": self._fell,
+                "success": self._success(distance, planned),
+                "foot_forces_n": forces,
+            }
+        return infos
+
+    def _success(self, distance: float, planned: float) -> bool:
+        return (not self._fell and self.walk_time_s >= self.config.max_walk_time_s - 1e-9
+                and distance >= SUCCESS_DISTANCE_FRACTION * planned)
+
+    @property
+    def walk_time_s(self) -> float:
+        """Simulated time since reset (s)."""
+        return self._index * self.config.physics.dt_s
+
+    # ------------------------------------------------------------------ extras
+    def state(self) -> np.ndarray:
+        """Global state for centralised learners (16,) float32; see README for the layout."""
+        if self.robot is None or self.robot.body < 0:
+            raise RuntimeError("state() needs a reset() first")
+        r = self.robot.read()
+        phase = 2 * math.pi * (self.walk_time_s % self.config.gait.step_period_s) \
+            / self.config.gait.step_period_s
+        loaded = r.foot_forces_n.reshape(2, 4).sum(axis=1) > LOADED_THRESHOLD_N
+        values = [*self._paper_obs("agent_x"), *self._paper_obs("agent_y"),
+                  r.trunk_rpy_rad[0], r.trunk_rpy_rad[1], *r.trunk_rates_rad_s,
+                  r.com_velocity_m_s[0], r.com_velocity_m_s[1], r.com_m[2],
+                  math.sin(phase), math.cos(phase), *loaded.astype(float)]
+        return np.nan_to_num(np.array(values, dtype=np.float32))
+
+    def render(self):
+        """An RGB frame (H×W×3 uint8) in "rgb_array" mode; None otherwise."""
+        if self.render_mode == "rgb_array":
+            if self.robot is None or self.robot.body < 0:
+                raise RuntimeError("render() needs a reset() first")
+            return self.robot.render()
+        return None
+
+    def close(self) -> None:
+        """Disconnect this env's pybullet client."""
+        if self.robot is not None:
+            self.robot.close()
+            self.robot = None
+        self.agents = []
+        self._ended = True
+
+    def __getstate__(self):
+        return {"config": self.config}
+
+    def __setstate__(self, state) -> None:
+        self.__init__(state["config"])
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # interpreter shutdown
+            pass

@@ -1,0 +1,111 @@
+"""ZMP from the foot sensors and from the CoM motion, and the support area. Pure numpy.
+
+- **Measured ZMP**: the centre of pressure (CoP) of the 8 sole sensors, in world (x, y).
+- **Model ZMP**: from the multibody's CoM motion, ``p = c_xy - c_z (c̈_xy - g_xy) / (c̈_z - g_z)``
+  (the cart-table formula with the vertical acceleration kept), low-pass filtered so that one
+  heel strike does not make a one-sample spike.
+- **Support area S**: the convex hull of the loaded sensor points. ``S_x`` and ``S_y`` are its
+  extents; the hull's extents equal the extents of the loaded points.
+
+The CoP of the sensors always lies inside their hull, so Eq. 12's "ZMP in S" test is made on
+the **model ZMP** against S **shrunk by** ``SUPPORT_MARGIN_M`` on each side: it warns before the
+robot actually tips, when the CoM motion asks for more than the feet can give.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+LOADED_THRESHOLD_N = 10.0
+"""A sensor counts as loaded (part of S) above this normal force (N)."""
+SUPPORT_MARGIN_M = 0.01
+"""S is shrunk by this much on each side for the support test of Eq. 12 (m)."""
+MODEL_ZMP_TIME_CONSTANT_S = 0.05
+"""Time constant of the first-order low-pass on the model ZMP (s)."""
+
+
+def centre_of_pressure(forces_n: np.ndarray, points_xy_m: np.ndarray) -> np.ndarray:
+    """CoP (x, y) in m of normal forces (N,) at points (N, 2); NaN when nothing is loaded."""
+    forces = np.asarray(forces_n, dtype=float)
+    total = forces.sum()
+    if total <= 1e-9:
+        return np.full(2, np.nan)
+    return forces @ np.asarray(points_xy_m, dtype=float) / total
+
+
+def support_extents(forces_n: np.ndarray, points_xy_m: np.ndarray,
+                    threshold_n: float = LOADED_THRESHOLD_N) -> np.ndarray:
+    """(x_min, x_max, y_min, y_max) of S in m; NaN when no sensor is loaded."""
+    loaded = np.asarray(forces_n) > threshold_n
+    if not loaded.any():
+        return np.full(4, np.nan)
+    pts = np.asarray(points_xy_m)[loaded]
+    return np.array([pts[:, 0].min(), pts[:, 0].max(), pts[:, 1].min(), pts[:, 1].max()])
+
+
+def support_polygon(forces_n: np.ndarray, points_xy_m: np.ndarray,
+                    threshold_n: float = LOADED_THRESHOLD_N) -> np.ndarray:
+    """Convex hull (K, 2) of the loaded sensor points, counter-clockwise (monotone chain)."""
+    loaded = np.asarray(forces_n) > threshold_n
+    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points_xy_m)[loaded]})
+    if len(pts) <= 2:
+        return np.array(pts, dtype=float).reshape(-1, 2)
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    upper: list = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1], dtype=float)
+
+
+def inside_support(value_m: float, low_m: float, high_m: float,
+                   margin_m: float = SUPPORT_MARGIN_M) -> bool:
+    """Whether a ZMP coordinate lies within [low + margin, high − margin] (False if S is empty)."""
+    if math.isnan(low_m) or math.isnan(value_m):
+        return False
+    return (low_m + margin_m) <= value_m <= (high_m - margin_m)
+
+
+class ModelZmp:
+    """Filtered model ZMP from CoM position and velocity samples taken every ``dt_s`` seconds."""
+
+    def __init__(self, dt_s: float, gravity_m_s2: tuple[float, float, float],
+                 time_constant_s: float = MODEL_ZMP_TIME_CONSTANT_S) -> None:
+        self.dt_s = dt_s
+        self.gravity = gravity_m_s2
+        self.alpha = dt_s / (time_constant_s + dt_s)
+        self._last_velocity: tuple[float, float, float] | None = None
+        self.value: tuple[float, float] = (math.nan, math.nan)
+
+    def update(self, com_m, com_velocity_m_s) -> tuple[float, float]:
+        """Add one sample; return the filtered model ZMP (x, y) in m."""
+        gx, gy, gz = self.gravity
+        if self._last_velocity is None:
+            ax = ay = az = 0.0
+        else:
+            lx, ly, lz = self._last_velocity
+            ax = (com_velocity_m_s[0] - lx) / self.dt_s
+            ay = (com_velocity_m_s[1] - ly) / self.dt_s
+            az = (com_velocity_m_s[2] - lz) / self.dt_s
+        self._last_velocity = (com_velocity_m_s[0], com_velocity_m_s[1], com_velocity_m_s[2])
+        denom = max(az - gz, 0.1)  # a CoM in free fall has no ZMP; keep it finite
+        raw_x = com_m[0] - com_m[2] * (ax - gx) / denom
+        raw_y = com_m[1] - com_m[2] * (ay - gy) / denom
+        if math.isnan(self.value[0]):
+            self.value = (raw_x, raw_y)
+        else:
+            a = self.alpha
+            self.value = (self.value[0] + a * (raw_x - self.value[0]),
+                          self.value[1] + a * (raw_y - self.value[1]))
+        return self.value
