@@ -46,7 +46,7 @@ class PhysicsConfig:
     """Physics steps per simulated second."""
     solver_iterations: int = 50
     """Constraint solver iterations per step."""
-    position_gain: float = 0.3
+    position_gain: float = 0.02
     """pybullet POSITION_CONTROL position gain of every servo."""
     velocity_gain: float = 1.0
     """pybullet POSITION_CONTROL velocity gain of every servo."""

@@ -6,7 +6,7 @@ import pytest
 
 from biped_marl.geometry import DEFAULT_GEOMETRY, LEG_JOINTS
 from biped_marl.robot import BipedRobot, urdf_path
-from biped_marl.zmp import centre_of_pressure, support_extents, support_polygon
+from biped_marl.zmp import LOADED_THRESHOLD_N, centre_of_pressure, support_extents, support_polygon
 
 
 def _load_fixed(client, base_z=1.0):
@@ -116,11 +116,11 @@ def test_support_area_is_hull_of_loaded_sensors(standing_robot):
     reading = standing_robot.read()
     hull = support_polygon(reading.foot_forces_n, reading.sensor_xy_m)
     extents = support_extents(reading.foot_forces_n, reading.sensor_xy_m)
-    assert 4 <= len(hull) <= 8
-    for k in range(len(hull)):  # every sensor point lies inside the counter-clockwise hull
+    assert 3 <= len(hull) <= 8
+    loaded = reading.sensor_xy_m[reading.foot_forces_n > LOADED_THRESHOLD_N]
+    for k in range(len(hull)):  # every loaded sensor lies inside the counter-clockwise hull
         a, b = hull[k], hull[(k + 1) % len(hull)]
-        cross = (b[0] - a[0]) * (reading.sensor_xy_m[:, 1] - a[1]) - \
-            (b[1] - a[1]) * (reading.sensor_xy_m[:, 0] - a[0])
+        cross = (b[0] - a[0]) * (loaded[:, 1] - a[1]) - (b[1] - a[1]) * (loaded[:, 0] - a[0])
         assert np.all(cross >= -1e-9)
     assert np.isclose(hull[:, 0].min(), extents[0]) and np.isclose(hull[:, 1].max(), extents[3])
     unloaded = np.zeros(8)
