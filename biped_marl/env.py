@@ -70,7 +70,7 @@ class EnvConfig:
     """Simulation constants."""
     render_mode: str | None = None
     """None, "rgb_array" (offscreen H×W×3 uint8) or "human" (pybullet GUI)."""
-    swing_time_constant_s: float = 0.1
+    swing_time_constant_s: float = 0.3
     """Bandwidth of the body-swing actuation: commands pass a first-order lag (s)."""
 
     def __post_init__(self) -> None:
@@ -193,6 +193,7 @@ class BipedWalkEnv(ParallelEnv):
         self._alpha_signal = self.control_dt_s / (SIGNAL_TIME_CONSTANT_S + self.control_dt_s)
         self._alpha_rate = self.control_dt_s / (RATE_TIME_CONSTANT_S + self.control_dt_s)
         self._primed = False
+        self._last_targets = self.plan.joints_rad[0]
         self._applied = {a: np.zeros(self._action_spaces[a].shape) for a in AGENTS}
         tau = self.config.swing_time_constant_s
         self._alpha_swing = 1.0 if tau <= 0 else self.control_dt_s / (tau + self.control_dt_s)
@@ -224,7 +225,9 @@ class BipedWalkEnv(ParallelEnv):
                 targets[self._joint_index[agent]] += np.radians(self._applied[agent])
             targets = targets.reshape(2, 5)
         robot = self.robot
-        robot.set_joint_targets(targets)
+        velocities = (targets - self._last_targets) / self.control_dt_s
+        self._last_targets = targets
+        robot.set_joint_targets(targets, velocities)
         robot.step(self._substeps)
         self._index = next_index
         reading = robot.read(with_joints=self.config.obs_mode == "full")

@@ -181,11 +181,15 @@ class BipedRobot:
         pb.changeConstraint(cid, maxForce=1e4, physicsClientId=c)
 
     # ---------------------------------------------------------------- acting
-    def set_joint_targets(self, joints_rad: np.ndarray) -> None:
-        """Send position targets (2, 5) in rad to the 10 servos."""
+    def set_joint_targets(self, joints_rad: np.ndarray,
+                          velocities_rad_s: np.ndarray | None = None) -> None:
+        """Send position targets (2, 5) in rad, and feed-forward velocities in rad/s."""
         q = np.asarray(joints_rad, dtype=float).reshape(-1)
+        qd = [0.0] * 10 if velocities_rad_s is None else \
+            np.asarray(velocities_rad_s, dtype=float).reshape(-1).tolist()
         pb.setJointMotorControlArray(
             self.body, self.leg_joints, pb.POSITION_CONTROL, targetPositions=q.tolist(),
+            targetVelocities=qd,
             forces=self._efforts, positionGains=[self.physics.position_gain] * 10,
             velocityGains=[self.physics.velocity_gain] * 10, physicsClientId=self.client)
 

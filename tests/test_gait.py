@@ -7,7 +7,7 @@ from biped_marl.disturbances import NO_DISTURBANCES, sample_episode
 from biped_marl.gait import GRAVITY_M_S2, GaitConfig, plan_gait, swing_joint_targets
 from biped_marl.geometry import DEFAULT_GEOMETRY as GEO
 from biped_marl.kinematics import leg_fk, leg_ik
-from biped_marl.robot import BipedRobot, urdf_path
+from biped_marl.robot import BipedRobot, PhysicsConfig, urdf_path
 
 
 def test_desired_zmp_runs_heel_centre_toe_without_jumps(plan):
@@ -89,8 +89,8 @@ def test_swing_corrections_use_only_their_plane_joints(plan):
         assert np.isclose(ankle1[2], ankle0[2], atol=1e-6)
 
 
-def _walk(plan, seconds, substeps=4):
-    robot = BipedRobot()
+def _walk(plan, seconds, substeps=4, physics=None):
+    robot = BipedRobot() if physics is None else BipedRobot(physics=physics)
     episode = sample_episode(NO_DISTURBANCES, np.random.default_rng(0), seconds)
     robot.load(episode, plan.trunk_m[0] + np.array([0, 0, 0.0005]), plan.joints_rad[0],
                np.random.default_rng(1))
@@ -108,8 +108,12 @@ def _walk(plan, seconds, substeps=4):
 
 
 def test_nominal_gait_advances_the_planned_distance(plan):
+    """Open loop on stiff servos: the plan itself is dynamically consistent.
+
+    (With the default compliant servos the open-loop gait falls: that is the task.)
+    """
     seconds = 10.0
-    reading, _ = _walk(plan, seconds)
+    reading, _ = _walk(plan, seconds, physics=PhysicsConfig(position_gain=0.3))
     index = int(seconds * 240)
     planned = plan.trunk_m[index, 0] - plan.trunk_m[0, 0]
     walked = reading.trunk_m[0] - plan.trunk_m[0, 0]
@@ -117,7 +121,21 @@ def test_nominal_gait_advances_the_planned_distance(plan):
     assert abs(walked - planned) <= 0.1 * planned
 
 
+def test_balanced_walk_through_the_env_advances_the_planned_distance():
+    from biped_marl import biped_walk_v0
+    env = biped_walk_v0.parallel_env(max_walk_time_s=15.0, disturbances=NO_DISTURBANCES)
+    obs, _ = env.reset(seed=0)
+    while env.agents:
+        obs, _, _, _, infos = env.step({a: np.array([-3.0 * o[0] - 1.0 * o[1]], np.float32)
+                                        for a, o in obs.items()})
+    env.close()
+    info = infos["agent_x"]
+    assert not info["fell"] and info["planned_distance_m"] > 1.5
+    assert abs(info["distance_m"] - info["planned_distance_m"]) <= 0.1 * info["planned_distance_m"]
+
+
 def test_fresh_reset_gives_bit_identical_joint_trajectories(plan):
-    _, first = _walk(plan, 2.0)
-    _, second = _walk(plan, 2.0)
+    stiff = PhysicsConfig(position_gain=0.3)
+    _, first = _walk(plan, 2.0, physics=stiff)
+    _, second = _walk(plan, 2.0, physics=stiff)
     assert first.shape == second.shape and np.array_equal(first, second)

@@ -1,0 +1,25 @@
+"""The demo CLI and the example script, run briefly."""
+
+import json
+import runpy
+import sys
+from pathlib import Path
+
+from workers.demo import main as demo_main
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_demo_writes_results(tmp_path):
+    demo_main(["--out", str(tmp_path), "--seconds", "3"])
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["walk_time_s"] == 3.0 and not summary["fell"]
+    lines = (tmp_path / "walk.csv").read_text().splitlines()
+    assert len(lines) == 1 + 3 * 60 and "zmp_x_m" in lines[0]
+
+
+def test_linear_feedback_example_runs(monkeypatch):
+    monkeypatch.setattr(sys, "argv", ["linear_feedback.py", "--seconds", "3"])
+    module = runpy.run_path(str(ROOT / "examples" / "linear_feedback.py"))
+    info = module["main"](["--seconds", "3"])
+    assert info["walk_time_s"] == 3.0 and not info["fell"]

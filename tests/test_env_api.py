@@ -1,0 +1,174 @@
+"""The PettingZoo contract of biped_walk_v0, and its errors."""
+
+import pickle
+
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test
+
+from biped_marl import biped_walk_v0
+from biped_marl.disturbances import NO_DISTURBANCES
+from biped_marl.env import AGENTS
+
+INFO_KEYS = {"walk_time_s", "distance_m", "planned_distance_m", "zmp_m", "zmp_desired_m",
+             "zmp_model_m", "support_m", "r_crisp", "r_fuzzy", "fell", "foot_forces_n"}
+
+
+@pytest.mark.parametrize("obs_mode", ["paper", "full"])
+@pytest.mark.parametrize("action_mode", ["swing", "joints"])
+@pytest.mark.parametrize("feedback", ["crisp", "fuzzy"])
+def test_parallel_api(obs_mode, action_mode, feedback):
+    env = biped_walk_v0.parallel_env(obs_mode=obs_mode, action_mode=action_mode,
+                                     feedback=feedback, max_walk_time_s=2.0)
+    parallel_api_test(env, num_cycles=200)
+    env.close()
+
+
+def test_aec_conversion_runs():
+    aec = biped_walk_v0.env(max_walk_time_s=0.5)
+    aec.reset(seed=0)
+    for agent in aec.agent_iter(max_iter=20):
+        obs, reward, term, trunc, info = aec.last()
+        aec.step(None if term or trunc else aec.action_space(agent).sample() * 0)
+    aec.close()
+
+
+@pytest.mark.parametrize("obs_mode", ["paper", "full"])
+def test_observations_lie_in_their_spaces(obs_mode):
+    env = biped_walk_v0.parallel_env(obs_mode=obs_mode, max_walk_time_s=3.0)
+    obs, _ = env.reset(seed=3)
+    rng = np.random.default_rng(0)
+    while env.agents:
+        for a in AGENTS:
+            assert env.observation_space(a).contains(obs[a]), (a, obs[a])
+        obs, *_ = env.step({a: rng.uniform(-10, 10, env.action_space(a).shape)
+                            .astype(np.float32) for a in env.agents})
+    env.close()
+
+
+def test_infos_carry_keys_with_units():
+    env = biped_walk_v0.parallel_env(max_walk_time_s=1.0, disturbances=NO_DISTURBANCES)
+    env.reset(seed=0)
+    for _ in range(30):
+        _, rewards, _, _, infos = env.step({a: np.zeros(1, np.float32) for a in AGENTS})
+    for a in AGENTS:
+        info = infos[a]
+        assert INFO_KEYS <= set(info)
+        assert np.isclose(info["walk_time_s"], 0.5)
+        assert info["foot_forces_n"].shape == (8,)
+        assert abs(info["foot_forces_n"].sum() - 12 * 9.81) < 60  # newtons, walking
+        lo, hi = info["support_m"]
+        assert lo <= hi and hi - lo < 0.5  # metres, not mm
+        assert abs(info["zmp_m"] - info["zmp_desired_m"]) < 0.2
+        assert info["r_crisp"] in (0.0, -1.0) and -1 <= info["r_fuzzy"] <= 1
+        assert rewards[a] == info["r_crisp"]
+    assert abs(infos["agent_x"]["planned_distance_m"]) < 0.05  # still in the start phase
+    env.close()
+
+
+def test_state_in_state_space_and_render_shape():
+    env = biped_walk_v0.parallel_env(render_mode="rgb_array", max_walk_time_s=1.0)
+    env.reset(seed=1)
+    assert env.state_space.contains(env.state())
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert frame.std() > 0  # not a blank image
+    env.close()
+
+
+def test_pickle_round_trip_keeps_config():
+    env = biped_walk_v0.parallel_env(feedback="fuzzy", max_walk_time_s=1.0)
+    env.reset(seed=2)
+    clone = pickle.loads(pickle.dumps(env))
+    assert clone.config == env.config
+    a, _ = env.reset(seed=5)
+    b, _ = clone.reset(seed=5)
+    for agent in AGENTS:
+        assert np.array_equal(a[agent], b[agent])
+    env.close()
+    clone.close()
+
+
+def test_two_envs_in_one_process_do_not_interfere():
+    def run(env, steps):
+        obs, _ = env.reset(seed=7)
+        trace = []
+        for _ in range(steps):
+            obs, *_ = env.step({a: np.array([1.0], np.float32) for a in AGENTS})
+            trace.append(obs["agent_x"].copy())
+        return np.array(trace)
+    solo = biped_walk_v0.parallel_env(max_walk_time_s=2.0)
+    reference = run(solo, 60)
+    solo.close()
+    e1 = biped_walk_v0.parallel_env(max_walk_time_s=2.0)
+    e2 = biped_walk_v0.parallel_env(max_walk_time_s=2.0)
+    e1.reset(seed=7)
+    e2.reset(seed=99)
+    interleaved = []
+    for _ in range(60):
+        obs, *_ = e1.step({a: np.array([1.0], np.float32) for a in AGENTS})
+        e2.step({a: np.array([-3.0], np.float32) for a in AGENTS})
+        interleaved.append(obs["agent_x"].copy())
+    assert e1.robot.client != e2.robot.client
+    e1.close()
+    e2.close()
+    assert np.array_equal(reference, np.array(interleaved))
+
+
+@pytest.mark.parametrize("bad, match", [
+    ({"agent_x": np.array([np.nan], np.float32), "agent_y": np.zeros(1)}, "agent_x.*finite"),
+    ({"agent_x": np.zeros(1), "agent_y": np.array([np.inf])}, "agent_y.*finite"),
+    ({"agent_x": np.zeros(2), "agent_y": np.zeros(1)}, "agent_x.*shape"),
+    ({"agent_x": np.zeros(1)}, "missing agent 'agent_y'"),
+    ({"agent_x": np.zeros(1), "agent_y": np.zeros(1), "agent_z": np.zeros(1)}, "agent_z"),
+    ({"agent_x": "left", "agent_y": np.zeros(1)}, "agent_x"),
+])
+def test_bad_actions_raise_clear_errors(bad, match):
+    env = biped_walk_v0.parallel_env(max_walk_time_s=1.0)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=match):
+        env.step(bad)
+    # nothing is lost: the episode goes on after the error
+    env.step({a: np.zeros(1, np.float32) for a in AGENTS})
+    assert env.agents == list(AGENTS)
+    env.close()
+
+
+def test_step_after_end_raises_and_agents_empty():
+    env = biped_walk_v0.parallel_env(max_walk_time_s=0.1)
+    env.reset(seed=0)
+    while env.agents:
+        _, _, term, trunc, infos = env.step({a: np.zeros(1, np.float32) for a in env.agents})
+    assert all(trunc.values()) and not any(term.values())
+    assert env.agents == []
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step({a: np.zeros(1, np.float32) for a in AGENTS})
+    env.close()
+
+
+def test_out_of_box_actions_are_clipped():
+    env = biped_walk_v0.parallel_env(max_walk_time_s=0.5, disturbances=NO_DISTURBANCES)
+    runs = []
+    for value in (10.0, 50.0):
+        env.reset(seed=4)
+        for _ in range(10):
+            obs, *_ = env.step({a: np.array([value], np.float32) for a in AGENTS})
+        runs.append(obs["agent_x"])
+    assert np.array_equal(runs[0], runs[1])
+    env.close()
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"obs_mode": "pixels"}, "obs_mode"), ({"feedback": "binary"}, "feedback"),
+    ({"control_hz": 7}, "control_hz"), ({"control_hz": 48}, "control_hz"),
+    ({"max_walk_time_s": -1.0}, "max_walk_time_s"), ({"render_mode": "ascii"}, "render_mode"),
+])
+def test_invalid_config_raises(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        biped_walk_v0.parallel_env(**kwargs)
+
+
+def test_unknown_agent_space_raises():
+    env = biped_walk_v0.parallel_env(max_walk_time_s=1.0)
+    with pytest.raises(ValueError, match="agent_q"):
+        env.observation_space("agent_q")

@@ -1,0 +1,87 @@
+"""The walking demo: the biped walks with a simple linear balance law and writes a result.
+
+Usage: ``biped-demo [--out results/demo] [--seconds 20] [--seed 0]``. It writes
+``walk.csv`` (per control step: time, ZMP measured / desired / model and support bounds in both
+planes) and ``summary.json`` (walk time, distance, success), and prints the summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class DemoArgs:
+    """Options of the walking demo."""
+
+    out: str = "results/demo"
+    """Output directory."""
+    seconds: float = 20.0
+    """Walk length (s)."""
+    seed: int = 0
+    """Reset seed of the env."""
+    k1: float = 3.0
+    """Gain on the normalised ZMP error (degrees per unit)."""
+    k2: float = 1.0
+    """Gain on the normalised ZMP error rate (degrees per unit)."""
+
+
+def run_demo(args: DemoArgs) -> dict:
+    """Walk once with θ = −k1·obs0 − k2·obs1 for both agents; write and return the summary."""
+    import pandas as pd
+
+    from biped_marl import biped_walk_v0
+
+    if not args.seconds > 0:
+        raise ValueError(f"--seconds must be > 0, got {args.seconds}")
+    env = biped_walk_v0.parallel_env(max_walk_time_s=args.seconds)
+    obs, infos = env.reset(seed=args.seed)
+    rows = []
+    while env.agents:
+        actions = {a: np.array([-args.k1 * obs[a][0] - args.k2 * obs[a][1]], np.float32)
+                   for a in env.agents}
+        obs, rewards, terms, truncs, infos = env.step(actions)
+        row = {"time_s": infos["agent_x"]["walk_time_s"]}
+        for agent, plane in (("agent_x", "x"), ("agent_y", "y")):
+            i = infos[agent]
+            row.update({f"zmp_{plane}_m": i["zmp_m"], f"desired_{plane}_m": i["zmp_desired_m"],
+                        f"model_{plane}_m": i["zmp_model_m"],
+                        f"support_{plane}_min_m": i["support_m"][0],
+                        f"support_{plane}_max_m": i["support_m"][1],
+                        f"theta_{plane}_deg": float(actions[agent][0]),
+                        f"r_crisp_{plane}": i["r_crisp"]})
+        rows.append(row)
+    env.close()
+    last = infos["agent_x"]
+    summary = {"walk_time_s": last["walk_time_s"], "distance_m": last["distance_m"],
+               "planned_distance_m": last["planned_distance_m"], "fell": last["fell"],
+               "success": last["success"], "seed": args.seed, "law": [args.k1, args.k2]}
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame(rows).to_csv(out / "walk.csv", index=False)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def main(argv: list[str] | None = None) -> None:
+    """CLI entry point (``biped-demo``)."""
+    parser = argparse.ArgumentParser(description="Walk the biped and write a short result.")
+    defaults = DemoArgs()
+    parser.add_argument("--out", default=defaults.out)
+    parser.add_argument("--seconds", type=float, default=defaults.seconds)
+    parser.add_argument("--seed", type=int, default=defaults.seed)
+    parser.add_argument("--k1", type=float, default=defaults.k1)
+    parser.add_argument("--k2", type=float, default=defaults.k2)
+    ns = parser.parse_args(argv)
+    summary = run_demo(DemoArgs(**vars(ns)))
+    print(json.dumps(summary, indent=2))
+    print(f"wrote {ns.out}/walk.csv and {ns.out}/summary.json")
+
+
+if __name__ == "__main__":
+    main()
