@@ -34,8 +34,15 @@ FALL_TILT_DEG = 40.0
 
 
 def urdf_path() -> Path:
-    """Path of the shipped ``biped.urdf`` (works after a plain, non-editable install)."""
-    return Path(str(resources.files("biped_marl.urdf").joinpath("biped.urdf")))
+    """Path of the shipped ``biped.urdf`` (works after a plain, non-editable install).
+
+    Falls back to the source tree's ``urdf/`` when ``biped_marl`` is imported from a checkout
+    that was not installed.
+    """
+    try:
+        return Path(str(resources.files("biped_marl.urdf").joinpath("biped.urdf")))
+    except ModuleNotFoundError:
+        return Path(__file__).resolve().parent.parent / "urdf" / "biped.urdf"
 
 
 @dataclass(frozen=True)

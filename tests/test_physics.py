@@ -2,7 +2,6 @@
 
 import numpy as np
 import pybullet as pb
-import pytest
 
 from biped_marl.geometry import DEFAULT_GEOMETRY, LEG_JOINTS
 from biped_marl.robot import BipedRobot, urdf_path
@@ -16,14 +15,15 @@ def _load_fixed(client, base_z=1.0):
 
 def test_shipped_urdf_matches_builder():
     import importlib.util
-    spec = importlib.util.spec_from_file_location(
-        "build_urdf", urdf_path().parent / "build_urdf.py")
-    if spec is None or not (urdf_path().parent / "build_urdf.py").exists():
-        pytest.skip("builder not shipped in this install")
+    from pathlib import Path
+    builder = Path(__file__).resolve().parent.parent / "urdf" / "build_urdf.py"
+    spec = importlib.util.spec_from_file_location("build_urdf", builder)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    assert urdf_path().read_text() == module.build_urdf(), \
+    expected = module.build_urdf()
+    assert (builder.parent / "biped.urdf").read_text() == expected, \
         "urdf/biped.urdf is stale: run python urdf/build_urdf.py"
+    assert urdf_path().read_text() == expected  # the file the package loads
 
 
 def test_total_mass_is_12_kg_within_2_percent():
