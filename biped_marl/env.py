@@ -117,7 +117,9 @@ class BipedWalkEnv(ParallelEnv):
         self._substeps = config.physics.physics_hz // config.control_hz
         self.control_dt_s = 1.0 / config.control_hz
         horizon = config.max_walk_time_s + config.gait.preview_s + 1.0
-        self.plan = plan_gait(config.gait, horizon, config.physics.dt_s, self.geo)
+        planner = replace(config.gait, com_height_scale=config.gait.com_height_scale
+                          * config.disturbances.planner_com_height_scale)
+        self.plan = plan_gait(planner, horizon, config.physics.dt_s, self.geo)
         tau = math.sqrt(self.plan.com_height_m / 9.81)
         half_length, half_width = self.geo.foot_size_m[0] / 2, self.geo.foot_size_m[1] / 2
         # §5.1: normalise so that ZMP errors lie in [-1, 1]: half the foot (x: length, y:

@@ -207,9 +207,11 @@ class BipedRobot:
         for _ in range(n_steps):
             for push in pushes:
                 if push.start_s <= self.time_s < push.start_s + push.duration_s:
+                    # WORLD_FRAME takes the point of application in world coordinates:
+                    # push at the trunk's centre of mass, not at the world origin
+                    centre, _ = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
                     pb.applyExternalForce(self.body, -1, [push.force_x_n, push.force_y_n, 0.0],
-                                          [0, 0, 0], pb.WORLD_FRAME,
-                                          physicsClientId=c)
+                                          centre, pb.WORLD_FRAME, physicsClientId=c)
             pb.stepSimulation(physicsClientId=c)
             self._steps += 1
             self.time_s = self._steps * dt

@@ -1,0 +1,101 @@
+"""The paper's agent types (Tables 1, 2 and 5) as named configs, and their factories.
+
+| name | actor | critic | feedback | learning |
+|---|---|---|---|---|
+| ``garl`` | 3-layer NN, random | 3-layer NN | crisp | GA + TD |
+| ``gafrl-a`` | fuzzy, Table 3 | 3-layer NN | crisp | GA + TD |
+| ``gafrl-b`` | fuzzy, Table 3 | fuzzy, Table 4 | crisp | GA + TD |
+| ``gafrl-c`` | fuzzy, Table 3 | fuzzy, Table 4 | fuzzy | GA + TD |
+| ``frl-nn``, ``frl-a``, ``frl-b``, ``frl-c`` | as the four above | as above | as above | gradient actor-critic |
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import asn, nn_actor
+from .asn import FuzzyActionNetwork
+from .critics import AHCCritic, FuzzyCritic
+from .ga import GAConfig, RealCodedGA
+from .nn_actor import NeuralActor
+
+
+@dataclass(frozen=True)
+class AgentType:
+    """What one agent type is made of."""
+
+    name: str
+    """Its name, as on the CLI."""
+    actor: str
+    """"nn" (3-layer network) or "fuzzy" (5-layer ASN)."""
+    critic: str
+    """"nn" (AHC, Eqs. 3–6) or "fuzzy" (Table 4)."""
+    feedback: str
+    """"crisp" (Eq. 12) or "fuzzy" (Table 4)."""
+    learning: str
+    """"ga" (GA + TD) or "frl" (gradient actor-critic, online)."""
+    paper_case: str
+    """Table 5's case, or the Fig. 12 baseline it mirrors."""
+
+
+AGENT_TYPES: dict[str, AgentType] = {t.name: t for t in (
+    AgentType("garl", "nn", "nn", "crisp", "ga", "I"),
+    AgentType("gafrl-a", "fuzzy", "nn", "crisp", "ga", "II"),
+    AgentType("gafrl-b", "fuzzy", "fuzzy", "crisp", "ga", "III"),
+    AgentType("gafrl-c", "fuzzy", "fuzzy", "fuzzy", "ga", "IV"),
+    AgentType("frl-nn", "nn", "nn", "crisp", "frl", "I (FRL)"),
+    AgentType("frl-a", "fuzzy", "nn", "crisp", "frl", "II (FRL)"),
+    AgentType("frl-b", "fuzzy", "fuzzy", "crisp", "frl", "III (FRL)"),
+    AgentType("frl-c", "fuzzy", "fuzzy", "fuzzy", "frl", "IV (FRL)"),
+)}
+"""Every agent type by name."""
+
+
+def get_agent_type(name: str) -> AgentType:
+    """The agent type called ``name``; ValueError naming the choices otherwise."""
+    if name not in AGENT_TYPES:
+        raise ValueError(f"unknown agent type {name!r}; expected one of {sorted(AGENT_TYPES)}")
+    return AGENT_TYPES[name]
+
+
+def actor_from_genome(kind: str, genome):
+    """Decode a genome into a policy of the given actor kind."""
+    if kind == "fuzzy":
+        return FuzzyActionNetwork.from_genome(genome)
+    if kind == "nn":
+        return NeuralActor.from_genome(genome)
+    raise ValueError(f"unknown actor kind {kind!r}; expected 'fuzzy' or 'nn'")
+
+
+def actor_from_dict(data: dict):
+    """Rebuild a policy from its ``to_dict()``."""
+    return actor_from_genome(data["kind"], data["genome"])
+
+
+def gene_scale(kind: str) -> np.ndarray:
+    """Per-gene mutation scale of an actor kind."""
+    return asn.GENE_SCALE.copy() if kind == "fuzzy" else nn_actor.GENE_SCALE.copy()
+
+
+def initial_actor(agent_type: AgentType, rng: np.random.Generator):
+    """The starting policy: Table 3 for fuzzy actors, random weights for NN actors."""
+    if agent_type.actor == "fuzzy":
+        return FuzzyActionNetwork.from_genome(asn.expert_genome())
+    return NeuralActor.random(rng)
+
+
+def initial_critic(agent_type: AgentType, rng: np.random.Generator):
+    """The starting critic: AHC with U[−0.1, 0.1] weights, or Table 4 on the feedback's scale."""
+    if agent_type.critic == "fuzzy":
+        return FuzzyCritic.from_table4(agent_type.feedback)
+    return AHCCritic.random(rng)
+
+
+def initial_ga(agent_type: AgentType, config: GAConfig, rng: np.random.Generator) -> RealCodedGA:
+    """GAFRL: the expert genome plus small perturbations; GARL: random genomes."""
+    if agent_type.actor == "fuzzy":
+        return RealCodedGA.around_expert(config, asn.expert_genome(), asn.GENE_SCALE, rng)
+    return RealCodedGA.random(config, nn_actor.GENOME_SIZE, -nn_actor.INIT_RANGE,
+                              nn_actor.INIT_RANGE, nn_actor.GENE_SCALE, rng)

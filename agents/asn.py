@@ -1,0 +1,157 @@
+"""The 5-layer neural fuzzy action network (ASN) of GAFRL (paper §3.3.2, §5.1, Fig. 5).
+
+Layers: 1) the 2 inputs (normalised Δzmp and Δżmp); 2) 5 triangular MFs per input, NM NS ZE
+PS PM, feet at the neighbouring centres and shoulders outside; 3) the 25 rules of Table 3,
+strength = **product** of the two memberships; 4) the 7 consequent labels NB … PB, each the
+**sum** of the strengths of its rules; 5) the centre of area Σ c_k u_k / Σ u_k (degrees).
+
+The genome is the 17 centres ``(a_1..a_5, b_1..b_5, c_1..c_7)`` in real-valued encoding.
+Decoding **sorts** each group, so any genome gives ordered MFs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .fuzzy import memberships, partition_scalar
+from .paper import (INITIAL_INPUT_CENTRES, INITIAL_OUTPUT_CENTRES_DEG, SWING_LIMIT_DEG,
+                    TABLE3_RULES)
+
+N_IN, N_OUT = 5, 7
+GENOME_SIZE = 2 * N_IN + N_OUT
+"""17 genes: 5 + 5 input centres, 7 output centres."""
+GENE_SCALE = np.concatenate([np.full(2 * N_IN, 0.1), np.full(N_OUT, 1.0)])
+"""Mutation scale per gene: U(−1, 1) degrees on an output centre; on an input centre the
+same fraction of its range (2 units of a normalised input against 20° of output: 0.1)."""
+_RULE_ONEHOT = np.eye(N_OUT)[TABLE3_RULES.reshape(-1)]  # (25, 7): layer 3 → layer 4
+
+
+def expert_genome() -> np.ndarray:
+    """The initial genome of §5.1: Table 3's MFs."""
+    return np.concatenate([INITIAL_INPUT_CENTRES, INITIAL_INPUT_CENTRES,
+                           INITIAL_OUTPUT_CENTRES_DEG])
+
+
+class FuzzyActionNetwork:
+    """A Table 3 ASN with given MF centres; maps observations (..., 2) to θ (..., 1) in degrees."""
+
+    kind = "fuzzy"
+
+    def __init__(self, input1_centres, input2_centres, output_centres_deg) -> None:
+        self.c1 = np.sort(np.asarray(input1_centres, dtype=float))
+        self.c2 = np.sort(np.asarray(input2_centres, dtype=float))
+        self.c_out = np.sort(np.asarray(output_centres_deg, dtype=float))
+        if self.c1.shape != (N_IN,) or self.c2.shape != (N_IN,) or self.c_out.shape != (N_OUT,):
+            raise ValueError("FuzzyActionNetwork needs 5 + 5 input and 7 output centres, got "
+                             f"{self.c1.shape}, {self.c2.shape}, {self.c_out.shape}")
+        if not (np.all(np.isfinite(self.c1)) and np.all(np.isfinite(self.c2))
+                and np.all(np.isfinite(self.c_out))):
+            raise ValueError("FuzzyActionNetwork centres must be finite")
+        self._refresh()
+
+    def _refresh(self) -> None:
+        self._c1 = self.c1.tolist()
+        self._c2 = self.c2.tolist()
+        self._rule_values = self.c_out[TABLE3_RULES].tolist()
+
+    # -------------------------------------------------------------- genome
+    @classmethod
+    def from_genome(cls, genome) -> "FuzzyActionNetwork":
+        """Decode a 17-gene genome (sorting each group)."""
+        g = np.asarray(genome, dtype=float)
+        if g.shape != (GENOME_SIZE,):
+            raise ValueError(f"ASN genome must have shape ({GENOME_SIZE},), got {g.shape}")
+        return cls(g[:N_IN], g[N_IN:2 * N_IN], g[2 * N_IN:])
+
+    def genome(self) -> np.ndarray:
+        """The 17 (sorted) centres."""
+        return np.concatenate([self.c1, self.c2, self.c_out])
+
+    @staticmethod
+    def gene_scale() -> np.ndarray:
+        """Per-gene mutation scale (see GENE_SCALE)."""
+        return GENE_SCALE.copy()
+
+    # -------------------------------------------------------------- inference
+    def __call__(self, obs) -> np.ndarray:
+        """θ in degrees, shape (..., 1), for observations (..., 2). Vectorised."""
+        x = np.asarray(obs, dtype=float)
+        if x.shape[-1] != 2:
+            raise ValueError(f"ASN observations must end in 2 values, got shape {x.shape}")
+        strength = self.rule_strengths(x)
+        u = strength.reshape(*strength.shape[:-2], 25) @ _RULE_ONEHOT
+        out = (u @ self.c_out) / np.maximum(u.sum(axis=-1), 1e-12)
+        return out[..., None]
+
+    def rule_strengths(self, obs) -> np.ndarray:
+        """Layer 3: product-t-norm strengths (..., 5, 5)."""
+        x = np.asarray(obs, dtype=float)
+        mu1 = memberships(x[..., 0], self.c1)
+        mu2 = memberships(x[..., 1], self.c2)
+        return mu1[..., :, None] * mu2[..., None, :]
+
+    def act(self, x1: float, x2: float) -> float:
+        """θ in degrees for one observation, in plain floats (the per-step fast path)."""
+        i, wi = partition_scalar(x1, self._c1)
+        j, wj = partition_scalar(x2, self._c2)
+        r = self._rule_values
+        return ((1 - wi) * ((1 - wj) * r[i][j] + wj * r[i][j + 1])
+                + wi * ((1 - wj) * r[i + 1][j] + wj * r[i + 1][j + 1]))
+
+    # -------------------------------------------------------------- gradients (FRL)
+    def gradient(self, x1: float, x2: float) -> np.ndarray:
+        """∂θ/∂(genome) (17,) at one observation: the input and output centre gradients."""
+        grad = np.zeros(GENOME_SIZE)
+        i, wi = partition_scalar(x1, self._c1)
+        j, wj = partition_scalar(x2, self._c2)
+        mu1 = np.zeros(N_IN)
+        mu2 = np.zeros(N_IN)
+        mu1[i], mu1[i + 1] = 1 - wi, wi
+        mu2[j], mu2[j + 1] = 1 - wj, wj
+        u = np.outer(mu1, mu2).reshape(-1) @ _RULE_ONEHOT
+        grad[2 * N_IN:] = u / max(u.sum(), 1e-12)
+        values = self.c_out[TABLE3_RULES]
+        for k, (x, c, w, offset, mu_other, axis) in enumerate(
+                ((x1, self.c1, wi, 0, mu2, 0), (x2, self.c2, wj, N_IN, mu1, 1))):
+            idx = i if k == 0 else j
+            lo, hi = c[idx], c[idx + 1]
+            width = hi - lo
+            if not (lo < x < hi) or width <= 0:
+                continue  # on a shoulder or a centre: the gradient is zero (or one-sided)
+            if axis == 0:
+                d_out_dw = float(mu_other @ (values[idx + 1] - values[idx]))
+            else:
+                d_out_dw = float(mu_other @ (values[:, idx + 1] - values[:, idx]))
+            grad[offset + idx] = d_out_dw * (x - hi) / width ** 2
+            grad[offset + idx + 1] = d_out_dw * -(x - lo) / width ** 2
+        return grad
+
+    def apply_update(self, delta_genome: np.ndarray) -> None:
+        """Add ``delta_genome`` (17,) to the centres, then re-sort each group."""
+        g = self.genome() + np.asarray(delta_genome, dtype=float)
+        self.c1, self.c2, self.c_out = (np.sort(g[:N_IN]), np.sort(g[N_IN:2 * N_IN]),
+                                        np.sort(g[2 * N_IN:]))
+        self._refresh()
+
+    # -------------------------------------------------------------- serialisation
+    def to_dict(self) -> dict:
+        """Plain arrays, for checkpoints and shipping to workers."""
+        return {"kind": self.kind, "genome": self.genome()}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "FuzzyActionNetwork":
+        """Inverse of :meth:`to_dict`."""
+        return cls.from_genome(data["genome"])
+
+    def export(self) -> dict:
+        """Named arrays for results and plots."""
+        return {"input1_centres": self.c1.copy(), "input2_centres": self.c2.copy(),
+                "output_centres_deg": self.c_out.copy(), "rule_table": TABLE3_RULES.copy()}
+
+
+def clip_swing(theta_deg: float) -> float:
+    """Clip a swing angle to the action box ±SWING_LIMIT_DEG."""
+    return max(-SWING_LIMIT_DEG, min(SWING_LIMIT_DEG, theta_deg)) if math.isfinite(
+        theta_deg) else 0.0

@@ -1,0 +1,199 @@
+"""TD critics (action evaluation networks): the 3-layer AHC critic and the 5-layer fuzzy critic.
+
+Both offer ``value(x)``, ``td_error(x, r, x_next, start, failed)`` (r̂ without learning, for a
+critic frozen during GA evaluation) and ``update(...)`` (learn, return r̂). ``x`` is the
+agent's observation [Δzmp, Δżmp] normalised to [-1, 1]; ``start`` and ``failed`` are the
+cases of Eq. 3, and ``failed`` is the env's termination.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .fuzzy import memberships, partition_scalar
+from .paper import (BETA, BETA_H, CRITIC_HIDDEN_UNITS, CRITIC_INIT_RANGE, EVAL_INPUT_CENTRES,
+                    EVAL_OUTPUT_VALUES, GAMMA, TABLE4_RULES)
+
+
+def _sgn(v: float) -> float:
+    return 1.0 if v > 0 else (-1.0 if v < 0 else 0.0)
+
+
+class AHCCritic:
+    """Anderson's 3-layer critic, exactly per Eqs. 3–6 (paper §3.3.1, NOTES.md).
+
+    Inputs ``x = [x1, x2, 1]`` (a bias input), 5 sigmoid hidden units ``y_i = g(Σ_j a_ij x_j)``,
+    and ``v = Σ_i b_i x_i + Σ_i c_i y_i``. Double time dependence: both v terms of r̂ use the
+    weights of time t, and ``sgn(c_i[t])`` is taken before c is updated.
+    """
+
+    kind = "nn"
+
+    def __init__(self, a, b, c, gamma: float = GAMMA, beta: float = BETA,
+                 beta_h: float = BETA_H) -> None:
+        self.a = np.array(a, dtype=float).reshape(CRITIC_HIDDEN_UNITS, 3)
+        self.b = np.array(b, dtype=float).reshape(3)
+        self.c = np.array(c, dtype=float).reshape(CRITIC_HIDDEN_UNITS)
+        for name, value in (("gamma", gamma), ("beta", beta), ("beta_h", beta_h)):
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"AHCCritic.{name} must be a finite number >= 0, got {value!r}")
+        if gamma > 1:
+            raise ValueError(f"AHCCritic.gamma must lie in [0, 1], got {gamma}")
+        self.gamma, self.beta, self.beta_h = float(gamma), float(beta), float(beta_h)
+
+    @classmethod
+    def random(cls, rng: np.random.Generator, **kwargs) -> "AHCCritic":
+        """Weights uniform in CRITIC_INIT_RANGE (§5.1), drawn from ``rng``."""
+        lo, hi = CRITIC_INIT_RANGE
+        n = CRITIC_HIDDEN_UNITS
+        return cls(rng.uniform(lo, hi, (n, 3)), rng.uniform(lo, hi, 3), rng.uniform(lo, hi, n),
+                   **kwargs)
+
+    @staticmethod
+    def _inputs(x) -> np.ndarray:
+        return np.array([float(x[0]), float(x[1]), 1.0])
+
+    def _hidden(self, xb: np.ndarray) -> np.ndarray:
+        return 1.0 / (1.0 + np.exp(-(self.a @ xb)))
+
+    def value(self, x) -> float:
+        """v[t, t]: the predicted discounted reinforcement at state ``x``."""
+        xb = self._inputs(x)
+        return float(self.b @ xb + self.c @ self._hidden(xb))
+
+    def td_error(self, x, r: float, x_next, start: bool = False, failed: bool = False) -> float:
+        """r̂[t+1] of Eq. 3 with the weights of time t; the critic is not changed."""
+        if start:
+            return 0.0
+        if failed:
+            return float(r) - self.value(x)
+        return float(r) + self.gamma * self.value(x_next) - self.value(x)
+
+    def update(self, x, r: float, x_next, start: bool = False, failed: bool = False) -> float:
+        """Apply Eqs. 4–6 for one transition and return r̂[t+1]."""
+        r_hat = self.td_error(x, r, x_next, start, failed)
+        if r_hat == 0.0:
+            return r_hat
+        xb = self._inputs(x)
+        y = self._hidden(xb)
+        sign_c = np.sign(self.c)  # sgn(c_i[t]), before c changes
+        self.b = self.b + self.beta * r_hat * xb                          # Eq. 4
+        self.c = self.c + self.beta * r_hat * y                           # Eq. 5
+        self.a = self.a + self.beta_h * r_hat * (y * (1 - y) * sign_c)[:, None] * xb[None, :]  # 6
+        return r_hat
+
+    def to_dict(self) -> dict:
+        """Plain arrays, for checkpoints and shipping to workers."""
+        return {"kind": self.kind, "a": self.a.copy(), "b": self.b.copy(), "c": self.c.copy(),
+                "gamma": self.gamma, "beta": self.beta, "beta_h": self.beta_h}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "AHCCritic":
+        """Inverse of :meth:`to_dict`."""
+        return cls(data["a"], data["b"], data["c"], data["gamma"], data["beta"], data["beta_h"])
+
+    def export(self) -> dict:
+        """Named arrays for results and plots."""
+        return {"hidden_weights_a": self.a.copy(), "direct_weights_b": self.b.copy(),
+                "output_weights_c": self.c.copy()}
+
+
+def table4_initial_values(feedback: str, gamma: float = GAMMA) -> np.ndarray:
+    """Initial consequent values (3, 3) of the fuzzy critic, on its return's scale.
+
+    A rule's label value ``e`` in [−1, 1] (Very Bad … Very Good) is the reinforcement a state
+    of that kind keeps earning; its discounted return is ``r / (1 − γ)``. Fuzzy feedback earns
+    ``r = e``; crisp feedback (0 or −1) earns ``r = (e − 1) / 2``, so Very Good maps to 0 and
+    Very Bad to −1/(1 − γ). The two scales differ by up to 1/(1 − γ).
+    """
+    labels = EVAL_OUTPUT_VALUES[TABLE4_RULES]
+    if feedback == "fuzzy":
+        return labels / (1.0 - gamma)
+    if feedback == "crisp":
+        return (labels - 1.0) / 2.0 / (1.0 - gamma)
+    raise ValueError(f"feedback must be 'crisp' or 'fuzzy', got {feedback!r}")
+
+
+class FuzzyCritic:
+    """5-layer fuzzy critic on (|x1|, |x2|), initialised from Table 4 (types B and C).
+
+    Layers: the inputs' magnitudes; Zero / Small / Big MFs at 0, 0.5, 1; 9 product-t-norm
+    rules; their consequent values q (3, 3); the normalised weighted sum v = Σ w̄_k q_k. TD
+    learning moves each consequent by ``β · r̂ · w̄_k`` (the normalised firing strength at x[t]).
+    """
+
+    kind = "fuzzy"
+
+    def __init__(self, values, gamma: float = GAMMA, beta: float = BETA) -> None:
+        self.q = np.array(values, dtype=float).reshape(3, 3)
+        if not (0 <= gamma <= 1 and beta >= 0 and np.all(np.isfinite(self.q))):
+            raise ValueError("FuzzyCritic: gamma must lie in [0, 1], beta >= 0, values finite")
+        self.gamma, self.beta = float(gamma), float(beta)
+        self._centres = EVAL_INPUT_CENTRES.tolist()
+
+    @classmethod
+    def from_table4(cls, feedback: str, gamma: float = GAMMA, beta: float = BETA) -> "FuzzyCritic":
+        """The Table 4 initialisation for the given feedback ("crisp" or "fuzzy")."""
+        return cls(table4_initial_values(feedback, gamma), gamma, beta)
+
+    def firing(self, x) -> np.ndarray:
+        """Normalised rule firing strengths (3, 3) at state ``x``."""
+        i, wi = partition_scalar(min(abs(float(x[0])), 1.0), self._centres)
+        j, wj = partition_scalar(min(abs(float(x[1])), 1.0), self._centres)
+        w = np.zeros((3, 3))
+        w[i, j] = (1 - wi) * (1 - wj)
+        w[i, j + 1] = (1 - wi) * wj
+        w[i + 1, j] = wi * (1 - wj)
+        w[i + 1, j + 1] = wi * wj
+        return w
+
+    def value(self, x) -> float:
+        """The predicted discounted reinforcement at state ``x``."""
+        return float(np.sum(self.firing(x) * self.q))
+
+    def values(self, xs) -> np.ndarray:
+        """Vectorised value over a batch of states (..., 2)."""
+        x = np.abs(np.asarray(xs, dtype=float))
+        m1 = memberships(np.minimum(x[..., 0], 1.0), EVAL_INPUT_CENTRES)
+        m2 = memberships(np.minimum(x[..., 1], 1.0), EVAL_INPUT_CENTRES)
+        return np.einsum("...i,...j,ij->...", m1, m2, self.q)
+
+    def td_error(self, x, r: float, x_next, start: bool = False, failed: bool = False) -> float:
+        """r̂[t+1] of Eq. 3; the critic is not changed."""
+        if start:
+            return 0.0
+        if failed:
+            return float(r) - self.value(x)
+        return float(r) + self.gamma * self.value(x_next) - self.value(x)
+
+    def update(self, x, r: float, x_next, start: bool = False, failed: bool = False) -> float:
+        """Move the consequents by β·r̂·w̄(x[t]) and return r̂[t+1]."""
+        r_hat = self.td_error(x, r, x_next, start, failed)
+        if r_hat != 0.0:
+            self.q = self.q + self.beta * r_hat * self.firing(x)
+        return r_hat
+
+    def to_dict(self) -> dict:
+        """Plain arrays, for checkpoints and shipping to workers."""
+        return {"kind": self.kind, "q": self.q.copy(), "gamma": self.gamma, "beta": self.beta}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "FuzzyCritic":
+        """Inverse of :meth:`to_dict`."""
+        return cls(data["q"], data["gamma"], data["beta"])
+
+    def export(self) -> dict:
+        """Named arrays for results and plots."""
+        return {"consequent_values": self.q.copy(), "rule_table": TABLE4_RULES.copy(),
+                "input_centres": EVAL_INPUT_CENTRES.copy()}
+
+
+def critic_from_dict(data: dict):
+    """Rebuild either critic from its ``to_dict()``."""
+    kinds = {"nn": AHCCritic, "fuzzy": FuzzyCritic}
+    if data.get("kind") not in kinds:
+        raise ValueError(f"unknown critic kind {data.get('kind')!r}; expected one of "
+                         f"{sorted(kinds)}")
+    return kinds[data["kind"]].from_dict(data)

@@ -1,0 +1,309 @@
+"""The learners' maths: ASN, NN actor, critics, SAM, GA, FRL and the agent types."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from agents import asn
+from agents.agent_types import (AGENT_TYPES, actor_from_dict, get_agent_type, initial_actor,
+                                initial_critic, initial_ga)
+from agents.asn import FuzzyActionNetwork, expert_genome
+from agents.critics import AHCCritic, FuzzyCritic, critic_from_dict, table4_initial_values
+from agents.frl import FRLLearner
+from agents.ga import GAConfig, RealCodedGA
+from agents.nn_actor import NeuralActor
+from agents.paper import (EVAL_OUTPUT_VALUES, INITIAL_INPUT_CENTRES,
+                          INITIAL_OUTPUT_CENTRES_DEG, TABLE3_RULES, TABLE4_RULES)
+from agents.sam import StochasticActionModifier
+
+
+@pytest.fixture
+def table3():
+    return FuzzyActionNetwork.from_genome(expert_genome())
+
+
+# ------------------------------------------------------------------ ASN
+def test_asn_returns_each_rules_consequent_at_its_antecedent_centres(table3):
+    for i, x1 in enumerate(INITIAL_INPUT_CENTRES):
+        for j, x2 in enumerate(INITIAL_INPUT_CENTRES):
+            expected = INITIAL_OUTPUT_CENTRES_DEG[TABLE3_RULES[i, j]]
+            assert table3([x1, x2])[0] == pytest.approx(expected)
+            assert table3.act(x1, x2) == pytest.approx(expected)
+    assert table3([1.0, -0.5])[0] == pytest.approx(-3.3)  # PM and NS give NS
+
+
+def test_asn_is_odd_symmetric_monotone_and_close_to_the_linear_law(table3):
+    g = np.linspace(-1.2, 1.2, 61)
+    x1, x2 = np.meshgrid(g, g, indexing="ij")
+    out = table3(np.stack([x1, x2], axis=-1))[..., 0]
+    flipped = table3(np.stack([-x1, -x2], axis=-1))[..., 0]
+    assert np.allclose(out, -flipped, atol=1e-12)
+    assert np.all(np.diff(out, axis=0) <= 1e-12) and np.all(np.diff(out, axis=1) <= 1e-12)
+    near = np.abs(x1 + x2) <= 1.0
+    inside = near & (np.abs(x1) <= 1) & (np.abs(x2) <= 1)
+    assert np.max(np.abs(out[inside] + 6.6 * (x1 + x2)[inside])) < 1.0
+
+
+def test_asn_vectorised_matches_scalar_and_batches(table3):
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(-1.3, 1.3, (50, 2))
+    batch = table3(obs)
+    assert batch.shape == (50, 1)
+    assert np.allclose(batch[:, 0], [table3.act(a, b) for a, b in obs])
+
+
+def test_asn_genome_round_trip_sorts_groups():
+    genome = expert_genome()
+    genome[[0, 1]] = genome[[1, 0]]  # out of order
+    net = FuzzyActionNetwork.from_genome(genome)
+    assert np.all(np.diff(net.c1) >= 0)
+    again = FuzzyActionNetwork.from_genome(net.genome())
+    assert np.array_equal(again.genome(), net.genome())
+    assert np.array_equal(actor_from_dict(net.to_dict()).genome(), net.genome())
+    exported = net.export()
+    assert set(exported) == {"input1_centres", "input2_centres", "output_centres_deg",
+                             "rule_table"}
+    with pytest.raises(ValueError, match="17"):
+        FuzzyActionNetwork.from_genome(np.zeros(16))
+
+
+# ------------------------------------------------------------------ NN actor
+def test_nn_actor_round_trip_range_and_batch():
+    actor = NeuralActor.random(np.random.default_rng(1))
+    obs = np.random.default_rng(2).uniform(-1, 1, (20, 2))
+    out = actor(obs)
+    assert out.shape == (20, 1) and np.all(np.abs(out) <= 10)
+    assert np.allclose(out[:, 0], [actor.act(a, b) for a, b in obs])
+    clone = actor_from_dict(actor.to_dict())
+    assert np.array_equal(clone(obs), out)
+
+
+@pytest.mark.parametrize("make", [
+    lambda: FuzzyActionNetwork.from_genome(expert_genome() + np.random.default_rng(3).normal(
+        0, 0.03, 17)),
+    lambda: NeuralActor.random(np.random.default_rng(4)),
+])
+def test_frl_gradient_matches_finite_differences(make):
+    actor = make()
+    genome = actor.genome()
+    for x1, x2 in [(0.23, -0.41), (-0.77, 0.12), (0.61, 0.68)]:
+        analytic = actor.gradient(x1, x2)
+        numeric = np.zeros_like(genome)
+        h = 1e-6
+        for k in range(genome.size):
+            up, down = genome.copy(), genome.copy()
+            up[k] += h
+            down[k] -= h
+            numeric[k] = (type(actor).from_genome(up).act(x1, x2)
+                          - type(actor).from_genome(down).act(x1, x2)) / (2 * h)
+        assert np.allclose(analytic, numeric, atol=1e-5), (x1, x2)
+
+
+# ------------------------------------------------------------------ AHC critic
+def _sigmoid(z):
+    return 1 / (1 + np.exp(-z))
+
+
+def test_ahc_two_step_td_example_by_hand():
+    a = np.array([[0.1, -0.2, 0.05], [0.0, 0.1, -0.1], [-0.05, 0.05, 0.0],
+                  [0.08, 0.02, -0.03], [-0.1, -0.1, 0.1]])
+    b = np.array([0.05, -0.02, 0.01])
+    c = np.array([0.1, -0.05, 0.0, 0.02, -0.08])
+    critic = AHCCritic(a, b, c, gamma=0.9, beta=0.2, beta_h=0.2)
+    x0, x1, x2 = np.array([0.3, -0.2]), np.array([0.1, 0.4]), np.array([-0.5, 0.2])
+
+    def v(a_, b_, c_, x):
+        xb = np.append(x, 1.0)
+        return b_ @ xb + c_ @ _sigmoid(a_ @ xb)
+
+    # step 1: ordinary transition, r = 0; both v terms with the weights of time t
+    r_hat1 = 0.0 + 0.9 * v(a, b, c, x1) - v(a, b, c, x0)
+    xb0 = np.append(x0, 1.0)
+    y0 = _sigmoid(a @ xb0)
+    b1 = b + 0.2 * r_hat1 * xb0
+    c1 = c + 0.2 * r_hat1 * y0
+    a1 = a + 0.2 * r_hat1 * (y0 * (1 - y0) * np.sign(c))[:, None] * xb0[None, :]
+    assert critic.update(x0, 0.0, x1) == pytest.approx(r_hat1)
+    assert np.allclose(critic.b, b1) and np.allclose(critic.c, c1) and np.allclose(critic.a, a1)
+    # step 2: a failure with r = −1: r̂ = r − v[t, t]
+    r_hat2 = -1.0 - v(a1, b1, c1, x1)
+    xb1 = np.append(x1, 1.0)
+    y1 = _sigmoid(a1 @ xb1)
+    assert critic.update(x1, -1.0, x2, failed=True) == pytest.approx(r_hat2)
+    assert np.allclose(critic.c, c1 + 0.2 * r_hat2 * y1)
+    assert np.allclose(critic.a, a1 + 0.2 * r_hat2 * (y1 * (1 - y1) * np.sign(c1))[:, None]
+                       * xb1[None, :])
+    # a start state: r̂ = 0 and nothing changes
+    before = critic.to_dict()
+    assert critic.update(x2, -1.0, x0, start=True) == 0.0
+    assert np.array_equal(critic.a, before["a"])
+
+
+def test_td_error_does_not_mutate_either_critic():
+    for critic in (AHCCritic.random(np.random.default_rng(0)),
+                   FuzzyCritic.from_table4("crisp")):
+        before = {k: np.copy(v) for k, v in critic.to_dict().items() if k != "kind"}
+        critic.td_error([0.2, 0.1], -1.0, [0.5, 0.3])
+        after = critic.to_dict()
+        assert all(np.array_equal(before[k], after[k]) for k in before)
+
+
+def test_critic_round_trips():
+    for critic in (AHCCritic.random(np.random.default_rng(5)), FuzzyCritic.from_table4("fuzzy")):
+        clone = critic_from_dict(critic.to_dict())
+        assert clone.value([0.3, -0.7]) == critic.value([0.3, -0.7])
+        assert all(isinstance(v, np.ndarray) for v in critic.export().values())
+
+
+# ------------------------------------------------------------------ fuzzy critic
+@pytest.mark.parametrize("feedback", ["crisp", "fuzzy"])
+def test_fuzzy_critic_initial_values_follow_table4_order(feedback):
+    q = table4_initial_values(feedback)
+    labels = TABLE4_RULES.reshape(-1)
+    values = q.reshape(-1)
+    for i in range(9):
+        for j in range(9):
+            if labels[i] < labels[j]:
+                assert values[i] < values[j]
+    scale = 1 / (1 - 0.9)
+    if feedback == "fuzzy":
+        assert q.max() == pytest.approx(scale) and q.min() == pytest.approx(-scale)
+    else:
+        assert q.max() == pytest.approx(0.0) and q.min() == pytest.approx(-scale)
+    critic = FuzzyCritic.from_table4(feedback)
+    assert critic.value([0, 0]) > critic.value([0.5, 0.5]) > critic.value([1, 1])
+    assert np.allclose(critic.values(np.array([[0, 0], [0.5, 0.5]])),
+                       [critic.value([0, 0]), critic.value([0.5, 0.5])])
+
+
+def test_fuzzy_critic_td_moves_consequents_by_firing_strength():
+    critic = FuzzyCritic.from_table4("crisp")
+    q0 = critic.q.copy()
+    x = [0.25, 0.0]  # half Zero, half Small on |Δzmp|; Zero on the rate
+    r_hat = critic.update(x, -1.0, [0.3, 0.1])
+    w = np.zeros((3, 3))
+    w[0, 0] = w[1, 0] = 0.5
+    assert np.allclose(critic.q - q0, 0.2 * r_hat * w)
+
+
+# ------------------------------------------------------------------ SAM
+def test_sam_is_seeded_and_shrinks_with_better_reinforcement():
+    a = StochasticActionModifier(np.random.default_rng(9))
+    b = StochasticActionModifier(np.random.default_rng(9))
+    assert [a.modify(1.0, 0.0) for _ in range(5)] == [b.modify(1.0, 0.0) for _ in range(5)]
+    assert a.sigma(0.5) < a.sigma(0.0) < a.sigma(-0.5)
+    off = StochasticActionModifier(np.random.default_rng(9), enabled=False)
+    assert off.modify(2.5, -1.0) == (2.5, 0.0)
+    samples = np.array([a.modify(0.0, 0.0)[0] for _ in range(4000)])
+    assert abs(samples.std() - 1.0) < 0.05 and np.all(np.abs(samples) <= 10)
+
+
+# ------------------------------------------------------------------ GA
+def _ga(seed=0, population=100):
+    return RealCodedGA.around_expert(GAConfig(population=population), expert_genome(),
+                                     asn.GENE_SCALE, np.random.default_rng(seed))
+
+
+def test_ga_operator_rates_and_magnitudes():
+    ga = _ga()
+    pairs = crossovers = children = mutations = 0
+    fitness = np.random.default_rng(1).random(100)
+    for _ in range(60):
+        parents = ga.ask()
+        ga.tell(fitness)
+        e = ga.last_events
+        pairs += e["pairs"]
+        crossovers += e["crossovers"]
+        children += e["children"]
+        mutations += e["mutations"]
+        # every child differs from some parent mixture by at most one mutation step
+        low, high = parents.min(axis=0), parents.max(axis=0)
+        slack = asn.GENE_SCALE * 1.0 + 1e-12
+        assert np.all(ga.population >= low - slack) and np.all(ga.population <= high + slack)
+    assert abs(crossovers / pairs - 0.9) < 0.03
+    assert abs(mutations / children - 0.1) < 0.02
+
+
+def test_ga_same_seed_same_population_and_elitism():
+    fitness = np.arange(100, dtype=float)
+    a, b = _ga(3), _ga(3)
+    best = a.ask()[99].copy()
+    assert np.array_equal(a.tell(fitness), b.tell(fitness))
+    assert np.array_equal(a.population[0], best)  # the fittest survives unchanged
+    assert not np.array_equal(_ga(4).tell(fitness), a.population)
+
+
+def test_ga_checkpoint_round_trip_continues_identically():
+    ga = _ga(7, population=10)
+    ga.tell(np.arange(10.0))
+    clone = RealCodedGA.from_dict(GAConfig(population=10), ga.to_dict())
+    fitness = np.linspace(0, 1, 10)
+    assert np.array_equal(ga.tell(fitness), clone.tell(fitness))
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"population": 1}, "population"), ({"crossover_probability": 1.5}, "crossover"),
+    ({"mutation_probability": -0.1}, "mutation"), ({"elite": 5, "population": 5}, "elite"),
+])
+def test_ga_config_validates(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        GAConfig(**kwargs)
+
+
+def test_ga_rejects_bad_fitness():
+    with pytest.raises(ValueError, match="fitness"):
+        _ga().tell(np.full(100, np.nan))
+
+
+# ------------------------------------------------------------------ FRL
+def test_frl_learner_updates_actor_and_critic():
+    agent_type = get_agent_type("frl-b")
+    rng = np.random.default_rng(0)
+    learner = FRLLearner(initial_actor(agent_type, rng), initial_critic(agent_type, rng),
+                         StochasticActionModifier(np.random.default_rng(1)), 0.05)
+    start = learner.actor.genome().copy()
+    q0 = learner.critic.q.copy()
+    x = np.array([0.2, -0.1])
+    for k in range(30):
+        learner.act(x)
+        x_next = np.array([0.2 + 0.02 * np.sin(k), -0.1])
+        learner.learn(-1.0 if k % 3 == 0 else 0.0, x_next, failed=False)
+        x = x_next
+    assert not np.array_equal(learner.actor.genome(), start)
+    assert not np.array_equal(learner.critic.q, q0)
+
+
+# ------------------------------------------------------------------ agent types
+def test_agent_types_match_the_paper_tables():
+    assert set(AGENT_TYPES) == {"garl", "gafrl-a", "gafrl-b", "gafrl-c", "frl-nn", "frl-a",
+                                "frl-b", "frl-c"}
+    t = AGENT_TYPES
+    assert (t["garl"].actor, t["garl"].critic, t["garl"].feedback) == ("nn", "nn", "crisp")
+    assert (t["gafrl-a"].actor, t["gafrl-a"].critic) == ("fuzzy", "nn")
+    assert (t["gafrl-b"].critic, t["gafrl-b"].feedback) == ("fuzzy", "crisp")
+    assert (t["gafrl-c"].critic, t["gafrl-c"].feedback) == ("fuzzy", "fuzzy")
+    assert all(t[n].learning == "frl" for n in ("frl-nn", "frl-a", "frl-b", "frl-c"))
+    with pytest.raises(ValueError, match="gafrl-a"):
+        get_agent_type("gafrl-z")
+
+
+def test_initial_populations():
+    rng = np.random.default_rng(0)
+    ga = initial_ga(get_agent_type("gafrl-a"), GAConfig(population=10), rng)
+    assert np.array_equal(ga.population[0], expert_genome())
+    assert np.abs(ga.population - expert_genome()).max() < 1.0
+    garl = initial_ga(get_agent_type("garl"), GAConfig(population=10), rng)
+    assert garl.population.shape == (10, 21) and garl.population.std() > 0.3
+    fuzzy_b = initial_critic(get_agent_type("gafrl-b"), rng)
+    fuzzy_c = initial_critic(get_agent_type("gafrl-c"), rng)
+    assert fuzzy_b.q.max() == 0.0 and fuzzy_c.q.max() > 0
+
+
+def test_learners_import_neither_pybullet_nor_ray():
+    code = ("import sys, agents.agent_types, agents.frl, agents.critics, agents.ga; "
+            "print('pybullet' in sys.modules, 'ray' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out == ["False", "False"]

@@ -1,0 +1,161 @@
+"""The Ray pool and the training loop: small real runs on a local Ray and on a joined cluster."""
+
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from workers.cli import parse_train_args, train_main
+from workers.config import TrainConfig
+from workers.evaluation import rollout
+from workers.pool import WorkerPool
+from workers.training import Trainer
+
+SMALL = ["--population", "6", "--window-s", "0.5", "--max-generations", "2",
+         "--max-walk-time-s", "3", "--held-out-seeds", "2", "--quiet"]
+
+
+def _csv(path: Path) -> bytes:
+    return (path / "generations.csv").read_bytes()
+
+
+def _train(tmp: Path, name: str, *extra: str) -> Path:
+    out = tmp / name
+    train_main(["--agent", "gafrl-a", "--seed", "3", "--out", str(out), *SMALL, *extra])
+    return out
+
+
+@pytest.fixture(scope="module")
+def two_worker_run(tmp_path_factory):
+    return _train(tmp_path_factory.mktemp("runs"), "w2", "--workers", "2")
+
+
+def test_small_run_writes_its_outputs(two_worker_run):
+    out = two_worker_run
+    for name in ("config.json", "generations.csv", "timings.csv", "zmp_last.csv",
+                 "export_initial.npz", "export_final.npz", "policy.json", "checkpoint.pkl",
+                 "held_out.csv", "summary.json"):
+        assert (out / name).exists(), name
+    import pandas as pd
+    rows = pd.read_csv(out / "generations.csv")
+    assert list(rows["generation"]) == [1, 2]
+    assert rows["sim_seconds_total"].is_monotonic_increasing
+    assert (rows["episodes_total"] == [7, 14]).all()
+    trace = pd.read_csv(out / "zmp_last.csv")
+    assert {"zmp_x_m", "desired_x_m", "support_y_min_m"} <= set(trace.columns)
+
+
+def test_one_worker_gives_identical_generations_csv(two_worker_run, tmp_path):
+    one = _train(tmp_path, "w1", "--workers", "1")
+    assert _csv(one) == _csv(two_worker_run)
+
+
+def test_resume_matches_an_uninterrupted_run(two_worker_run, tmp_path):
+    out = tmp_path / "resumed"
+    base = ["--agent", "gafrl-a", "--seed", "3", "--out", str(out), "--workers", "2",
+            "--population", "6", "--window-s", "0.5", "--max-walk-time-s", "3",
+            "--held-out-seeds", "2", "--quiet"]
+    train_main(base + ["--max-generations", "1"])  # a run stopped after one generation
+    train_main(base + ["--max-generations", "2", "--resume"])
+    assert _csv(out) == _csv(two_worker_run)
+
+
+def test_resume_with_a_changed_config_is_refused(two_worker_run, tmp_path):
+    out = tmp_path / "copy"
+    shutil.copytree(two_worker_run, out)
+    config, _, _ = parse_train_args(["--agent", "gafrl-a", "--seed", "4", "--out", str(out),
+                                     *SMALL])
+    with WorkerPool(config.env_config_dict(), workers=1) as pool:
+        with pytest.raises(ValueError, match="seed"):
+            Trainer(config, pool, progress=False).run(resume=True)
+
+
+def test_killing_a_worker_mid_run_gives_identical_results(two_worker_run, tmp_path):
+    config, _, _ = parse_train_args(["--agent", "gafrl-a", "--seed", "3", "--workers", "2",
+                                     "--out", str(tmp_path / "killed"), *SMALL])
+    with WorkerPool(config.env_config_dict(), workers=2) as pool:
+        victim = pool.pids()[0]
+
+        def kill_soon():
+            time.sleep(1.5)
+            os.kill(victim, signal.SIGKILL)
+
+        killer = threading.Thread(target=kill_soon)
+        killer.start()
+        Trainer(config, pool, progress=False).run()
+        killer.join()
+        assert victim not in pool.pids()  # the actor really died and was restarted
+    assert _csv(tmp_path / "killed") == _csv(two_worker_run)
+
+
+def test_early_faller_ranks_below_survivor():
+    from agents.asn import expert_genome
+    from agents.critics import FuzzyCritic
+    from biped_marl.env import BipedWalkEnv
+    env = BipedWalkEnv(max_walk_time_s=10.0)
+    critic = FuzzyCritic.from_table4("crisp").to_dict()
+    critics = {"agent_x": critic, "agent_y": critic}
+    good = {a: expert_genome() * np.r_[np.ones(10), np.full(7, 0.4)] for a in critics}
+    bad = {a: expert_genome() * np.r_[np.ones(10), np.full(7, -1.0)] for a in critics}
+    survivor = rollout(env, "fuzzy", good, critics, seed=1, max_time_s=3.0)
+    faller = rollout(env, "fuzzy", bad, critics, seed=1, max_time_s=3.0)
+    env.close()
+    assert faller.fell and not survivor.fell
+    for a in critics:
+        assert faller.agents[a].fitness < survivor.agents[a].fitness
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--agent", "gafrl-z"], "unknown agent type"),
+    (["--population", "1"], "population"),
+    (["--crossover-probability", "1.5"], "crossover"),
+    (["--mutation-probability", "-0.2"], "mutation"),
+    (["--workers", "0"], "workers"),
+    (["--window-s", "0"], "window"),
+    (["--agent", "gafrl-b", "--feedback", "fuzzy"], "contradicts"),
+    (["--address", "127.0.0.1:1"], "unreachable"),
+])
+def test_bad_configs_are_refused_before_ray_starts(argv, match, capsys):
+    import ray
+    with pytest.raises(SystemExit) as exc:
+        parse_train_args(argv)
+    assert exc.value.code == 2
+    assert match in capsys.readouterr().err
+    assert not ray.is_initialized()
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_joins_a_ray_head_on_loopback(tmp_path, two_worker_run):
+    port = _free_port()
+    ray_bin = str(Path(sys.executable).parent / "ray")
+    env = {**os.environ, "RAY_ADDRESS": ""}
+    subprocess.run([ray_bin, "start", "--head", "--node-ip-address=127.0.0.1",
+                    f"--port={port}", "--num-cpus=2", "--include-dashboard=false",
+                    "--disable-usage-stats"], check=True, env=env, capture_output=True)
+    try:
+        out = _train(tmp_path, "joined", "--address", f"127.0.0.1:{port}")
+    finally:
+        subprocess.run([ray_bin, "stop", "--force"], env=env, capture_output=True)
+    assert _csv(out) == _csv(two_worker_run)
+
+
+def test_gafrl_eval_on_the_expert(tmp_path, capsys):
+    from workers.cli import eval_main
+    rows = eval_main(["--policy", "expert", "--seeds", "2", "--max-walk-time-s", "3",
+                      "--out", str(tmp_path)])
+    assert len(rows) == 2 and all(r["walk_time_s"] > 0 for r in rows)
+    assert (tmp_path / "eval.csv").exists() and (tmp_path / "eval_zmp_seed0.csv").exists()
+    assert "success" in capsys.readouterr().out

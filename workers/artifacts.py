@@ -1,0 +1,113 @@
+"""What a run writes to its output directory. Plain files: JSON, CSV (pandas), NPZ, pickle."""
+
+from __future__ import annotations
+
+import json
+import pickle
+import subprocess
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+GENERATION_COLUMNS = [
+    "generation", "best_fitness_x", "best_fitness_y", "mean_fitness_x", "mean_fitness_y",
+    "champion_walk_time_s", "champion_distance_m", "champion_planned_distance_m",
+    "champion_fell", "sim_seconds_total", "episodes_total", "success"]
+"""Columns of generations.csv (one row per iteration); timings go to timings.csv."""
+PACKAGES = ("numpy", "pybullet", "pettingzoo", "gymnasium", "ray", "pandas", "matplotlib")
+
+
+def git_commit() -> str | None:
+    """The project's git commit, if the code runs from a checkout."""
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent,
+                             capture_output=True, text=True, timeout=5)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
+
+
+def package_versions() -> dict:
+    """Installed versions of the packages the results depend on."""
+    versions = {}
+    for name in PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+    return versions
+
+
+def write_config(out: Path, config_dict: dict) -> None:
+    """config.json: the full config, package versions and git commit."""
+    payload = {"config": config_dict, "versions": package_versions(), "git_commit": git_commit()}
+    (out / "config.json").write_text(json.dumps(payload, indent=2, sort_keys=True))
+
+
+def read_config(out: Path) -> dict | None:
+    """The config of an existing run directory, or None."""
+    path = out / "config.json"
+    return json.loads(path.read_text())["config"] if path.exists() else None
+
+
+def write_table(path: Path, rows: list[dict], columns: list[str] | None = None) -> None:
+    """A CSV through pandas, with fixed float formatting so that runs compare byte for byte."""
+    import pandas as pd
+
+    frame = pd.DataFrame(rows, columns=columns)
+    frame.to_csv(path, index=False, float_format="%.10g")
+
+
+def write_trace(path: Path, trace: dict | None) -> None:
+    """A champion trial's per-step ZMP trace."""
+    if trace:
+        write_table(path, [dict(zip(trace, values)) for values in zip(*trace.values())],
+                    list(trace))
+
+
+def write_exports(path: Path, exports: dict) -> None:
+    """Named arrays of both agents' actor and critic ``export()``, flattened into one NPZ."""
+    flat = {}
+    for agent, parts in exports.items():
+        for part, arrays in parts.items():
+            for name, value in arrays.items():
+                flat[f"{agent}/{part}/{name}"] = np.asarray(value)
+    np.savez(path, **flat)
+
+
+def _plain(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    return value
+
+
+def write_policy(path: Path, policy: dict) -> None:
+    """policy.json: both agents' actors and critics as plain lists, plus the env config."""
+    path.write_text(json.dumps(_plain(policy), indent=2))
+
+
+def read_policy(path: Path) -> dict:
+    """Inverse of :func:`write_policy` (arrays come back as numpy arrays)."""
+    data = json.loads(path.read_text())
+
+    def arrays(d):
+        return {k: (np.asarray(v) if isinstance(v, list) else arrays(v) if isinstance(v, dict)
+                    else v) for k, v in d.items()}
+    return arrays(data)
+
+
+def save_checkpoint(path: Path, state: dict) -> None:
+    """Atomically write the checkpoint (populations, critics, RNG states, rows)."""
+    tmp = path.with_suffix(".tmp")
+    with open(tmp, "wb") as handle:
+        pickle.dump(state, handle)
+    tmp.replace(path)
+
+
+def load_checkpoint(path: Path) -> dict:
+    """Read a checkpoint written by :func:`save_checkpoint`."""
+    with open(path, "rb") as handle:
+        return pickle.load(handle)

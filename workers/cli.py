@@ -1,0 +1,165 @@
+"""The ``gafrl-train`` and ``gafrl-eval`` command lines.
+
+Bad configurations are refused with a clear message before Ray starts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .config import TrainConfig
+
+
+def _train_parser() -> argparse.ArgumentParser:
+    d = TrainConfig()
+    p = argparse.ArgumentParser(prog="gafrl-train",
+                                description="Train GA+TD (or FRL) balance agents on the biped.")
+    p.add_argument("--agent", default=d.agent,
+                   help="garl, gafrl-a, gafrl-b, gafrl-c, frl-nn, frl-a, frl-b, frl-c")
+    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument("--workers", type=int, default=None,
+                   help="Ray actors (default: 2 locally, the cluster's CPUs with --address)")
+    p.add_argument("--address", default=None,
+                   help="join this Ray cluster (host:port or auto) instead of a local Ray")
+    p.add_argument("--population", type=int, default=d.population)
+    p.add_argument("--window-s", type=float, default=d.window_s)
+    p.add_argument("--max-generations", type=int, default=d.max_generations)
+    p.add_argument("--out", default=d.out)
+    p.add_argument("--resume", action="store_true")
+    p.add_argument("--crossover-probability", type=float, default=d.crossover_probability)
+    p.add_argument("--mutation-probability", type=float, default=d.mutation_probability)
+    p.add_argument("--feedback", default=None, choices=["crisp", "fuzzy"])
+    p.add_argument("--disturbances", default=d.disturbances)
+    p.add_argument("--control-hz", type=int, default=d.control_hz)
+    p.add_argument("--max-walk-time-s", type=float, default=d.max_walk_time_s)
+    p.add_argument("--held-out-seeds", type=int, default=d.held_out_seeds)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def parse_train_args(argv: list[str] | None = None) -> tuple[TrainConfig, bool, bool]:
+    """Parse and validate; exits with status 2 and a clear message on a bad config."""
+    parser = _train_parser()
+    ns = parser.parse_args(argv)
+    values = {k: v for k, v in vars(ns).items() if k not in ("resume", "quiet")}
+    try:
+        config = TrainConfig(**values)
+        if config.address:
+            from .pool import check_address
+            check_address(config.address)
+    except ValueError as exc:
+        parser.error(str(exc))
+    return config, ns.resume, ns.quiet
+
+
+def train_main(argv: list[str] | None = None) -> dict:
+    """Run ``gafrl-train`` with ``argv``; return the run's summary."""
+    from .pool import WorkerPool
+    from .training import Trainer
+
+    config, resume, quiet = parse_train_args(argv)
+    with WorkerPool(config.env_config_dict(), workers=config.pool_workers(),
+                    address=config.address) as pool:
+        summary = Trainer(config, pool, progress=not quiet).run(resume=resume)
+    print(json.dumps(summary, indent=2))
+    return summary
+
+
+def _write_gif(frames: list, path: Path, fps: int) -> None:
+    from PIL import Image
+
+    images = [Image.fromarray(f) for f in frames]
+    images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps),
+                   loop=0)
+
+
+def eval_main(argv: list[str] | None = None) -> list[dict]:
+    """Replay a trained policy (or the untrained expert) on N seeds; return one row each."""
+    from agents.agent_types import get_agent_type, initial_critic
+    from agents.asn import expert_genome
+    from biped_marl.env import BipedWalkEnv
+
+    from . import artifacts
+    from .config import env_config_from_dict
+    from .evaluation import rollout
+    from .training import held_out_seeds
+
+    p = argparse.ArgumentParser(prog="gafrl-eval", description=eval_main.__doc__)
+    p.add_argument("--policy", required=True, help="a run directory, or 'expert' (Table 3)")
+    p.add_argument("--seeds", type=int, default=10)
+    p.add_argument("--run-seed", type=int, default=0)
+    p.add_argument("--max-walk-time-s", type=float, default=120.0)
+    p.add_argument("--record", default=None, help="write a GIF of the first seed")
+    p.add_argument("--out", default=None, help="where to save ZMP traces (default: policy dir)")
+    ns = p.parse_args(argv)
+    if ns.seeds < 1:
+        p.error(f"--seeds must be >= 1, got {ns.seeds}")
+    if ns.policy == "expert":
+        t = get_agent_type("gafrl-b")
+        critic = initial_critic(t, np.random.default_rng(0)).to_dict()
+        policy = {"actor_kind": "fuzzy", "agents": {a: {"genome": expert_genome()}
+                                                    for a in ("agent_x", "agent_y")},
+                  "critics": {a: critic for a in ("agent_x", "agent_y")},
+                  "env": TrainConfig(agent="gafrl-b").env_config_dict()}
+        out = Path(ns.out or "results/expert_eval")
+    else:
+        path = Path(ns.policy) / "policy.json"
+        if not path.exists():
+            p.error(f"--policy {ns.policy!r} has no policy.json")
+        policy = artifacts.read_policy(path)
+        out = Path(ns.out or ns.policy)
+    out.mkdir(parents=True, exist_ok=True)
+    env_dict = dict(policy["env"])
+    env_dict["max_walk_time_s"] = ns.max_walk_time_s
+    env_config = env_config_from_dict(env_dict)
+    rows = []
+    for k, seed in enumerate(held_out_seeds(ns.run_seed, ns.seeds)):
+        render = "rgb_array" if ns.record and k == 0 else None
+        env = BipedWalkEnv(env_config, render_mode=render)
+        if render:
+            frames = _record(env, policy, seed, ns.max_walk_time_s)
+            _write_gif(frames, Path(ns.record), fps=15)
+        genomes = {a: np.asarray(policy["agents"][a]["genome"]) for a in ("agent_x", "agent_y")}
+        r = rollout(env, policy["actor_kind"], genomes, policy["critics"], seed,
+                    ns.max_walk_time_s, index=k, record=True)
+        env.close()
+        artifacts.write_trace(out / f"eval_zmp_seed{k}.csv", r.trace)
+        rows.append({"seed": seed, "walk_time_s": r.walk_time_s, "distance_m": r.distance_m,
+                     "success": r.success, "fell": r.fell})
+        print(f"seed {seed}: walked {r.walk_time_s:6.1f} s, {r.distance_m:5.2f} m, "
+              f"success={r.success}")
+    artifacts.write_table(out / "eval.csv", rows)
+    print(f"success {sum(r['success'] for r in rows)}/{len(rows)}; traces in {out}")
+    return rows
+
+
+def _record(env, policy: dict, seed: int, max_time_s: float, every: int = 4) -> list:
+    from agents.agent_types import actor_from_genome
+
+    actors = {a: actor_from_genome(policy["actor_kind"], policy["agents"][a]["genome"])
+              for a in ("agent_x", "agent_y")}
+    obs, _ = env.reset(seed=int(seed))
+    frames, k = [env.render()], 0
+    while env.agents and k < max_time_s * env.config.control_hz:
+        obs, *_ = env.step({a: np.array([actors[a].act(*map(float, obs[a]))], np.float32)
+                            for a in actors})
+        k += 1
+        if k % every == 0:
+            frames.append(env.render())
+    return frames
+
+
+def train_cli() -> int:
+    """Console entry point of ``gafrl-train`` (exit status 0)."""
+    train_main()
+    return 0
+
+
+def eval_cli() -> int:
+    """Console entry point of ``gafrl-eval`` (exit status 0)."""
+    eval_main()
+    return 0

@@ -1,0 +1,162 @@
+"""Rollouts: pure functions of (genomes, critic parameters, reset seed). No Ray here.
+
+A GA evaluation runs one pair of genomes (agent_x, agent_y) from ``reset(seed)`` for a
+window of W seconds. Each agent's frozen critic turns its own plane's reinforcement into r̂
+at every control step. Fitness is ``1 / (mean|r̂| + FITNESS_EPSILON)`` over the **whole**
+window: after a fall, every remaining step counts |r̂| = 1, so an early faller always ranks
+below a survivor whose critic predicts well. The transitions come back for the critics to
+learn from on the driver.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from agents.agent_types import actor_from_genome
+from agents.critics import critic_from_dict
+from agents.frl import FRLLearner
+from agents.sam import StochasticActionModifier
+
+AGENTS = ("agent_x", "agent_y")
+FITNESS_EPSILON = 1e-3
+"""ε of the fitness 1 / (mean|r̂| + ε): bounds the fitness of a perfect prediction (1000)."""
+FALL_PENALTY = 1.0
+"""|r̂| counted for every window step after a fall."""
+
+
+@dataclass
+class AgentOutcome:
+    """One agent's result of one rollout."""
+
+    fitness: float
+    mean_abs_r_hat: float
+    transitions: dict = field(default_factory=dict)
+    """Arrays ``x`` (n, 2), ``r`` (n,), ``x_next`` (n, 2), ``failed`` (n,)."""
+
+
+@dataclass
+class RolloutResult:
+    """Both agents' outcomes plus the walk's own figures."""
+
+    index: int
+    walk_time_s: float
+    distance_m: float
+    planned_distance_m: float
+    fell: bool
+    success: bool
+    steps: int
+    agents: dict
+    trace: dict | None = None
+    """Per-step ZMP trace (time, zmp, desired, model, support bounds per plane) if recorded."""
+
+
+def _trace_row(trace: dict, infos: dict) -> None:
+    trace.setdefault("time_s", []).append(infos["agent_x"]["walk_time_s"])
+    for agent, plane in (("agent_x", "x"), ("agent_y", "y")):
+        i = infos[agent]
+        for key, value in ((f"zmp_{plane}_m", i["zmp_m"]), (f"desired_{plane}_m", i["zmp_desired_m"]),
+                           (f"model_{plane}_m", i["zmp_model_m"]),
+                           (f"support_{plane}_min_m", i["support_m"][0]),
+                           (f"support_{plane}_max_m", i["support_m"][1])):
+            trace.setdefault(key, []).append(value)
+
+
+def rollout(env, actor_kind: str, genomes: dict, critics: dict, seed: int, max_time_s: float,
+            index: int = 0, record: bool = False, fitness_window_s: float | None = None
+            ) -> RolloutResult:
+    """Run one pair from ``reset(seed)`` for at most ``max_time_s`` (s) with frozen critics.
+
+    ``genomes`` and ``critics`` are keyed by agent; critics are ``to_dict()`` forms. The
+    fitness window defaults to ``max_time_s``.
+    """
+    actors = {a: actor_from_genome(actor_kind, genomes[a]) for a in AGENTS}
+    frozen = {a: critic_from_dict(critics[a]) for a in AGENTS}
+    window_steps = int(round((fitness_window_s or max_time_s) * env.config.control_hz))
+    obs, infos = env.reset(seed=int(seed))
+    steps_limit = int(round(max_time_s * env.config.control_hz))
+    buffers = {a: {"x": [], "r": [], "x_next": [], "failed": []} for a in AGENTS}
+    abs_sum = {a: 0.0 for a in AGENTS}
+    trace: dict | None = {} if record else None
+    steps = 0
+    fell = False
+    while env.agents and steps < steps_limit:
+        actions = {a: np.array([actors[a].act(float(obs[a][0]), float(obs[a][1]))], np.float32)
+                   for a in AGENTS}
+        next_obs, rewards, terms, _, infos = env.step(actions)
+        fell = any(terms.values())
+        for a in AGENTS:
+            x, x_next = obs[a], next_obs[a]
+            r_hat = frozen[a].td_error(x, rewards[a], x_next, start=False, failed=fell)
+            if steps < window_steps:
+                abs_sum[a] += abs(r_hat)
+            b = buffers[a]
+            b["x"].append(x)
+            b["r"].append(rewards[a])
+            b["x_next"].append(x_next)
+            b["failed"].append(fell)
+        if trace is not None:
+            _trace_row(trace, infos)
+        obs = next_obs
+        steps += 1
+    missing = max(window_steps - steps, 0) if fell else 0
+    outcomes = {}
+    for a in AGENTS:
+        total = abs_sum[a] + FALL_PENALTY * missing
+        mean = total / max(window_steps, 1)
+        b = buffers[a]
+        outcomes[a] = AgentOutcome(
+            fitness=1.0 / (mean + FITNESS_EPSILON), mean_abs_r_hat=mean,
+            transitions={"x": np.array(b["x"], dtype=np.float64).reshape(-1, 2),
+                         "r": np.array(b["r"], dtype=np.float64),
+                         "x_next": np.array(b["x_next"], dtype=np.float64).reshape(-1, 2),
+                         "failed": np.array(b["failed"], dtype=bool)})
+    info = infos["agent_x"]
+    return RolloutResult(index=index, walk_time_s=info["walk_time_s"],
+                         distance_m=info["distance_m"],
+                         planned_distance_m=info["planned_distance_m"], fell=fell,
+                         success=bool(info["success"]), steps=steps, agents=outcomes,
+                         trace=trace)
+
+
+def frl_trial(env, actor_kind: str, learners: dict, seed: int, max_time_s: float,
+              sam_seeds: dict, record: bool = False) -> tuple[RolloutResult, dict]:
+    """One FRL trial from ``reset(seed)``: online critic and actor updates at every step.
+
+    ``learners`` maps each agent to ``{"actor": actor.to_dict(), "critic": critic.to_dict(),
+    "learning_rate": η}``; ``sam_seeds`` gives each agent's SAM seed for this trial. Returns
+    the trial's result and the learners' new state.
+    """
+    from agents.agent_types import actor_from_dict
+
+    online = {a: FRLLearner(actor_from_dict(learners[a]["actor"]),
+                            critic_from_dict(learners[a]["critic"]),
+                            StochasticActionModifier(np.random.default_rng(sam_seeds[a])),
+                            learners[a]["learning_rate"]) for a in AGENTS}
+    obs, infos = env.reset(seed=int(seed))
+    steps_limit = int(round(max_time_s * env.config.control_hz))
+    abs_sum = {a: 0.0 for a in AGENTS}
+    trace: dict | None = {} if record else None
+    steps, fell = 0, False
+    while env.agents and steps < steps_limit:
+        actions = {a: np.array([online[a].act(obs[a])], np.float32) for a in AGENTS}
+        obs, rewards, terms, _, infos = env.step(actions)
+        fell = any(terms.values())
+        for a in AGENTS:
+            abs_sum[a] += abs(online[a].learn(rewards[a], obs[a], failed=fell))
+        if trace is not None:
+            _trace_row(trace, infos)
+        steps += 1
+    outcomes = {a: AgentOutcome(fitness=math.nan, mean_abs_r_hat=abs_sum[a] / max(steps, 1))
+                for a in AGENTS}
+    info = infos["agent_x"]
+    result = RolloutResult(index=0, walk_time_s=info["walk_time_s"],
+                           distance_m=info["distance_m"],
+                           planned_distance_m=info["planned_distance_m"], fell=fell,
+                           success=bool(info["success"]), steps=steps, agents=outcomes,
+                           trace=trace)
+    state = {a: {"actor": online[a].actor.to_dict(), "critic": online[a].critic.to_dict(),
+                 "learning_rate": online[a].learning_rate} for a in AGENTS}
+    return result, state

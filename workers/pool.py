@@ -1,0 +1,164 @@
+"""The Ray worker pool: actors that each hold a persistent env and run batches of rollouts.
+
+- The embedded default is a **fresh local Ray** with ``ray.init(address="local",
+  num_cpus=workers)``, so a cluster already running on the machine is never joined by
+  accident. With an ``address`` (or ``RAY_ADDRESS``) it joins that cluster instead and passes
+  no ``num_cpus``.
+- A call evaluates a list of tasks. Tasks are batched per actor call (rollouts of a few
+  hundred ms each), and results are placed **by index**, never by completion order.
+- Fault tolerance: actors restart when their process dies (``max_restarts``) and Ray retries
+  the interrupted calls (``max_task_retries``). Every task is a pure function of its inputs,
+  so a redone task gives the same result.
+
+The pool knows tasks only as (function name, keyword arguments); it knows nothing of fuzzy
+logic or GAs.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+from dataclasses import dataclass
+
+ACTOR_RESTARTS = 5
+"""How often a dead actor is restarted."""
+TASK_RETRIES = 5
+"""How often an interrupted actor call is retried."""
+
+
+class _EvaluationActor:
+    """Holds one env; runs batches of rollout or FRL-trial tasks in order."""
+
+    def __init__(self, env_config_dict: dict) -> None:
+        from biped_marl.env import BipedWalkEnv
+        from workers.config import env_config_from_dict
+
+        self.env = BipedWalkEnv(env_config_from_dict(env_config_dict))
+
+    def pid(self) -> int:
+        return os.getpid()
+
+    def run(self, batch: list) -> list:
+        from workers import evaluation
+
+        out = []
+        for name, kwargs in batch:
+            function = getattr(evaluation, name)
+            out.append(function(self.env, **kwargs))
+        return out
+
+
+def check_address(address: str, timeout_s: float = 3.0) -> None:
+    """Raise ValueError unless ``host:port`` accepts TCP connections ("auto" is trusted)."""
+    if address in ("auto", "local"):
+        return
+    target = address.split("://")[-1]
+    host, _, port = target.rpartition(":")
+    if not host or not port.isdigit():
+        raise ValueError(f"--address must be 'auto' or host:port, got {address!r}")
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        raise ValueError(f"--address {address!r} is unreachable: {exc}") from exc
+
+
+@dataclass
+class PoolTimings:
+    """Where the pool's time went (s)."""
+
+    wall_s: float = 0.0
+    busy_s: float = 0.0
+
+
+class WorkerPool:
+    """N Ray actors with persistent envs. Use as a context manager."""
+
+    def __init__(self, env_config_dict: dict, workers: int | None = 2,
+                 address: str | None = None, batch_size: int | None = None) -> None:
+        if workers is not None and (not isinstance(workers, int) or workers < 1):
+            raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+        self.env_config_dict = env_config_dict
+        self.requested_workers = workers
+        self.address = address or os.environ.get("RAY_ADDRESS") or None
+        if self.address:
+            check_address(self.address)
+        self.batch_size = batch_size
+        self.actors: list = []
+        self._owns_ray = False
+
+    def __enter__(self) -> "WorkerPool":
+        self.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def start(self) -> None:
+        """Start (or join) Ray and create the actors."""
+        import ray
+
+        if not ray.is_initialized():
+            if self.address:
+                ray.init(address=self.address, log_to_driver=False)
+            else:
+                ray.init(address="local", num_cpus=self.requested_workers or 2,
+                         include_dashboard=False, log_to_driver=False)
+            self._owns_ray = True
+        workers = self.requested_workers or max(int(ray.cluster_resources().get("CPU", 1)), 1)
+        remote = ray.remote(num_cpus=1, max_restarts=ACTOR_RESTARTS,
+                            max_task_retries=TASK_RETRIES)(_EvaluationActor)
+        self.actors = [remote.remote(self.env_config_dict) for _ in range(workers)]
+        ray.get([a.pid.remote() for a in self.actors])
+
+    @property
+    def size(self) -> int:
+        """Number of actors."""
+        return len(self.actors)
+
+    def pids(self) -> list[int]:
+        """Process ids of the actors (for fault-injection tests)."""
+        import ray
+
+        return ray.get([a.pid.remote() for a in self.actors])
+
+    def map(self, tasks: list[tuple[str, dict]]) -> list:
+        """Run every (function name, kwargs) task; return the results in task order."""
+        import ray
+
+        if not self.actors:
+            raise RuntimeError("WorkerPool.map() needs start() first")
+        n = len(tasks)
+        if n == 0:
+            return []
+        per_call = self.batch_size or max(1, -(-n // (2 * self.size)))
+        chunks = [list(range(i, min(i + per_call, n))) for i in range(0, n, per_call)]
+        refs = [self.actors[k % self.size].run.remote([tasks[i] for i in chunk])
+                for k, chunk in enumerate(chunks)]
+        results: list = [None] * n
+        for chunk, values in zip(chunks, ray.get(refs)):
+            for i, value in zip(chunk, values):
+                results[i] = value
+        return results
+
+    def close(self) -> None:
+        """Kill the actors, and shut Ray down if this pool started it."""
+        import ray
+
+        for actor in self.actors:
+            try:
+                ray.kill(actor)
+            except Exception:  # already dead
+                pass
+        self.actors = []
+        if self._owns_ray and ray.is_initialized():
+            ray.shutdown()
+            self._owns_ray = False
+
+
+def timed_map(pool: WorkerPool, tasks: list) -> tuple[list, float]:
+    """``pool.map`` plus its wall time (s)."""
+    start = time.perf_counter()
+    out = pool.map(tasks)
+    return out, time.perf_counter() - start
