@@ -21,7 +21,7 @@ from .feedback import crisp_feedback, fuzzy_feedback
 from .gait import GaitConfig, plan_gait, swing_joint_targets
 from .geometry import DEFAULT_GEOMETRY, LEG_JOINTS
 from .robot import BipedRobot, PhysicsConfig
-from .zmp import LOADED_THRESHOLD_N, ModelZmp, support_extents
+from .zmp import LOADED_THRESHOLD_N, ModelZmp
 
 AGENTS = ("agent_x", "agent_y")
 """agent_x balances the sagittal plane (x), agent_y the frontal plane (y)."""
@@ -132,6 +132,11 @@ class BipedWalkEnv(ParallelEnv):
                                  for j in AGENT_JOINTS[a]] for a in AGENTS}
         self._observation_spaces = {a: self._make_obs_space(a) for a in AGENTS}
         self._action_spaces = {a: self._make_action_space(a) for a in AGENTS}
+        self._action_bounds = {a: (float(s.low[0]), float(s.high[0]))
+                               for a, s in self._action_spaces.items()}
+        self._weight_left = self.plan.zmp_weight_left.tolist()
+        self._ankle_xy = self.plan.ankle_m[:, :, :2].tolist()
+        self._zmp_desired = self.plan.zmp_desired_m.tolist()
         self.state_space = gymnasium.spaces.Box(-np.inf, np.inf, (16,), np.float32)
         self._seed_seq = np.random.SeedSequence()
         self.robot: BipedRobot | None = None
@@ -196,7 +201,7 @@ class BipedWalkEnv(ParallelEnv):
         self._alpha_rate = self.control_dt_s / (RATE_TIME_CONSTANT_S + self.control_dt_s)
         self._primed = False
         self._last_targets = self.plan.joints_rad[0]
-        self._applied = {a: np.zeros(self._action_spaces[a].shape) for a in AGENTS}
+        self._applied = {a: [0.0] * self._action_spaces[a].shape[0] for a in AGENTS}
         tau = self.config.swing_time_constant_s
         self._alpha_swing = 1.0 if tau <= 0 else self.control_dt_s / (tau + self.control_dt_s)
         self.agents = list(AGENTS)
@@ -216,8 +221,8 @@ class BipedWalkEnv(ParallelEnv):
         next_index = self._index + self._substeps
         lag = self._alpha_swing
         for agent in AGENTS:
-            self._applied[agent] = self._applied[agent] + lag * (commands[agent]
-                                                                 - self._applied[agent])
+            applied = self._applied[agent]
+            self._applied[agent] = [u + lag * (c - u) for u, c in zip(applied, commands[agent])]
         if self.config.action_mode == "swing":
             targets = swing_joint_targets(self.plan, next_index, self._applied["agent_x"][0],
                                           self._applied["agent_y"][0], self.geo)
@@ -254,49 +259,68 @@ class BipedWalkEnv(ParallelEnv):
         if not isinstance(actions, dict):
             raise ValueError(f"actions must be a dict keyed by agent, got "
                              f"{type(actions).__name__}")
-        unknown = set(actions) - set(AGENTS)
-        if unknown:
-            raise ValueError(f"actions has unknown agent key(s) {sorted(map(str, unknown))}; "
-                             f"expected {list(AGENTS)}")
+        if len(actions) != 2 or any(a not in actions for a in AGENTS):
+            unknown = set(actions) - set(AGENTS)
+            if unknown:
+                raise ValueError(f"actions has unknown agent key(s) "
+                                 f"{sorted(map(str, unknown))}; expected {list(AGENTS)}")
+            missing = [a for a in AGENTS if a not in actions]
+            raise ValueError(f"actions is missing agent {missing[0]!r}; expected keys "
+                             f"{list(AGENTS)}")
         commands = {}
         for agent in AGENTS:
-            if agent not in actions:
-                raise ValueError(f"actions is missing agent {agent!r}; expected keys "
-                                 f"{list(AGENTS)}")
             space = self._action_spaces[agent]
+            raw = actions[agent]
             try:
-                value = np.asarray(actions[agent], dtype=np.float64).reshape(-1)
+                value = np.asarray(raw, dtype=np.float64).reshape(-1)
             except (TypeError, ValueError) as exc:
                 raise ValueError(f"action of {agent} must be numeric with shape "
-                                 f"{space.shape}, got {actions[agent]!r}") from exc
+                                 f"{space.shape}, got {raw!r}") from exc
             if value.shape != space.shape:
                 raise ValueError(f"action of {agent} must have shape {space.shape} "
-                                 f"({self.config.action_mode} mode), got shape "
-                                 f"{np.shape(actions[agent])}")
-            if not np.all(np.isfinite(value)):
-                raise ValueError(f"action of {agent} must be finite, got {value.tolist()}")
-            commands[agent] = np.clip(value, space.low, space.high)  # documented clipping
+                                 f"({self.config.action_mode} mode), got shape {np.shape(raw)}")
+            low, high = self._action_bounds[agent]
+            out = []
+            for v in value.tolist():
+                if not math.isfinite(v):
+                    raise ValueError(f"action of {agent} must be finite, got {value.tolist()}")
+                out.append(low if v < low else (high if v > high else v))  # documented clip
+            commands[agent] = out
         return commands
 
     # ------------------------------------------------------------------ measuring
     def _measure(self, reading) -> None:
         """Update ZMPs, support area and filtered errors from one reading."""
-        forces, points = reading.foot_forces_n, reading.sensor_xy_m
-        total = forces.sum()
+        forces = reading.foot_forces_n.tolist()
+        points = reading.sensor_xy_m.tolist()
+        total = sum(forces)
         if total > 1e-9:
-            self.zmp_m = forces @ points / total
-        elif not hasattr(self, "zmp_m") or self._index == 0:
-            self.zmp_m = np.array(reading.com_m[:2])
-        self.support = support_extents(forces, points)
+            self.zmp_m = (sum(f * p[0] for f, p in zip(forces, points)) / total,
+                          sum(f * p[1] for f, p in zip(forces, points)) / total)
+        elif self._index == 0 or not hasattr(self, "zmp_m"):
+            self.zmp_m = (reading.com_m[0], reading.com_m[1])
+        loaded = [p for f, p in zip(forces, points) if f > LOADED_THRESHOLD_N]
+        if loaded:
+            xs = [p[0] for p in loaded]
+            ys = [p[1] for p in loaded]
+            self.support = (min(xs), max(xs), min(ys), max(ys))
+        else:
+            self.support = (math.nan,) * 4
         self.zmp_model_m = self._model_zmp.update(reading.com_m, reading.com_velocity_m_s)
-        plan, i = self.plan, self._index
-        feet = points.reshape(2, 4, 2).mean(axis=1)
-        w = plan.zmp_weight_left[i]
-        slip = w * (feet[0] - plan.ankle_m[i, 0, :2]) + (1 - w) * (feet[1] - plan.ankle_m[i, 1, :2])
-        self.zmp_desired_m = plan.zmp_desired_m[i] + slip
+        i = self._index
+        w = self._weight_left[i]
+        planned = self._ankle_xy[i]
+        desired = self._zmp_desired[i]
+        left_x = (points[0][0] + points[1][0] + points[2][0] + points[3][0]) / 4
+        left_y = (points[0][1] + points[1][1] + points[2][1] + points[3][1]) / 4
+        right_x = (points[4][0] + points[5][0] + points[6][0] + points[7][0]) / 4
+        right_y = (points[4][1] + points[5][1] + points[6][1] + points[7][1]) / 4
+        self.zmp_desired_m = (
+            desired[0] + w * (left_x - planned[0][0]) + (1 - w) * (right_x - planned[1][0]),
+            desired[1] + w * (left_y - planned[0][1]) + (1 - w) * (right_y - planned[1][1]))
         a_sig, a_rate, dt = self._alpha_signal, self._alpha_rate, self.control_dt_s
         for agent, axis in self._plane.items():
-            raw = float(self.zmp_m[axis] - self.zmp_desired_m[axis])
+            raw = self.zmp_m[axis] - self.zmp_desired_m[axis]
             if not self._primed:
                 self._error[agent], self._rate[agent] = raw, 0.0
                 continue

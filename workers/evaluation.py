@@ -11,6 +11,7 @@ learn from on the driver.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -51,6 +52,8 @@ class RolloutResult:
     agents: dict
     trace: dict | None = None
     """Per-step ZMP trace (time, zmp, desired, model, support bounds per plane) if recorded."""
+    compute_s: float = 0.0
+    """Wall time the rollout took in its worker (s); for profiling only."""
 
 
 def _trace_row(trace: dict, infos: dict) -> None:
@@ -72,6 +75,7 @@ def rollout(env, actor_kind: str, genomes: dict, critics: dict, seed: int, max_t
     ``genomes`` and ``critics`` are keyed by agent; critics are ``to_dict()`` forms. The
     fitness window defaults to ``max_time_s``.
     """
+    started = time.perf_counter()
     actors = {a: actor_from_genome(actor_kind, genomes[a]) for a in AGENTS}
     frozen = {a: critic_from_dict(critics[a]) for a in AGENTS}
     window_steps = int(round((fitness_window_s or max_time_s) * env.config.control_hz))
@@ -118,7 +122,7 @@ def rollout(env, actor_kind: str, genomes: dict, critics: dict, seed: int, max_t
                          distance_m=info["distance_m"],
                          planned_distance_m=info["planned_distance_m"], fell=fell,
                          success=bool(info["success"]), steps=steps, agents=outcomes,
-                         trace=trace)
+                         trace=trace, compute_s=time.perf_counter() - started)
 
 
 def frl_trial(env, actor_kind: str, learners: dict, seed: int, max_time_s: float,

@@ -182,8 +182,9 @@ class Trainer:
         state.sim_seconds += (sum(r.steps for r in results) + trial.steps) / self.control_hz
         state.episodes += len(results) + 1
         self._log_row(state, fitness, trial)
-        return {"rollout_s": rollout_s, "critic_update_s": critic_s, "champion_s": champion_s,
-                "ga_s": ga_s}
+        compute = sum(r.compute_s for r in results)
+        return {"rollout_s": rollout_s, "rollout_compute_s": compute,
+                "critic_update_s": critic_s, "champion_s": champion_s, "ga_s": ga_s}
 
     def _frl_iteration(self, state: RunState) -> dict:
         cfg, k = self.config, state.generation
