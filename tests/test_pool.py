@@ -20,7 +20,7 @@ from workers.pool import WorkerPool
 from workers.training import Trainer
 
 SMALL = ["--population", "6", "--window-s", "0.5", "--max-generations", "2",
-         "--max-walk-time-s", "3", "--held-out-seeds", "2", "--quiet"]
+         "--max-walk-time-s", "3", "--held-out-seeds", "2", "--keep-going", "--quiet"]
 
 
 def _csv(path: Path) -> bytes:
@@ -62,7 +62,7 @@ def test_resume_matches_an_uninterrupted_run(two_worker_run, tmp_path):
     out = tmp_path / "resumed"
     base = ["--agent", "gafrl-a", "--seed", "3", "--out", str(out), "--workers", "2",
             "--population", "6", "--window-s", "0.5", "--max-walk-time-s", "3",
-            "--held-out-seeds", "2", "--quiet"]
+            "--held-out-seeds", "2", "--keep-going", "--quiet"]
     train_main(base + ["--max-generations", "1"])  # a run stopped after one generation
     train_main(base + ["--max-generations", "2", "--resume"])
     assert _csv(out) == _csv(two_worker_run)
@@ -103,14 +103,19 @@ def test_early_faller_ranks_below_survivor():
     env = BipedWalkEnv(max_walk_time_s=10.0)
     critic = FuzzyCritic.from_table4("crisp").to_dict()
     critics = {"agent_x": critic, "agent_y": critic}
-    good = {a: expert_genome() * np.r_[np.ones(10), np.full(7, 0.4)] for a in critics}
-    bad = {a: expert_genome() * np.r_[np.ones(10), np.full(7, -1.0)] for a in critics}
+    good = {a: expert_genome() * np.r_[np.ones(10), np.full(7, 0.45)] for a in critics}
+    bad = {a: expert_genome() + np.r_[np.zeros(10), np.full(7, 8.0)] for a in critics}  # lean
     survivor = rollout(env, "fuzzy", good, critics, seed=1, max_time_s=3.0)
     faller = rollout(env, "fuzzy", bad, critics, seed=1, max_time_s=3.0)
+    later = rollout(env, "fuzzy", {a: expert_genome() + np.r_[np.zeros(10), np.full(7, 5.0)]
+                                   for a in critics}, critics, seed=1, max_time_s=3.0)
     env.close()
     assert faller.fell and not survivor.fell
     for a in critics:
         assert faller.agents[a].fitness < survivor.agents[a].fitness
+    if later.fell and later.walk_time_s > faller.walk_time_s:
+        for a in critics:
+            assert faller.agents[a].fitness < later.agents[a].fitness
 
 
 @pytest.mark.parametrize("argv, match", [

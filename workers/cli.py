@@ -37,6 +37,8 @@ def _train_parser() -> argparse.ArgumentParser:
     p.add_argument("--control-hz", type=int, default=d.control_hz)
     p.add_argument("--max-walk-time-s", type=float, default=d.max_walk_time_s)
     p.add_argument("--held-out-seeds", type=int, default=d.held_out_seeds)
+    p.add_argument("--keep-going", dest="stop_on_success", action="store_false",
+                   help="run all --max-generations even after a success")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -94,6 +96,8 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
     p.add_argument("--run-seed", type=int, default=0)
     p.add_argument("--max-walk-time-s", type=float, default=120.0)
     p.add_argument("--record", default=None, help="write a GIF of the first seed")
+    p.add_argument("--record-seconds", type=float, default=10.0,
+                   help="length of the recorded GIF (s)")
     p.add_argument("--out", default=None, help="where to save ZMP traces (default: policy dir)")
     ns = p.parse_args(argv)
     if ns.seeds < 1:
@@ -121,7 +125,7 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
         render = "rgb_array" if ns.record and k == 0 else None
         env = BipedWalkEnv(env_config, render_mode=render)
         if render:
-            frames = _record(env, policy, seed, ns.max_walk_time_s)
+            frames = _record(env, policy, seed, min(ns.record_seconds, ns.max_walk_time_s))
             _write_gif(frames, Path(ns.record), fps=15)
         genomes = {a: np.asarray(policy["agents"][a]["genome"]) for a in ("agent_x", "agent_y")}
         r = rollout(env, policy["actor_kind"], genomes, policy["critics"], seed,

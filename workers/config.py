@@ -45,6 +45,8 @@ class TrainConfig:
     """Length of a champion trial and the success criterion (s)."""
     critics_learn_from_champion: bool = True
     """Whether the critics also learn from each champion trial."""
+    stop_on_success: bool = True
+    """Stop at the first successful iteration (the paper's protocol)."""
     held_out_seeds: int = 10
     """Held-out seeds on which the final champion is evaluated."""
     frl_learning_rate: float = 0.01

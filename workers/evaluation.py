@@ -3,9 +3,11 @@
 A GA evaluation runs one pair of genomes (agent_x, agent_y) from ``reset(seed)`` for a
 window of W seconds. Each agent's frozen critic turns its own plane's reinforcement into r̂
 at every control step. Fitness is ``1 / (mean|r̂| + FITNESS_EPSILON)`` over the **whole**
-window: after a fall, every remaining step counts |r̂| = 1, so an early faller always ranks
-below a survivor whose critic predicts well. The transitions come back for the critics to
-learn from on the driver.
+window, with each |r̂| saturated at 1 (the external reinforcement lies in [−1, 1]). After a
+fall every remaining step counts |r̂| = 1, and the faller's fitness is capped at
+``(share of the window survived) / (1 + ε)``, below the lowest fitness a survivor can have:
+a pair that falls early always ranks below a survivor, and a later fall above an earlier
+one. The transitions come back for the critics to learn from on the driver.
 """
 
 from __future__ import annotations
@@ -95,7 +97,7 @@ def rollout(env, actor_kind: str, genomes: dict, critics: dict, seed: int, max_t
             x, x_next = obs[a], next_obs[a]
             r_hat = frozen[a].td_error(x, rewards[a], x_next, start=False, failed=fell)
             if steps < window_steps:
-                abs_sum[a] += abs(r_hat)
+                abs_sum[a] += min(abs(r_hat), FALL_PENALTY)
             b = buffers[a]
             b["x"].append(x)
             b["r"].append(rewards[a])
@@ -110,9 +112,12 @@ def rollout(env, actor_kind: str, genomes: dict, critics: dict, seed: int, max_t
     for a in AGENTS:
         total = abs_sum[a] + FALL_PENALTY * missing
         mean = total / max(window_steps, 1)
+        fitness = 1.0 / (mean + FITNESS_EPSILON)
+        if fell and steps < window_steps:
+            fitness = min(fitness, steps / window_steps / (FALL_PENALTY + FITNESS_EPSILON))
         b = buffers[a]
         outcomes[a] = AgentOutcome(
-            fitness=1.0 / (mean + FITNESS_EPSILON), mean_abs_r_hat=mean,
+            fitness=fitness, mean_abs_r_hat=mean,
             transitions={"x": np.array(b["x"], dtype=np.float64).reshape(-1, 2),
                          "r": np.array(b["r"], dtype=np.float64),
                          "x_next": np.array(b["x_next"], dtype=np.float64).reshape(-1, 2),

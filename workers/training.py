@@ -126,7 +126,8 @@ class Trainer:
             artifacts.write_exports(self.out / "export_initial.npz", self._exports(state))
         started = time.perf_counter()
         done_before = state.generation
-        while state.generation < cfg.max_generations and state.first_success is None:
+        while state.generation < cfg.max_generations and not (
+                cfg.stop_on_success and state.first_success is not None):
             t0 = time.perf_counter()
             if self.type.learning == "ga":
                 timing = self._ga_iteration(state)

@@ -1,0 +1,199 @@
+"""Reproduce the paper's Table 5 and Figs. 10–14 into ``results/`` (``gafrl-reproduce``).
+
+For each agent type it runs ``gafrl-train`` (local Ray, 2 workers by default), then:
+
+- ``table5.csv`` / ``table5.md``: iterations to a 120 s walk per type, beside the paper's
+  88, 59, 50, 33 (Table 5), plus held-out success rates and experience used;
+- ``fig10_output_mfs.png``: gafrl-c agent_x's output MFs, initial and learned (Fig. 10);
+- ``fig11_learning_curves.png``: champion walk time per iteration, GA types (Fig. 11);
+- ``fig12_ga_vs_frl.png``: GA against FRL per case, per iteration and per simulated
+  second (Fig. 12), when the FRL types were run;
+- ``fig13_zmp_type_b.png``, ``fig14_zmp_type_c.png``: ZMP tracking of the final champions of
+  types B and C (Figs. 13–14).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from agents.paper import TABLE5_ITERATIONS
+
+from .config import TrainConfig
+
+GA_TYPES = ("garl", "gafrl-a", "gafrl-b", "gafrl-c")
+FRL_TYPES = ("frl-nn", "frl-a", "frl-b", "frl-c")
+
+
+@dataclass(frozen=True)
+class ReproduceArgs:
+    """Options of the reproduction."""
+
+    out: str = "results"
+    """Directory for the runs (one sub-directory per type), tables and figures."""
+    seed: int = 0
+    """Run seed shared by all types."""
+    workers: int = 2
+    """Ray actors per run."""
+    max_generations: int = 100
+    """Iteration limit per run."""
+    population: int = 100
+    """GA population (paper: 100)."""
+    frl: bool = True
+    """Also run the four FRL baselines (Fig. 12)."""
+    resume: bool = False
+    """Resume runs that were stopped."""
+
+
+def run_all(args: ReproduceArgs) -> dict:
+    """Train every type (skipping finished runs unless resuming) and write tables and figures."""
+    from .pool import WorkerPool
+    from .training import Trainer
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    types = GA_TYPES + (FRL_TYPES if args.frl else ())
+    summaries = {}
+    for name in types:
+        run_dir = out / name
+        summary_path = run_dir / "summary.json"
+        if summary_path.exists() and not args.resume:
+            summaries[name] = json.loads(summary_path.read_text())
+            continue
+        config = TrainConfig(agent=name, seed=args.seed, workers=args.workers,
+                             population=args.population, max_generations=args.max_generations,
+                             out=str(run_dir))
+        with WorkerPool(config.env_config_dict(), workers=args.workers) as pool:
+            print(f"training {name} -> {run_dir}", flush=True)
+            summaries[name] = Trainer(config, pool).run(resume=args.resume)
+    write_table5(out, summaries)
+    plot_figures(out, types)
+    return summaries
+
+
+def write_table5(out: Path, summaries: dict) -> None:
+    """Table 5 against the paper, as CSV and Markdown."""
+    import pandas as pd
+
+    rows = []
+    for name, s in summaries.items():
+        rows.append({"agent": name, "iterations_to_120s": s["iterations_to_success"],
+                     "paper_iterations": TABLE5_ITERATIONS.get(name),
+                     "held_out_success_rate": s["held_out_success_rate"],
+                     "iterations_run": s["iterations"],
+                     "sim_seconds_total": round(s["sim_seconds_total"], 1),
+                     "episodes_total": s["episodes_total"]})
+    table = pd.DataFrame(rows)
+    table.to_csv(out / "table5.csv", index=False)
+    try:
+        text = table.to_markdown(index=False)
+    except ImportError:  # pandas needs the optional 'tabulate' for Markdown
+        text = table.to_string(index=False)
+    (out / "table5.md").write_text(text + "\n")
+    print(table.to_string(index=False))
+
+
+def plot_figures(out: Path, types: tuple[str, ...]) -> None:
+    """Figs. 10–14 from the runs' files."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    curves = {n: pd.read_csv(out / n / "generations.csv") for n in types
+              if (out / n / "generations.csv").exists()}
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for n in GA_TYPES:
+        if n in curves:
+            ax.plot(curves[n]["generation"], curves[n]["champion_walk_time_s"], marker=".",
+                    label=n)
+    ax.set(xlabel="iteration", ylabel="champion walk time (s)",
+           title="Learning curves (cf. paper Fig. 11)")
+    ax.axhline(120, color="grey", lw=0.8, ls="--")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "fig11_learning_curves.png", dpi=120)
+    plt.close(fig)
+
+    if any(n in curves for n in FRL_TYPES):
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+        for ga, frl in zip(GA_TYPES, FRL_TYPES):
+            for n, style in ((ga, "-"), (frl, "--")):
+                if n in curves:
+                    c = curves[n]
+                    axes[0].plot(c["generation"], c["champion_walk_time_s"], style, label=n)
+                    axes[1].plot(c["sim_seconds_total"], c["champion_walk_time_s"], style,
+                                 label=n)
+        axes[0].set(xlabel="iteration", ylabel="walk time (s)", title="GA vs FRL (Fig. 12)")
+        axes[1].set(xlabel="simulated experience (s)", ylabel="walk time (s)", xscale="log",
+                    title="per unit of experience")
+        axes[0].legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out / "fig12_ga_vs_frl.png", dpi=120)
+        plt.close(fig)
+
+    if (out / "gafrl-c" / "export_final.npz").exists():
+        from agents.fuzzy import memberships
+        first = np.load(out / "gafrl-c" / "export_initial.npz")
+        last = np.load(out / "gafrl-c" / "export_final.npz")
+        fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+        grid = np.linspace(-11, 11, 441)
+        for ax, data, title in ((axes[0], first, "(a) initial"), (axes[1], last, "(b) learned")):
+            centres = data["agent_x/actor/output_centres_deg"]
+            ax.plot(grid, memberships(grid, centres))
+            ax.set(ylabel="membership", title=f"{title}: {np.round(centres, 2).tolist()}")
+        axes[1].set(xlabel="θx (degrees)")
+        fig.suptitle("gafrl-c agent_x output MFs (cf. paper Fig. 10)")
+        fig.tight_layout()
+        fig.savefig(out / "fig10_output_mfs.png", dpi=120)
+        plt.close(fig)
+
+    for n, fig_name, label in (("gafrl-b", "fig13_zmp_type_b.png", "type B, crisp feedback"),
+                               ("gafrl-c", "fig14_zmp_type_c.png", "type C, fuzzy feedback")):
+        path = out / n / "zmp_last.csv"
+        if not path.exists():
+            continue
+        trace = pd.read_csv(path)
+        window = trace[(trace["time_s"] >= 10) & (trace["time_s"] <= 16)]
+        if window.empty:
+            window = trace
+        fig, ax = plt.subplots(figsize=(8, 3.5))
+        ax.plot(window["time_s"], window["zmp_x_m"], label="measured ZMP")
+        ax.plot(window["time_s"], window["desired_x_m"], label="desired ZMP")
+        ax.fill_between(window["time_s"], window["support_x_min_m"], window["support_x_max_m"],
+                        color="grey", alpha=0.2, label="support area S_x")
+        ax.set(xlabel="time (s)", ylabel="x (m)", title=f"Sagittal ZMP tracking, {label}")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out / fig_name, dpi=120)
+        plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point of ``gafrl-reproduce``."""
+    d = ReproduceArgs()
+    p = argparse.ArgumentParser(prog="gafrl-reproduce", description=__doc__.splitlines()[0])
+    p.add_argument("--out", default=d.out)
+    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument("--workers", type=int, default=d.workers)
+    p.add_argument("--max-generations", type=int, default=d.max_generations)
+    p.add_argument("--population", type=int, default=d.population)
+    p.add_argument("--no-frl", dest="frl", action="store_false")
+    p.add_argument("--resume", action="store_true")
+    ns = p.parse_args(argv)
+    args = replace(d, **vars(ns))
+    try:  # validate before any Ray start
+        TrainConfig(agent="garl", seed=args.seed, workers=args.workers,
+                    population=args.population, max_generations=args.max_generations)
+    except ValueError as exc:
+        p.error(str(exc))
+    run_all(args)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
