@@ -55,6 +55,7 @@ class FuzzyActionNetwork:
         self._c1 = self.c1.tolist()
         self._c2 = self.c2.tolist()
         self._rule_values = self.c_out[TABLE3_RULES].tolist()
+        self._rule_labels = TABLE3_RULES.tolist()
 
     # -------------------------------------------------------------- genome
     @classmethod
@@ -103,30 +104,30 @@ class FuzzyActionNetwork:
     # -------------------------------------------------------------- gradients (FRL)
     def gradient(self, x1: float, x2: float) -> np.ndarray:
         """∂θ/∂(genome) (17,) at one observation: the input and output centre gradients."""
-        grad = np.zeros(GENOME_SIZE)
+        grad = [0.0] * GENOME_SIZE
         i, wi = partition_scalar(x1, self._c1)
         j, wj = partition_scalar(x2, self._c2)
-        mu1 = np.zeros(N_IN)
-        mu2 = np.zeros(N_IN)
-        mu1[i], mu1[i + 1] = 1 - wi, wi
-        mu2[j], mu2[j + 1] = 1 - wj, wj
-        u = np.outer(mu1, mu2).reshape(-1) @ _RULE_ONEHOT
-        grad[2 * N_IN:] = u / max(u.sum(), 1e-12)
-        values = self.c_out[TABLE3_RULES]
-        for k, (x, c, w, offset, mu_other, axis) in enumerate(
-                ((x1, self.c1, wi, 0, mu2, 0), (x2, self.c2, wj, N_IN, mu1, 1))):
-            idx = i if k == 0 else j
-            lo, hi = c[idx], c[idx + 1]
-            width = hi - lo
-            if not (lo < x < hi) or width <= 0:
-                continue  # on a shoulder or a centre: the gradient is zero (or one-sided)
-            if axis == 0:
-                d_out_dw = float(mu_other @ (values[idx + 1] - values[idx]))
-            else:
-                d_out_dw = float(mu_other @ (values[:, idx + 1] - values[:, idx]))
-            grad[offset + idx] = d_out_dw * (x - hi) / width ** 2
-            grad[offset + idx + 1] = d_out_dw * -(x - lo) / width ** 2
-        return grad
+        rules = self._rule_labels
+        values = self._rule_values
+        # layer 4 / 5: the four active rules' strengths go to their labels (Σ u = 1)
+        for (ri, rj, strength) in ((i, j, (1 - wi) * (1 - wj)), (i, j + 1, (1 - wi) * wj),
+                                   (i + 1, j, wi * (1 - wj)), (i + 1, j + 1, wi * wj)):
+            grad[2 * N_IN + rules[ri][rj]] += strength
+        lo, hi = self._c1[i], self._c1[i + 1]
+        if lo < x1 < hi:
+            d_out = ((1 - wj) * (values[i + 1][j] - values[i][j])
+                     + wj * (values[i + 1][j + 1] - values[i][j + 1]))
+            width2 = (hi - lo) ** 2
+            grad[i] = d_out * (x1 - hi) / width2
+            grad[i + 1] = -d_out * (x1 - lo) / width2
+        lo, hi = self._c2[j], self._c2[j + 1]
+        if lo < x2 < hi:
+            d_out = ((1 - wi) * (values[i][j + 1] - values[i][j])
+                     + wi * (values[i + 1][j + 1] - values[i + 1][j]))
+            width2 = (hi - lo) ** 2
+            grad[N_IN + j] = d_out * (x2 - hi) / width2
+            grad[N_IN + j + 1] = -d_out * (x2 - lo) / width2
+        return np.array(grad)
 
     def apply_update(self, delta_genome: np.ndarray) -> None:
         """Add ``delta_genome`` (17,) to the centres, then re-sort each group."""

@@ -33,15 +33,21 @@ class AHCCritic:
 
     def __init__(self, a, b, c, gamma: float = GAMMA, beta: float = BETA,
                  beta_h: float = BETA_H) -> None:
-        self.a = np.array(a, dtype=float).reshape(CRITIC_HIDDEN_UNITS, 3)
-        self.b = np.array(b, dtype=float).reshape(3)
-        self.c = np.array(c, dtype=float).reshape(CRITIC_HIDDEN_UNITS)
+        a = np.array(a, dtype=float).reshape(CRITIC_HIDDEN_UNITS, 3)
+        b = np.array(b, dtype=float).reshape(3)
+        c = np.array(c, dtype=float).reshape(CRITIC_HIDDEN_UNITS)
         for name, value in (("gamma", gamma), ("beta", beta), ("beta_h", beta_h)):
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"AHCCritic.{name} must be a finite number >= 0, got {value!r}")
         if gamma > 1:
             raise ValueError(f"AHCCritic.gamma must lie in [0, 1], got {gamma}")
         self.gamma, self.beta, self.beta_h = float(gamma), float(beta), float(beta_h)
+        # plain floats: a 5-unit network is faster in Python than in numpy
+        self._a_rows, self._b_list, self._c_list = a.tolist(), b.tolist(), c.tolist()
+
+    a = property(lambda self: np.array(self._a_rows), doc="Hidden weights a_ij (5, 3).")
+    b = property(lambda self: np.array(self._b_list), doc="Input-to-output weights b_i (3,).")
+    c = property(lambda self: np.array(self._c_list), doc="Hidden-to-output weights c_i (5,).")
 
     @classmethod
     def random(cls, rng: np.random.Generator, **kwargs) -> "AHCCritic":
@@ -51,17 +57,17 @@ class AHCCritic:
         return cls(rng.uniform(lo, hi, (n, 3)), rng.uniform(lo, hi, 3), rng.uniform(lo, hi, n),
                    **kwargs)
 
-    @staticmethod
-    def _inputs(x) -> np.ndarray:
-        return np.array([float(x[0]), float(x[1]), 1.0])
-
-    def _hidden(self, xb: np.ndarray) -> np.ndarray:
-        return 1.0 / (1.0 + np.exp(-(self.a @ xb)))
+    def _hidden(self, x1: float, x2: float) -> list[float]:
+        return [1.0 / (1.0 + math.exp(-(a1 * x1 + a2 * x2 + a3))) for a1, a2, a3 in self._a_rows]
 
     def value(self, x) -> float:
         """v[t, t]: the predicted discounted reinforcement at state ``x``."""
-        xb = self._inputs(x)
-        return float(self.b @ xb + self.c @ self._hidden(xb))
+        x1, x2 = float(x[0]), float(x[1])
+        b = self._b_list
+        v = b[0] * x1 + b[1] * x2 + b[2]
+        for y, c in zip(self._hidden(x1, x2), self._c_list):
+            v += c * y
+        return v
 
     def td_error(self, x, r: float, x_next, start: bool = False, failed: bool = False) -> float:
         """r̂[t+1] of Eq. 3 with the weights of time t; the critic is not changed."""
@@ -76,12 +82,15 @@ class AHCCritic:
         r_hat = self.td_error(x, r, x_next, start, failed)
         if r_hat == 0.0:
             return r_hat
-        xb = self._inputs(x)
-        y = self._hidden(xb)
-        sign_c = np.sign(self.c)  # sgn(c_i[t]), before c changes
-        self.b = self.b + self.beta * r_hat * xb                          # Eq. 4
-        self.c = self.c + self.beta * r_hat * y                           # Eq. 5
-        self.a = self.a + self.beta_h * r_hat * (y * (1 - y) * sign_c)[:, None] * xb[None, :]  # 6
+        x1, x2 = float(x[0]), float(x[1])
+        xb = (x1, x2, 1.0)
+        y = self._hidden(x1, x2)
+        step, step_h = self.beta * r_hat, self.beta_h * r_hat
+        sign_c = [_sgn(c) for c in self._c_list]  # sgn(c_i[t]), before c changes
+        self._b_list = [b + step * xi for b, xi in zip(self._b_list, xb)]            # Eq. 4
+        self._c_list = [c + step * yi for c, yi in zip(self._c_list, y)]             # Eq. 5
+        self._a_rows = [[a + step_h * yi * (1 - yi) * s * xj for a, xj in zip(row, xb)]
+                        for row, yi, s in zip(self._a_rows, y, sign_c)]              # Eq. 6
         return r_hat
 
     def to_dict(self) -> dict:
@@ -132,6 +141,7 @@ class FuzzyCritic:
             raise ValueError("FuzzyCritic: gamma must lie in [0, 1], beta >= 0, values finite")
         self.gamma, self.beta = float(gamma), float(beta)
         self._centres = EVAL_INPUT_CENTRES.tolist()
+        self._q_rows = self.q.tolist()
 
     @classmethod
     def from_table4(cls, feedback: str, gamma: float = GAMMA, beta: float = BETA) -> "FuzzyCritic":
@@ -151,7 +161,11 @@ class FuzzyCritic:
 
     def value(self, x) -> float:
         """The predicted discounted reinforcement at state ``x``."""
-        return float(np.sum(self.firing(x) * self.q))
+        i, wi = partition_scalar(min(abs(float(x[0])), 1.0), self._centres)
+        j, wj = partition_scalar(min(abs(float(x[1])), 1.0), self._centres)
+        q = self._q_rows
+        return ((1 - wi) * ((1 - wj) * q[i][j] + wj * q[i][j + 1])
+                + wi * ((1 - wj) * q[i + 1][j] + wj * q[i + 1][j + 1]))
 
     def values(self, xs) -> np.ndarray:
         """Vectorised value over a batch of states (..., 2)."""
@@ -173,6 +187,7 @@ class FuzzyCritic:
         r_hat = self.td_error(x, r, x_next, start, failed)
         if r_hat != 0.0:
             self.q = self.q + self.beta * r_hat * self.firing(x)
+            self._q_rows = self.q.tolist()
         return r_hat
 
     def to_dict(self) -> dict:

@@ -37,6 +37,8 @@ class NeuralActor:
         self.w_out = np.array(output_weights, dtype=float).reshape(N_HIDDEN + 1)
         if not (np.all(np.isfinite(self.w_hidden)) and np.all(np.isfinite(self.w_out))):
             raise ValueError("NeuralActor weights must be finite")
+        self._rows = self.w_hidden.tolist()
+        self._out = self.w_out.tolist()
 
     @classmethod
     def random(cls, rng: np.random.Generator) -> "NeuralActor":
@@ -70,30 +72,36 @@ class NeuralActor:
         z = y @ self.w_out[:N_HIDDEN] + self.w_out[N_HIDDEN]
         return (SWING_LIMIT_DEG * np.tanh(z))[..., None]
 
+    def _hidden(self, x1: float, x2: float) -> list[float]:
+        return [1.0 / (1.0 + math.exp(-(w1 * x1 + w2 * x2 + w3))) for w1, w2, w3 in self._rows]
+
     def act(self, x1: float, x2: float) -> float:
         """θ in degrees for one observation."""
-        w, v = self.w_hidden, self.w_out
-        z = v[N_HIDDEN]
-        for i in range(N_HIDDEN):
-            s = w[i, 0] * x1 + w[i, 1] * x2 + w[i, 2]
-            z += v[i] / (1.0 + math.exp(-s))
+        v = self._out
+        z = v[N_HIDDEN] + sum(vi * yi for vi, yi in zip(v, self._hidden(x1, x2)))
         return SWING_LIMIT_DEG * math.tanh(z)
 
     def gradient(self, x1: float, x2: float) -> np.ndarray:
         """∂θ/∂(genome) (21,) at one observation, by backpropagation."""
-        xb = np.array([x1, x2, 1.0])
-        y = _sigmoid(self.w_hidden @ xb)
-        z = y @ self.w_out[:N_HIDDEN] + self.w_out[N_HIDDEN]
+        y = self._hidden(x1, x2)
+        v = self._out
+        z = v[N_HIDDEN] + sum(vi * yi for vi, yi in zip(v, y))
         d_z = SWING_LIMIT_DEG * (1.0 - math.tanh(z) ** 2)
-        d_out = d_z * np.append(y, 1.0)
-        d_hidden = (d_z * self.w_out[:N_HIDDEN] * y * (1 - y))[:, None] * xb[None, :]
-        return np.concatenate([d_hidden.reshape(-1), d_out])
+        grad = []
+        for vi, yi in zip(v, y):
+            d = d_z * vi * yi * (1 - yi)
+            grad.extend((d * x1, d * x2, d))
+        grad.extend(d_z * yi for yi in y)
+        grad.append(d_z)
+        return np.array(grad)
 
     def apply_update(self, delta_genome: np.ndarray) -> None:
         """Add ``delta_genome`` (21,) to the weights."""
         g = self.genome() + np.asarray(delta_genome, dtype=float)
         self.w_hidden = g[:3 * N_HIDDEN].reshape(N_HIDDEN, 3)
         self.w_out = g[3 * N_HIDDEN:]
+        self._rows = self.w_hidden.tolist()
+        self._out = self.w_out.tolist()
 
     def to_dict(self) -> dict:
         """Plain arrays, for checkpoints and shipping to workers."""
