@@ -87,7 +87,8 @@ class DisturbanceConfig:
         if unknown:
             raise ValueError(f"unknown disturbance option(s) {sorted(unknown)}; "
                              f"expected some of {sorted(known)}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
+        return cls(**{k: tuple(float(x) for x in v) if isinstance(v, (list, tuple, np.ndarray))
+                      else v for k, v in data.items()})
 
 
 @dataclass(frozen=True)

@@ -172,3 +172,17 @@ def test_unknown_agent_space_raises():
     env = biped_walk_v0.parallel_env(max_walk_time_s=1.0)
     with pytest.raises(ValueError, match="agent_q"):
         env.observation_space("agent_q")
+
+
+def test_physics_blow_up_is_a_fall_not_a_crash():
+    import pybullet as pb
+    env = biped_walk_v0.parallel_env(max_walk_time_s=2.0)
+    env.reset(seed=0)
+    pb.resetBaseVelocity(env.robot.body, [float("nan")] * 3, [0.0] * 3,
+                         physicsClientId=env.robot.client)
+    obs, rewards, terms, truncs, infos = env.step({a: np.zeros(1, np.float32) for a in AGENTS})
+    assert all(terms.values()) and not any(truncs.values())
+    assert env.agents == [] and infos["agent_x"]["fell"]
+    for a in AGENTS:
+        assert np.all(np.isfinite(obs[a])) and rewards[a] == -1.0
+    env.close()

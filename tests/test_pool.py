@@ -159,8 +159,36 @@ def test_joins_a_ray_head_on_loopback(tmp_path, two_worker_run):
 
 def test_gafrl_eval_on_the_expert(tmp_path, capsys):
     from workers.cli import eval_main
+    gif = tmp_path / "walk.gif"
     rows = eval_main(["--policy", "expert", "--seeds", "2", "--max-walk-time-s", "3",
-                      "--out", str(tmp_path)])
+                      "--out", str(tmp_path), "--record", str(gif), "--record-seconds", "0.5"])
     assert len(rows) == 2 and all(r["walk_time_s"] > 0 for r in rows)
     assert (tmp_path / "eval.csv").exists() and (tmp_path / "eval_zmp_seed0.csv").exists()
     assert "success" in capsys.readouterr().out
+    from PIL import Image
+    with Image.open(gif) as image:
+        assert image.n_frames > 3
+
+
+def test_gafrl_eval_replays_a_trained_policy(two_worker_run, tmp_path):
+    from workers.cli import eval_main
+    rows = eval_main(["--policy", str(two_worker_run), "--seeds", "1", "--run-seed", "3",
+                      "--max-walk-time-s", "3", "--out", str(tmp_path)])
+    import pandas as pd
+    held_out = pd.read_csv(two_worker_run / "held_out.csv")
+    assert rows[0]["walk_time_s"] == pytest.approx(held_out["walk_time_s"][0])
+
+
+def test_frl_run_learns_online_through_the_pool(tmp_path):
+    out = tmp_path / "frl"
+    summary = train_main(["--agent", "frl-b", "--seed", "1", "--out", str(out), "--workers", "1",
+                          "--max-generations", "2", "--max-walk-time-s", "3",
+                          "--held-out-seeds", "1", "--keep-going", "--quiet"])
+    import pandas as pd
+    rows = pd.read_csv(out / "generations.csv")
+    assert len(rows) == 2 and (rows["episodes_total"] == [1, 2]).all()
+    first = np.load(out / "export_initial.npz")
+    last = np.load(out / "export_final.npz")
+    key = "agent_x/critic/consequent_values"
+    assert not np.array_equal(first[key], last[key])  # the critic learned
+    assert summary["iterations"] == 2

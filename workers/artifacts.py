@@ -96,7 +96,10 @@ def read_policy(path: Path) -> dict:
     def arrays(d):
         return {k: (np.asarray(v) if isinstance(v, list) else arrays(v) if isinstance(v, dict)
                     else v) for k, v in d.items()}
-    return arrays(data)
+    env = data.pop("env")  # the env config stays plain JSON
+    out = arrays(data)
+    out["env"] = env
+    return out
 
 
 def save_checkpoint(path: Path, state: dict) -> None:
