@@ -147,14 +147,33 @@ def test_joins_a_ray_head_on_loopback(tmp_path, two_worker_run):
     port = _free_port()
     ray_bin = str(Path(sys.executable).parent / "ray")
     env = {**os.environ, "RAY_ADDRESS": ""}
-    subprocess.run([ray_bin, "start", "--head", "--node-ip-address=127.0.0.1",
-                    f"--port={port}", "--num-cpus=2", "--include-dashboard=false",
-                    "--disable-usage-stats"], check=True, env=env, capture_output=True)
+    # --block keeps the head in this child process; stopping the child stops that head
+    # alone (``ray stop`` would stop every Ray on the machine)
+    head = subprocess.Popen([ray_bin, "start", "--head", "--block", "--node-ip-address=127.0.0.1",
+                             f"--port={port}", "--num-cpus=2", "--include-dashboard=false",
+                             "--disable-usage-stats"], env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
     try:
+        deadline = time.time() + 60
+        while True:
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=1).close()
+                break
+            except OSError:
+                if time.time() > deadline or head.poll() is not None:
+                    raise RuntimeError("ray start --head did not come up")
+                time.sleep(0.5)
+        time.sleep(2.0)  # the GCS port opens before the raylet has registered
         out = _train(tmp_path, "joined", "--address", f"127.0.0.1:{port}")
     finally:
-        subprocess.run([ray_bin, "stop", "--force"], env=env, capture_output=True)
+        head.send_signal(signal.SIGTERM)
+        try:
+            head.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            os.killpg(head.pid, signal.SIGKILL)
     assert _csv(out) == _csv(two_worker_run)
+    config = (out / "config.json").read_text()
+    assert f"127.0.0.1:{port}" in config
 
 
 def test_gafrl_eval_on_the_expert(tmp_path, capsys):
