@@ -7,8 +7,6 @@ is vectorised; ``partition_scalar`` is the same maths for one float, for per-ste
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 
@@ -54,8 +52,3 @@ def table_inference_scalar(x1: float, x2: float, centres1, centres2, rule_values
     j, wj = partition_scalar(x2, centres2)
     return ((1 - wi) * ((1 - wj) * rule_values[i][j] + wj * rule_values[i][j + 1])
             + wi * ((1 - wj) * rule_values[i + 1][j] + wj * rule_values[i + 1][j + 1]))
-
-
-def is_finite_number(value) -> bool:
-    """True for a finite real number."""
-    return isinstance(value, (int, float)) and math.isfinite(value)

@@ -21,6 +21,7 @@ from .feedback import crisp_feedback, fuzzy_feedback
 from .gait import GaitConfig, plan_gait, swing_joint_targets
 from .geometry import DEFAULT_GEOMETRY, LEG_JOINTS
 from .robot import BipedRobot, PhysicsConfig
+from .tasks import DEFAULT_DISTURBANCES
 from .zmp import LOADED_THRESHOLD_N, ModelZmp
 
 AGENTS = ("agent_x", "agent_y")
@@ -44,7 +45,6 @@ planned distance."""
 
 def default_disturbances() -> DisturbanceConfig:
     """The calibrated default task (README, "Task calibration")."""
-    from .tasks import DEFAULT_DISTURBANCES
     return DEFAULT_DISTURBANCES
 
 

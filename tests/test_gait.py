@@ -4,8 +4,7 @@ import numpy as np
 import pybullet as pb
 
 from biped_marl.disturbances import NO_DISTURBANCES, sample_episode
-from biped_marl.gait import GRAVITY_M_S2, GaitConfig, plan_gait, swing_joint_targets
-from biped_marl.geometry import DEFAULT_GEOMETRY as GEO
+from biped_marl.gait import GRAVITY_M_S2, GaitConfig, swing_joint_targets
 from biped_marl.kinematics import leg_fk, leg_ik
 from biped_marl.robot import BipedRobot, PhysicsConfig, urdf_path
 

@@ -14,8 +14,8 @@ from agents.critics import AHCCritic, FuzzyCritic, critic_from_dict, table4_init
 from agents.frl import FRLLearner
 from agents.ga import GAConfig, RealCodedGA
 from agents.nn_actor import NeuralActor
-from agents.paper import (EVAL_OUTPUT_VALUES, INITIAL_INPUT_CENTRES,
-                          INITIAL_OUTPUT_CENTRES_DEG, TABLE3_RULES, TABLE4_RULES)
+from agents.paper import (INITIAL_INPUT_CENTRES, INITIAL_OUTPUT_CENTRES_DEG, TABLE3_RULES,
+                          TABLE4_RULES)
 from agents.sam import StochasticActionModifier
 
 

@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 from workers.cli import parse_train_args, train_main
-from workers.config import TrainConfig
 from workers.evaluation import rollout
 from workers.pool import WorkerPool
 from workers.training import Trainer

@@ -62,7 +62,8 @@ def _trace_row(trace: dict, infos: dict) -> None:
     trace.setdefault("time_s", []).append(infos["agent_x"]["walk_time_s"])
     for agent, plane in (("agent_x", "x"), ("agent_y", "y")):
         i = infos[agent]
-        for key, value in ((f"zmp_{plane}_m", i["zmp_m"]), (f"desired_{plane}_m", i["zmp_desired_m"]),
+        for key, value in ((f"zmp_{plane}_m", i["zmp_m"]),
+                           (f"desired_{plane}_m", i["zmp_desired_m"]),
                            (f"model_{plane}_m", i["zmp_model_m"]),
                            (f"support_{plane}_min_m", i["support_m"][0]),
                            (f"support_{plane}_max_m", i["support_m"][1])):

@@ -39,8 +39,8 @@ class ReproduceArgs:
     """Run seed shared by all types."""
     workers: int = 2
     """Ray actors per run."""
-    max_generations: int = 100
-    """Iteration limit per run."""
+    max_generations: int = 50
+    """Iteration limit per run (50 keeps the whole reproduction near an hour on 2 cores)."""
     population: int = 100
     """GA population (paper: 100)."""
     frl: bool = True
