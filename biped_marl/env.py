@@ -89,6 +89,9 @@ class EnvConfig:
         if not (math.isfinite(self.max_walk_time_s) and self.max_walk_time_s > 0):
             raise ValueError(f"EnvConfig.max_walk_time_s must be > 0, got "
                              f"{self.max_walk_time_s!r}")
+        if not (math.isfinite(self.swing_time_constant_s) and self.swing_time_constant_s >= 0):
+            raise ValueError("EnvConfig.swing_time_constant_s must be a finite number >= 0, got "
+                             f"{self.swing_time_constant_s!r}")
         if not isinstance(self.disturbances, DisturbanceConfig):
             raise ValueError("EnvConfig.disturbances must be a DisturbanceConfig, got "
                              f"{type(self.disturbances).__name__}")

@@ -162,6 +162,8 @@ def test_out_of_box_actions_are_clipped():
     ({"obs_mode": "pixels"}, "obs_mode"), ({"feedback": "binary"}, "feedback"),
     ({"control_hz": 7}, "control_hz"), ({"control_hz": 48}, "control_hz"),
     ({"max_walk_time_s": -1.0}, "max_walk_time_s"), ({"render_mode": "ascii"}, "render_mode"),
+    ({"swing_time_constant_s": float("nan")}, "swing_time_constant_s"),
+    ({"disturbances": {"push_impulse_ns": (1, 2)}}, "DisturbanceConfig"),
 ])
 def test_invalid_config_raises(kwargs, match):
     with pytest.raises(ValueError, match=match):
