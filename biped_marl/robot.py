@@ -59,7 +59,7 @@ class PhysicsConfig:
     """pybullet POSITION_CONTROL velocity gain of every servo."""
     pad_spinning_friction: float = 0.2
     """Torsional friction of the rubber sensor pads (pybullet ``spinningFriction``). Without
-    it the contact solver lets the stance foot creep in yaw by about 0.5°/s."""
+    it the contact solver lets the stance foot creep in yaw, turning the walk."""
 
     def __post_init__(self) -> None:
         if self.physics_hz < 60 or self.solver_iterations < 1:

@@ -118,6 +118,7 @@ def test_nominal_gait_advances_the_planned_distance(plan):
     walked = reading.trunk_m[0] - plan.trunk_m[0, 0]
     assert planned > 1.0
     assert abs(walked - planned) <= 0.1 * planned
+    assert abs(np.degrees(reading.trunk_rpy_rad[2])) < 3.0  # the pads' torsional friction
 
 
 def test_balanced_walk_through_the_env_advances_the_planned_distance():

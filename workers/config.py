@@ -25,8 +25,10 @@ class TrainConfig:
     """Existing Ray cluster to join (host:port or "auto"); None starts a local Ray."""
     population: int = POPULATION
     """GA population per agent (paper: 100)."""
-    window_s: float = 2.4
-    """GA evaluation window W (s): two gait cycles of 1.2 s."""
+    window_s: float = 6.0
+    """GA evaluation window W (s): five gait cycles of 1.2 s. It must outlast the time in
+    which a poor balance law falls (about 5 s with no correction, README); with two cycles,
+    the GA bred champions that fell just after the window."""
     max_generations: int = 100
     """Stop after this many iterations if no success came first."""
     out: str = "results/run"
