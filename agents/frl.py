@@ -1,14 +1,20 @@
 """The gradient-based FRL baseline (paper Fig. 12; GARIC-style, NOTES.md).
 
 At every control step the SAM perturbs the recommended action, the critic learns by TD, and
-the actor's parameters move by ``Δp = η · s(t) · r̂ · sgn(Δv/ΔF) · ∂F/∂p``: the MF centres of
-the fuzzy ASN, or the weights of the NN actor (``frl-nn``). ``sgn(Δv/ΔF)`` is estimated
-from the last two steps' changes in value and applied action.
+the actor's parameters move by ``Δp = η · scale_p² · s(t) · r̂ · sgn(Δv/ΔF) · ∂F/∂p``: the MF
+centres of the fuzzy ASN, or the weights of the NN actor (``frl-nn``). ``scale_p`` is the
+parameter's gene scale (1 for an output centre in degrees, 0.1 for an input centre or a
+weight, as for GA mutation), so that every parameter moves by the same share of its range;
+with one η for all, the input centres (range 2) ran away within a few trials while the
+output centres (range 20) barely moved. ``sgn(Δv/ΔF)`` is estimated from the last two
+steps' changes in value and applied action.
 """
 
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 
 from .sam import StochasticActionModifier
@@ -26,6 +32,7 @@ class FRLLearner:
             raise ValueError(f"FRL learning_rate must be >= 0, got {learning_rate!r}")
         self.actor, self.critic, self.sam = actor, critic, sam
         self.learning_rate = float(learning_rate)
+        self._rates = self.learning_rate * np.asarray(actor.gene_scale(), dtype=float) ** 2
         self.new_episode()
 
     def new_episode(self) -> None:
@@ -59,8 +66,8 @@ class FRLLearner:
             slope = (value - self._prev_value) / (self._applied - self._prev_applied)
             sign = 1.0 if slope > 0 else (-1.0 if slope < 0 else 0.0)
         if sign != 0.0 and self._perturbation != 0.0 and r_hat != 0.0:
-            step = self.learning_rate * self._perturbation * r_hat * sign
-            self.actor.apply_update(step * self.actor.gradient(*x))
+            step = self._perturbation * r_hat * sign
+            self.actor.apply_update(step * self._rates * self.actor.gradient(*x))
         self._prev_value, self._prev_applied = value, self._applied
         self._last_r_hat = r_hat
         return r_hat

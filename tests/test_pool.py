@@ -210,3 +210,12 @@ def test_frl_run_learns_online_through_the_pool(tmp_path):
     key = "agent_x/critic/consequent_values"
     assert not np.array_equal(first[key], last[key])  # the critic learned
     assert summary["iterations"] == 2
+
+
+def test_success_needs_every_champion_trial(tmp_path):
+    out = _train(tmp_path, "strict", "--workers", "2", "--success-trials", "3")
+    import pandas as pd
+    rows = pd.read_csv(out / "generations.csv")
+    assert (rows["episodes_total"] == [9, 18]).all()  # 6 rollouts + 3 champion trials each
+    assert rows["champion_successes"].between(0, 3).all()
+    assert (rows["success"] == (rows["champion_successes"] == 3)).all()

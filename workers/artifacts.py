@@ -13,7 +13,7 @@ import numpy as np
 GENERATION_COLUMNS = [
     "generation", "best_fitness_x", "best_fitness_y", "mean_fitness_x", "mean_fitness_y",
     "champion_walk_time_s", "champion_distance_m", "champion_planned_distance_m",
-    "champion_fell", "sim_seconds_total", "episodes_total", "success"]
+    "champion_fell", "sim_seconds_total", "episodes_total", "champion_successes", "success"]
 """Columns of generations.csv (one row per iteration); timings go to timings.csv."""
 PACKAGES = ("numpy", "pybullet", "pettingzoo", "gymnasium", "ray", "pandas", "matplotlib")
 

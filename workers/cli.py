@@ -37,6 +37,8 @@ def _train_parser() -> argparse.ArgumentParser:
     p.add_argument("--control-hz", type=int, default=d.control_hz)
     p.add_argument("--max-walk-time-s", type=float, default=d.max_walk_time_s)
     p.add_argument("--held-out-seeds", type=int, default=d.held_out_seeds)
+    p.add_argument("--success-trials", type=int, default=d.success_trials,
+                   help="champion trials per iteration that must all succeed (paper: 1)")
     p.add_argument("--keep-going", dest="stop_on_success", action="store_false",
                    help="run all --max-generations even after a success")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -47,6 +47,9 @@ class TrainConfig:
     """Length of a champion trial and the success criterion (s)."""
     critics_learn_from_champion: bool = True
     """Whether the critics also learn from each champion trial."""
+    success_trials: int = 1
+    """Champion trials per iteration, each from its own seed; the iteration succeeds only if
+    every one does. The paper's protocol is 1 (GA types only; an FRL iteration is one trial)."""
     stop_on_success: bool = True
     """Stop at the first successful iteration (the paper's protocol)."""
     held_out_seeds: int = 10
@@ -68,6 +71,9 @@ class TrainConfig:
             raise ValueError(f"window_s must be > 0, got {self.window_s!r}")
         if not isinstance(self.max_generations, int) or self.max_generations < 1:
             raise ValueError(f"max_generations must be >= 1, got {self.max_generations!r}")
+        if not isinstance(self.success_trials, int) or self.success_trials < 1:
+            raise ValueError(f"success_trials must be an integer >= 1, got "
+                             f"{self.success_trials!r}")
         if not (math.isfinite(self.max_walk_time_s) and self.max_walk_time_s > 0):
             raise ValueError(f"max_walk_time_s must be > 0, got {self.max_walk_time_s!r}")
         if not isinstance(self.seed, int) or self.seed < 0:

@@ -47,6 +47,8 @@ class ReproduceArgs:
     """Also run the four FRL baselines (Fig. 12)."""
     resume: bool = False
     """Resume runs that were stopped."""
+    success_trials: int = 1
+    """Champion trials that must all succeed for an iteration to count (paper: 1)."""
 
 
 def run_all(args: ReproduceArgs) -> dict:
@@ -66,7 +68,7 @@ def run_all(args: ReproduceArgs) -> dict:
             continue
         config = TrainConfig(agent=name, seed=args.seed, workers=args.workers,
                              population=args.population, max_generations=args.max_generations,
-                             out=str(run_dir))
+                             success_trials=args.success_trials, out=str(run_dir))
         with WorkerPool(config.env_config_dict(), workers=args.workers) as pool:
             print(f"training {name} -> {run_dir}", flush=True)
             summaries[name] = Trainer(config, pool).run(resume=args.resume)
@@ -184,11 +186,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--population", type=int, default=d.population)
     p.add_argument("--no-frl", dest="frl", action="store_false")
     p.add_argument("--resume", action="store_true")
+    p.add_argument("--success-trials", type=int, default=d.success_trials)
     ns = p.parse_args(argv)
     args = replace(d, **vars(ns))
     try:  # validate before any Ray start
         TrainConfig(agent="garl", seed=args.seed, workers=args.workers,
-                    population=args.population, max_generations=args.max_generations)
+                    population=args.population, max_generations=args.max_generations,
+                    success_trials=args.success_trials)
     except ValueError as exc:
         p.error(str(exc))
     run_all(args)

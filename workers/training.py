@@ -163,16 +163,19 @@ class Trainer:
                 self._learn(critics[a], r.agents[a].transitions)
         critic_s = time.perf_counter() - t0
         champion = {a: pops[a][int(np.argmax(fitness[a]))].copy() for a in AGENTS}
+        seeds = [derived_seed(cfg.seed, _CHAMPION, g)] + [
+            derived_seed(cfg.seed, _CHAMPION, g, k) for k in range(1, cfg.success_trials)]
         t0 = time.perf_counter()
-        trial = self.pool.map([("rollout", {
+        trials = self.pool.map([("rollout", {
             "actor_kind": self.type.actor, "genomes": champion,
-            "critics": {a: critics[a].to_dict() for a in AGENTS},
-            "seed": derived_seed(cfg.seed, _CHAMPION, g), "max_time_s": cfg.max_walk_time_s,
-            "record": True})])[0]
+            "critics": {a: critics[a].to_dict() for a in AGENTS}, "seed": seed,
+            "max_time_s": cfg.max_walk_time_s, "record": k == 0, "index": k})
+            for k, seed in enumerate(seeds)])
         champion_s = time.perf_counter() - t0
         if cfg.critics_learn_from_champion:
-            for a in AGENTS:
-                self._learn(critics[a], trial.agents[a].transitions)
+            for trial in trials:
+                for a in AGENTS:
+                    self._learn(critics[a], trial.agents[a].transitions)
         t0 = time.perf_counter()
         for a in AGENTS:
             gas[a].tell(fitness[a])
@@ -180,9 +183,9 @@ class Trainer:
             state.critics[a] = critics[a].to_dict()
         ga_s = time.perf_counter() - t0
         state.champion = champion
-        state.sim_seconds += (sum(r.steps for r in results) + trial.steps) / self.control_hz
-        state.episodes += len(results) + 1
-        self._log_row(state, fitness, trial)
+        state.sim_seconds += (sum(r.steps for r in results + trials)) / self.control_hz
+        state.episodes += len(results) + len(trials)
+        self._log_row(state, fitness, trials[0], sum(t.success for t in trials), len(trials))
         compute = sum(r.compute_s for r in results)
         return {"rollout_s": rollout_s, "rollout_compute_s": compute,
                 "critic_update_s": critic_s, "champion_s": champion_s, "ga_s": ga_s}
@@ -201,7 +204,7 @@ class Trainer:
         state.sim_seconds += trial.steps / self.control_hz
         state.episodes += 1
         fitness = {a: np.array([1.0 / (trial.agents[a].mean_abs_r_hat + 1e-3)]) for a in AGENTS}
-        self._log_row(state, fitness, trial)
+        self._log_row(state, fitness, trial, int(trial.success), 1)
         return {"rollout_s": time.perf_counter() - t0, "critic_update_s": 0.0,
                 "champion_s": 0.0, "ga_s": 0.0}
 
@@ -212,8 +215,10 @@ class Trainer:
         for k in range(len(r)):
             critic.update(x[k], float(r[k]), x_next[k], start=False, failed=bool(failed[k]))
 
-    def _log_row(self, state: RunState, fitness: dict, trial) -> None:
+    def _log_row(self, state: RunState, fitness: dict, trial, successes: int,
+                 trials: int) -> None:
         iteration = state.generation + 1
+        success = successes == trials
         state.rows.append({
             "generation": iteration,
             "best_fitness_x": float(fitness["agent_x"].max()),
@@ -223,9 +228,10 @@ class Trainer:
             "champion_walk_time_s": trial.walk_time_s, "champion_distance_m": trial.distance_m,
             "champion_planned_distance_m": trial.planned_distance_m,
             "champion_fell": trial.fell, "sim_seconds_total": state.sim_seconds,
-            "episodes_total": state.episodes, "success": trial.success})
+            "episodes_total": state.episodes, "champion_successes": successes,
+            "success": success})
         artifacts.write_trace(self.out / "zmp_last.csv", trial.trace)
-        if trial.success and state.first_success is None:
+        if success and state.first_success is None:
             state.first_success = iteration
             artifacts.write_trace(self.out / "zmp_first_success.csv", trial.trace)
 
