@@ -219,3 +219,23 @@ def test_success_needs_every_champion_trial(tmp_path):
     assert (rows["episodes_total"] == [9, 18]).all()  # 6 rollouts + 3 champion trials each
     assert rows["champion_successes"].between(0, 3).all()
     assert (rows["success"] == (rows["champion_successes"] == 3)).all()
+
+
+def test_reproduction_tables_and_figures_from_real_runs(tmp_path):
+    import json
+
+    from workers.reproduce import plot_figures, write_table5
+    summaries = {}
+    for agent in ("gafrl-b", "gafrl-c"):
+        train_main(["--agent", agent, "--seed", "2", "--out", str(tmp_path / agent),
+                    "--workers", "2", *SMALL])
+        summaries[agent] = json.loads((tmp_path / agent / "summary.json").read_text())
+    write_table5(tmp_path, summaries)
+    plot_figures(tmp_path, ("gafrl-b", "gafrl-c"))
+    import pandas as pd
+    table = pd.read_csv(tmp_path / "table5.csv")
+    assert list(table["agent"]) == ["gafrl-b", "gafrl-c"]
+    assert list(table["paper_iterations"]) == [50, 33]
+    for name in ("fig10_output_mfs.png", "fig11_learning_curves.png", "fig13_zmp_type_b.png",
+                 "fig14_zmp_type_c.png"):
+        assert (tmp_path / name).stat().st_size > 10_000, name
