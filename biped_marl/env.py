@@ -404,7 +404,9 @@ class BipedWalkEnv(ParallelEnv):
 
     # ------------------------------------------------------------------ extras
     def state(self) -> np.ndarray:
-        """Global state for centralised learners (16,) float32; see README for the layout."""
+        """Global state (16,) float32 for centralised learners: both agents' paper observations,
+        trunk roll and pitch (rad) and rates (rad/s), CoM velocity x, y (m/s) and height (m),
+        sin and cos of the gait phase, and whether each foot is loaded."""
         if self.robot is None or self.robot.body < 0:
             raise RuntimeError("state() needs a reset() first")
         r = self.robot.read()
