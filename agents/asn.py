@@ -11,13 +11,11 @@ Decoding **sorts** each group, so any genome gives ordered MFs.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
 from .fuzzy import memberships, partition_scalar
-from .paper import (INITIAL_INPUT_CENTRES, INITIAL_OUTPUT_CENTRES_DEG, SWING_LIMIT_DEG,
-                    TABLE3_RULES)
+from .paper import (INITIAL_INPUT_CENTRES, INITIAL_OUTPUT_CENTRES_DEG, TABLE3_RULES)
 
 N_IN, N_OUT = 5, 7
 GENOME_SIZE = 2 * N_IN + N_OUT
@@ -150,9 +148,3 @@ class FuzzyActionNetwork:
         """Named arrays for results and plots."""
         return {"input1_centres": self.c1.copy(), "input2_centres": self.c2.copy(),
                 "output_centres_deg": self.c_out.copy(), "rule_table": TABLE3_RULES.copy()}
-
-
-def clip_swing(theta_deg: float) -> float:
-    """Clip a swing angle to the action box ±SWING_LIMIT_DEG."""
-    return max(-SWING_LIMIT_DEG, min(SWING_LIMIT_DEG, theta_deg)) if math.isfinite(
-        theta_deg) else 0.0

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 from agents.agent_types import get_agent_type
 from agents.ga import GAConfig
@@ -117,11 +117,6 @@ class TrainConfig:
         generation limit (a stopped run may be resumed to go further)."""
         return {k: v for k, v in self.to_dict().items()
                 if k not in ("workers", "address", "out", "max_generations")}
-
-    @classmethod
-    def field_names(cls) -> list[str]:
-        """Names of all fields."""
-        return [f.name for f in fields(cls)]
 
 
 def env_config_from_dict(data: dict):

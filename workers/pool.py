@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import os
 import socket
-import time
-from dataclasses import dataclass
 
 ACTOR_RESTARTS = 5
 """How often a dead actor is restarted."""
@@ -62,14 +60,6 @@ def check_address(address: str, timeout_s: float = 3.0) -> None:
             pass
     except OSError as exc:
         raise ValueError(f"--address {address!r} is unreachable: {exc}") from exc
-
-
-@dataclass
-class PoolTimings:
-    """Where the pool's time went (s)."""
-
-    wall_s: float = 0.0
-    busy_s: float = 0.0
 
 
 class WorkerPool:
@@ -155,10 +145,3 @@ class WorkerPool:
         if self._owns_ray and ray.is_initialized():
             ray.shutdown()
             self._owns_ray = False
-
-
-def timed_map(pool: WorkerPool, tasks: list) -> tuple[list, float]:
-    """``pool.map`` plus its wall time (s)."""
-    start = time.perf_counter()
-    out = pool.map(tasks)
-    return out, time.perf_counter() - start
