@@ -74,11 +74,6 @@ def actor_from_dict(data: dict):
     return actor_from_genome(data["kind"], data["genome"])
 
 
-def gene_scale(kind: str) -> np.ndarray:
-    """Per-gene mutation scale of an actor kind."""
-    return asn.GENE_SCALE.copy() if kind == "fuzzy" else nn_actor.GENE_SCALE.copy()
-
-
 def initial_actor(agent_type: AgentType, rng: np.random.Generator):
     """The starting policy: Table 3 for fuzzy actors, random weights for NN actors."""
     if agent_type.actor == "fuzzy":

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .fuzzy import memberships, partition_scalar
+from .policy import GenomePolicy
 from .paper import (INITIAL_INPUT_CENTRES, INITIAL_OUTPUT_CENTRES_DEG, TABLE3_RULES)
 
 N_IN, N_OUT = 5, 7
@@ -32,10 +33,11 @@ def expert_genome() -> np.ndarray:
                            INITIAL_OUTPUT_CENTRES_DEG])
 
 
-class FuzzyActionNetwork:
+class FuzzyActionNetwork(GenomePolicy):
     """A Table 3 ASN with given MF centres; maps observations (..., 2) to θ (..., 1) in degrees."""
 
     kind = "fuzzy"
+    GENE_SCALE = GENE_SCALE
 
     def __init__(self, input1_centres, input2_centres, output_centres_deg) -> None:
         self.c1 = np.sort(np.asarray(input1_centres, dtype=float))
@@ -67,11 +69,6 @@ class FuzzyActionNetwork:
     def genome(self) -> np.ndarray:
         """The 17 (sorted) centres."""
         return np.concatenate([self.c1, self.c2, self.c_out])
-
-    @staticmethod
-    def gene_scale() -> np.ndarray:
-        """Per-gene mutation scale (see GENE_SCALE)."""
-        return GENE_SCALE.copy()
 
     # -------------------------------------------------------------- inference
     def __call__(self, obs) -> np.ndarray:
@@ -133,16 +130,6 @@ class FuzzyActionNetwork:
         self.c1, self.c2, self.c_out = (np.sort(g[:N_IN]), np.sort(g[N_IN:2 * N_IN]),
                                         np.sort(g[2 * N_IN:]))
         self._refresh()
-
-    # -------------------------------------------------------------- serialisation
-    def to_dict(self) -> dict:
-        """Plain arrays, for checkpoints and shipping to workers."""
-        return {"kind": self.kind, "genome": self.genome()}
-
-    @classmethod
-    def from_dict(cls, data: dict) -> "FuzzyActionNetwork":
-        """Inverse of :meth:`to_dict`."""
-        return cls.from_genome(data["genome"])
 
     def export(self) -> dict:
         """Named arrays for results and plots."""

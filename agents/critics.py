@@ -17,11 +17,30 @@ from .paper import (BETA, BETA_H, CRITIC_HIDDEN_UNITS, CRITIC_INIT_RANGE, EVAL_I
                     EVAL_OUTPUT_VALUES, GAMMA, TABLE4_RULES)
 
 
+class TDCritic:
+    """What both critics share: r̂ of Eq. 3 from their ``value`` and ``gamma``."""
+
+    gamma: float
+
+    def value(self, x) -> float:
+        """The predicted discounted reinforcement at state ``x``."""
+        raise NotImplementedError
+
+    def td_error(self, x, r: float, x_next, start: bool = False, failed: bool = False) -> float:
+        """r̂[t+1] of Eq. 3, both v terms with the weights of time t; the critic is not
+        changed."""
+        if start:
+            return 0.0
+        if failed:
+            return float(r) - self.value(x)
+        return float(r) + self.gamma * self.value(x_next) - self.value(x)
+
+
 def _sgn(v: float) -> float:
     return 1.0 if v > 0 else (-1.0 if v < 0 else 0.0)
 
 
-class AHCCritic:
+class AHCCritic(TDCritic):
     """Anderson's 3-layer critic, exactly per Eqs. 3–6 (paper §3.3.1, NOTES.md).
 
     Inputs ``x = [x1, x2, 1]`` (a bias input), 5 sigmoid hidden units ``y_i = g(Σ_j a_ij x_j)``,
@@ -68,14 +87,6 @@ class AHCCritic:
         for y, c in zip(self._hidden(x1, x2), self._c_list):
             v += c * y
         return v
-
-    def td_error(self, x, r: float, x_next, start: bool = False, failed: bool = False) -> float:
-        """r̂[t+1] of Eq. 3 with the weights of time t; the critic is not changed."""
-        if start:
-            return 0.0
-        if failed:
-            return float(r) - self.value(x)
-        return float(r) + self.gamma * self.value(x_next) - self.value(x)
 
     def update(self, x, r: float, x_next, start: bool = False, failed: bool = False) -> float:
         """Apply Eqs. 4–6 for one transition and return r̂[t+1]."""
@@ -125,7 +136,7 @@ def table4_initial_values(feedback: str, gamma: float = GAMMA) -> np.ndarray:
     raise ValueError(f"feedback must be 'crisp' or 'fuzzy', got {feedback!r}")
 
 
-class FuzzyCritic:
+class FuzzyCritic(TDCritic):
     """5-layer fuzzy critic on (|x1|, |x2|), initialised from Table 4 (types B and C).
 
     Layers: the inputs' magnitudes; Zero / Small / Big MFs at 0, 0.5, 1; 9 product-t-norm
@@ -173,14 +184,6 @@ class FuzzyCritic:
         m1 = memberships(np.minimum(x[..., 0], 1.0), EVAL_INPUT_CENTRES)
         m2 = memberships(np.minimum(x[..., 1], 1.0), EVAL_INPUT_CENTRES)
         return np.einsum("...i,...j,ij->...", m1, m2, self.q)
-
-    def td_error(self, x, r: float, x_next, start: bool = False, failed: bool = False) -> float:
-        """r̂[t+1] of Eq. 3; the critic is not changed."""
-        if start:
-            return 0.0
-        if failed:
-            return float(r) - self.value(x)
-        return float(r) + self.gamma * self.value(x_next) - self.value(x)
 
     def update(self, x, r: float, x_next, start: bool = False, failed: bool = False) -> float:
         """Move the consequents by β·r̂·w̄(x[t]) and return r̂[t+1]."""

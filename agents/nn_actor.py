@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from .policy import GenomePolicy
 from .paper import SWING_LIMIT_DEG
 
 N_HIDDEN = 5
@@ -27,10 +28,11 @@ def _sigmoid(z):
     return 1.0 / (1.0 + np.exp(-z))
 
 
-class NeuralActor:
+class NeuralActor(GenomePolicy):
     """A 2-5-1 sigmoid network mapping observations (..., 2) to θ (..., 1) in degrees."""
 
     kind = "nn"
+    GENE_SCALE = GENE_SCALE
 
     def __init__(self, hidden_weights, output_weights) -> None:
         self.w_hidden = np.array(hidden_weights, dtype=float).reshape(N_HIDDEN, 3)
@@ -56,11 +58,6 @@ class NeuralActor:
     def genome(self) -> np.ndarray:
         """All 21 weights."""
         return np.concatenate([self.w_hidden.reshape(-1), self.w_out])
-
-    @staticmethod
-    def gene_scale() -> np.ndarray:
-        """Per-gene mutation scale (see GENE_SCALE)."""
-        return GENE_SCALE.copy()
 
     def __call__(self, obs) -> np.ndarray:
         """θ in degrees, shape (..., 1), for observations (..., 2). Vectorised."""
@@ -102,15 +99,6 @@ class NeuralActor:
         self.w_out = g[3 * N_HIDDEN:]
         self._rows = self.w_hidden.tolist()
         self._out = self.w_out.tolist()
-
-    def to_dict(self) -> dict:
-        """Plain arrays, for checkpoints and shipping to workers."""
-        return {"kind": self.kind, "genome": self.genome()}
-
-    @classmethod
-    def from_dict(cls, data: dict) -> "NeuralActor":
-        """Inverse of :meth:`to_dict`."""
-        return cls.from_genome(data["genome"])
 
     def export(self) -> dict:
         """Named arrays for results and plots."""
