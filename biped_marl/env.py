@@ -38,9 +38,20 @@ SIGNAL_TIME_CONSTANT_S = 0.02
 """Low-pass on the measured ZMP error before differencing (sensor anti-alias filter, s)."""
 RATE_TIME_CONSTANT_S = 0.05
 """Low-pass on the ZMP error rate Δżmp (s)."""
+MAX_WALK_TIME_LIMIT_S = 600.0
+"""Longest walk an env accepts (s): the gait is planned for the whole horizon up front
+(about 6 MB per minute of walk)."""
 SUCCESS_DISTANCE_FRACTION = 0.8
 """A walk succeeds if it lasts max_walk_time_s without a fall and covers this much of the
 planned distance."""
+
+
+def _feet_loaded(forces_n: np.ndarray) -> np.ndarray:
+    """Whether each foot (left, right) carries more than the loaded threshold (N), summed in
+    a fixed order."""
+    f = forces_n.tolist()
+    return np.array([f[0] + f[1] + f[2] + f[3] > LOADED_THRESHOLD_N,
+                     f[4] + f[5] + f[6] + f[7] > LOADED_THRESHOLD_N])
 
 
 def default_disturbances() -> DisturbanceConfig:
@@ -86,9 +97,10 @@ class EnvConfig:
                 self.physics.physics_hz % self.control_hz:
             raise ValueError(f"EnvConfig.control_hz must be an integer >= 50 dividing "
                              f"physics_hz={self.physics.physics_hz}, got {self.control_hz!r}")
-        if not (math.isfinite(self.max_walk_time_s) and self.max_walk_time_s > 0):
-            raise ValueError(f"EnvConfig.max_walk_time_s must be > 0, got "
-                             f"{self.max_walk_time_s!r}")
+        if not (isinstance(self.max_walk_time_s, (int, float))
+                and 0 < self.max_walk_time_s <= MAX_WALK_TIME_LIMIT_S):
+            raise ValueError(f"EnvConfig.max_walk_time_s must lie in (0, "
+                             f"{MAX_WALK_TIME_LIMIT_S:g}] s, got {self.max_walk_time_s!r}")
         if not (math.isfinite(self.swing_time_constant_s) and self.swing_time_constant_s >= 0):
             raise ValueError("EnvConfig.swing_time_constant_s must be a finite number >= 0, got "
                              f"{self.swing_time_constant_s!r}")
@@ -357,7 +369,7 @@ class BipedWalkEnv(ParallelEnv):
         obs = {a: self._paper_obs(a) for a in AGENTS}
         if self.config.obs_mode == "paper":
             return obs
-        loaded = reading.foot_forces_n.reshape(2, 4).sum(axis=1) > LOADED_THRESHOLD_N
+        loaded = _feet_loaded(reading.foot_forces_n)
         trunk = [reading.trunk_rpy_rad[0], reading.trunk_rpy_rad[1], *reading.trunk_rates_rad_s]
         q = reading.joint_angles_rad.reshape(-1)
         dq = reading.joint_velocities_rad_s.reshape(-1)
@@ -412,7 +424,7 @@ class BipedWalkEnv(ParallelEnv):
         r = self.robot.read()
         phase = 2 * math.pi * (self.walk_time_s % self.config.gait.step_period_s) \
             / self.config.gait.step_period_s
-        loaded = r.foot_forces_n.reshape(2, 4).sum(axis=1) > LOADED_THRESHOLD_N
+        loaded = _feet_loaded(r.foot_forces_n)
         values = [*self._paper_obs("agent_x"), *self._paper_obs("agent_y"),
                   r.trunk_rpy_rad[0], r.trunk_rpy_rad[1], *r.trunk_rates_rad_s,
                   r.com_velocity_m_s[0], r.com_velocity_m_s[1], r.com_m[2],

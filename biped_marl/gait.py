@@ -27,7 +27,8 @@ from functools import lru_cache
 import numpy as np
 
 from .geometry import DEFAULT_GEOMETRY, BipedGeometry
-from .kinematics import leg_ik, link_com_offsets
+from . import fixed_order as fo
+from .kinematics import flat_sole_com_offsets, leg_ik
 
 GRAVITY_M_S2 = 9.81
 
@@ -192,53 +193,60 @@ def plan_footsteps_and_zmp(cfg: GaitConfig, duration_s: float, dt_s: float,
         # ankle trajectories: stance foot holds, swing foot travels during single support
         ankle[rows, stance, 0] = sx
         prev_x = foot_x(k - 2)
-        m = 10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5
+        u3 = u * u * u
+        m = u3 * (10.0 + u * (-15.0 + 6.0 * u))  # minimum jerk 10u³ − 15u⁴ + 6u⁵
         ankle[rows[ss], swing, 0] = prev_x + (nx - prev_x) * m
-        ankle[rows[ss], swing, 2] += cfg.foot_lift_m * 0.5 * (1 - np.cos(2 * np.pi * u))
+        lift = 1.0 - fo.libm(math.cos, (2.0 * math.pi) * u)
+        ankle[rows[ss], swing, 2] += cfg.foot_lift_m * 0.5 * lift
         ankle[rows[ds], swing, 0] = nx
     return t, zmp, ankle, support, weight_left
 
 
 @lru_cache(maxsize=16)
 def preview_gains(dt_s: float, com_height_m: float, horizon: int, qe: float, r: float):
-    """Kajita's LIPM preview gains ``(A, B, C, Gi, Gx, Gp)`` for one axis."""
-    a = np.array([[1.0, dt_s, dt_s ** 2 / 2], [0.0, 1.0, dt_s], [0.0, 0.0, 1.0]])
-    b = np.array([[dt_s ** 3 / 6], [dt_s ** 2 / 2], [dt_s]])
-    c = np.array([[1.0, 0.0, -com_height_m / GRAVITY_M_S2]])
-    aa = np.zeros((4, 4))
-    aa[0, 0] = 1.0
-    aa[0, 1:] = (c @ a)[0]
-    aa[1:, 1:] = a
-    bb = np.vstack([c @ b, b])
-    q = np.zeros((4, 4))
-    q[0, 0] = qe
+    """Kajita's LIPM preview gains ``(A, B, C, Gi, Gx, Gp)`` for one axis.
+
+    Small-matrix algebra in Python floats (``fixed_order``): no BLAS or LAPACK, so the gains
+    have the same bits on every CPU.
+    """
+    a = [[1.0, dt_s, dt_s * dt_s / 2], [0.0, 1.0, dt_s], [0.0, 0.0, 1.0]]
+    b = [[dt_s * dt_s * dt_s / 6], [dt_s * dt_s / 2], [dt_s]]
+    c = [[1.0, 0.0, -com_height_m / GRAVITY_M_S2]]
+    ca, cb = fo.matmul(c, a)[0], fo.matmul(c, b)[0][0]
+    aa = [[1.0, *ca], [0.0, *a[0]], [0.0, *a[1]], [0.0, *a[2]]]
+    bb = [[cb], *b]
+    q = [[qe if i == j == 0 else 0.0 for j in range(4)] for i in range(4)]
     p = _solve_dare(aa, bb, q, r)
-    denom = r + (bb.T @ p @ bb)[0, 0]
-    k = (bb.T @ p @ aa) / denom
-    gi, gx = k[0, 0], k[0, 1:]
-    ac = aa - bb @ k
-    x = -ac.T @ p @ np.array([[1.0], [0.0], [0.0], [0.0]])
-    gp = np.zeros(horizon)
+    bt = fo.transpose(bb)
+    denom = r + fo.matmul(fo.matmul(bt, p), bb)[0][0]
+    k = [v / denom for v in fo.matmul(fo.matmul(bt, p), aa)[0]]
+    gi, gx = k[0], k[1:]
+    ac = [[aa[i][j] - bb[i][0] * k[j] for j in range(4)] for i in range(4)]
+    act = fo.transpose(ac)
+    x = [[-row[0]] for row in fo.matmul(act, p)]  # −Acᵀ P [1 0 0 0]ᵀ
+    gp = [0.0] * horizon
     gp[0] = -gi
     for j in range(1, horizon):
-        gp[j] = (bb.T @ x)[0, 0] / denom
-        x = ac.T @ x
-    return a, b[:, 0], c[0], gi, gx, gp
+        gp[j] = fo.matmul(bt, x)[0][0] / denom
+        x = fo.matmul(act, x)
+    return (np.array(a), np.array(b)[:, 0], np.array(c[0]), gi, np.array(gx), np.array(gp))
 
 
 def _solve_dare(a, b, q, r, tol=1e-12, max_iter=200):
     """Discrete algebraic Riccati equation by the structure-preserving doubling algorithm."""
-    g = b @ b.T / r
-    ak, gk, hk = a.copy(), g.copy(), q.copy()
-    eye = np.eye(a.shape[0])
+    g = [[v / r for v in row] for row in fo.matmul(b, fo.transpose(b))]
+    ak, gk, hk = a, g, q
+    eye = fo.identity(len(a))
     for _ in range(max_iter):
-        w = np.linalg.inv(eye + gk @ hk)
-        a_next = ak @ w @ ak
-        g_next = gk + ak @ w @ gk @ ak.T
-        h_next = hk + ak.T @ hk @ w @ ak
-        done = np.max(np.abs(h_next - hk)) <= tol * max(1.0, np.max(np.abs(h_next)))
+        w = fo.inverse(fo.add(eye, fo.matmul(gk, hk)))
+        akt = fo.transpose(ak)
+        a_next = fo.matmul(fo.matmul(ak, w), ak)
+        g_next = fo.add(gk, fo.matmul(fo.matmul(fo.matmul(ak, w), gk), akt))
+        h_next = fo.add(hk, fo.matmul(fo.matmul(fo.matmul(akt, hk), w), ak))
+        change = max(abs(x - y) for rn, rh in zip(h_next, hk) for x, y in zip(rn, rh))
+        size = max(abs(x) for row in h_next for x in row)
         ak, gk, hk = a_next, g_next, h_next
-        if done:
+        if change <= tol * max(1.0, size):
             return hk
     raise RuntimeError("LIPM preview: Riccati iteration did not converge")
 
@@ -255,16 +263,18 @@ def lipm_preview_com(zmp_ref: np.ndarray, dt_s: float, com_height_m: float,
     for axis in range(2):
         ref = padded[:, axis]
         # preview term for every k: sum_j gp[j] * ref[k + 1 + j]
-        windows = np.lib.stride_tricks.sliding_window_view(ref[1:], horizon)[:n]
-        preview = windows @ gp
-        x0, x1, x2 = ref[0], 0.0, 0.0
+        preview = fo.correlate(ref[1:], gp.tolist(), n).tolist()
+        ref_list = ref.tolist()
+        c0, c2, gx0, gx1, gx2 = float(c[0]), float(c[2]), *map(float, gx)
+        b0, b1, b2 = map(float, b)
+        x0, x1, x2 = ref_list[0], 0.0, 0.0
         err_sum = 0.0
         for k in range(n):
             com[k, axis] = x0
-            err_sum += (c[0] * x0 + c[2] * x2) - ref[k]
-            u = -gi * err_sum - (gx[0] * x0 + gx[1] * x1 + gx[2] * x2) - preview[k]
-            x0, x1, x2 = (x0 + dt_s * x1 + dt_s * dt_s / 2 * x2 + b[0] * u,
-                          x1 + dt_s * x2 + b[1] * u, x2 + b[2] * u)
+            err_sum += (c0 * x0 + c2 * x2) - ref_list[k]
+            u = -gi * err_sum - (gx0 * x0 + gx1 * x1 + gx2 * x2) - preview[k]
+            x0, x1, x2 = (x0 + dt_s * x1 + dt_s * dt_s / 2 * x2 + b0 * u,
+                          x1 + dt_s * x2 + b1 * u, x2 + b2 * u)
     return com
 
 
@@ -273,8 +283,8 @@ def _leg_com_shift(trunk_m, ankle_m, geo: BipedGeometry):
     shift = np.zeros_like(trunk_m)
     for side_index, side in enumerate(("left", "right")):
         hip_offset = np.asarray(geo.hip_offset_m(side))
-        q = leg_ik(ankle_m[:, side_index] - (trunk_m + hip_offset), geo)
-        shift += geo.leg_mass_kg * (hip_offset + link_com_offsets(q, geo))
+        d = ankle_m[:, side_index] - (trunk_m + hip_offset)
+        shift += geo.leg_mass_kg * (hip_offset + flat_sole_com_offsets(d, geo))
     return shift / geo.total_mass_kg
 
 

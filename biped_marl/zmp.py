@@ -28,11 +28,18 @@ MODEL_ZMP_TIME_CONSTANT_S = 0.05
 
 def centre_of_pressure(forces_n: np.ndarray, points_xy_m: np.ndarray) -> np.ndarray:
     """CoP (x, y) in m of normal forces (N,) at points (N, 2); NaN when nothing is loaded."""
-    forces = np.asarray(forces_n, dtype=float)
-    total = forces.sum()
+    forces = np.asarray(forces_n, dtype=float).reshape(-1).tolist()
+    points = np.asarray(points_xy_m, dtype=float).reshape(-1, 2).tolist()
+    total = 0.0
+    for f in forces:  # a fixed order, as in the env's step
+        total += f
     if total <= 1e-9:
         return np.full(2, np.nan)
-    return forces @ np.asarray(points_xy_m, dtype=float) / total
+    x = y = 0.0
+    for f, (px, py) in zip(forces, points):
+        x += f * px
+        y += f * py
+    return np.array([x / total, y / total])
 
 
 def support_extents(forces_n: np.ndarray, points_xy_m: np.ndarray,

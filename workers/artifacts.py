@@ -39,9 +39,16 @@ def package_versions() -> dict:
     return versions
 
 
-def write_config(out: Path, config_dict: dict) -> None:
-    """config.json: the full config, package versions and git commit."""
-    payload = {"config": config_dict, "versions": package_versions(), "git_commit": git_commit()}
+def write_config(out: Path, config_dict: dict, worker_platforms: list | None = None) -> None:
+    """config.json: the full config, package versions, git commit and platform.
+
+    The platform (CPU model, numpy SIMD level of the driver and of each distinct worker) is
+    information only: a resume on another CPU reads ``config`` alone.
+    """
+    from .platform_info import platform_info
+
+    payload = {"config": config_dict, "versions": package_versions(), "git_commit": git_commit(),
+               "platform": {"driver": platform_info(), "workers": worker_platforms or []}}
     (out / "config.json").write_text(json.dumps(payload, indent=2, sort_keys=True))
 
 

@@ -83,6 +83,7 @@ class TrainConfig:
             raise ValueError(f"disturbances must be one of {sorted(PRESETS)}, got "
                              f"{self.disturbances!r}")
         self.ga_config()  # population and probabilities
+        env_config_from_dict(self.env_config_dict())  # the env the workers will build
 
     @property
     def agent_type(self):

@@ -37,6 +37,11 @@ class _EvaluationActor:
     def pid(self) -> int:
         return os.getpid()
 
+    def platform(self) -> dict:
+        from workers.platform_info import platform_info
+
+        return platform_info()
+
     def run(self, batch: list) -> list:
         from workers import evaluation
 
@@ -112,6 +117,16 @@ class WorkerPool:
         import ray
 
         return ray.get([a.pid.remote() for a in self.actors])
+
+    def worker_platforms(self) -> list[dict]:
+        """Each distinct worker platform (CPU model, numpy SIMD level, dispatch variables)."""
+        import ray
+
+        seen: list[dict] = []
+        for info in ray.get([a.platform.remote() for a in self.actors]):
+            if info not in seen:
+                seen.append(info)
+        return seen
 
     def map(self, tasks: list[tuple[str, dict]]) -> list:
         """Run every (function name, kwargs) task; return the results in task order."""

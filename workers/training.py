@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from biped_marl import fixed_order
 from agents.agent_types import (actor_from_genome, initial_actor, initial_critic, initial_ga)
 from agents.critics import critic_from_dict
 from agents.ga import RealCodedGA
@@ -122,7 +123,7 @@ class Trainer:
             state = artifacts.load_checkpoint(checkpoint)
         else:
             state = self._initial_state()
-            artifacts.write_config(self.out, cfg.to_dict())
+            artifacts.write_config(self.out, cfg.to_dict(), self.pool.worker_platforms())
             artifacts.write_exports(self.out / "export_initial.npz", self._exports(state))
         started = time.perf_counter()
         done_before = state.generation
@@ -223,8 +224,8 @@ class Trainer:
             "generation": iteration,
             "best_fitness_x": float(fitness["agent_x"].max()),
             "best_fitness_y": float(fitness["agent_y"].max()),
-            "mean_fitness_x": float(fitness["agent_x"].mean()),
-            "mean_fitness_y": float(fitness["agent_y"].mean()),
+            "mean_fitness_x": fixed_order.mean(fitness["agent_x"]),
+            "mean_fitness_y": fixed_order.mean(fitness["agent_y"]),
             "champion_walk_time_s": trial.walk_time_s, "champion_distance_m": trial.distance_m,
             "champion_planned_distance_m": trial.planned_distance_m,
             "champion_fell": trial.fell, "sim_seconds_total": state.sim_seconds,
@@ -267,7 +268,7 @@ class Trainer:
                                    cfg.max_walk_time_s)
         artifacts.write_table(self.out / "held_out.csv",
                               [{k: v for k, v in r.items() if k != "trace"} for r in held_out])
-        success_rate = float(np.mean([r["success"] for r in held_out])) if held_out else math.nan
+        success_rate = fixed_order.mean([r["success"] for r in held_out])
         summary = {"agent": cfg.agent, "iterations": state.generation,
                    "iterations_to_success": state.first_success,
                    "held_out_success_rate": success_rate,
