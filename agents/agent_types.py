@@ -17,6 +17,7 @@ import numpy as np
 
 from . import asn, nn_actor
 from .asn import FuzzyActionNetwork
+from .linear_law import LinearLaw
 from .critics import AHCCritic, FuzzyCritic
 from .ga import GAConfig, RealCodedGA
 from .nn_actor import NeuralActor
@@ -66,7 +67,9 @@ def actor_from_genome(kind: str, genome):
         return FuzzyActionNetwork.from_genome(genome)
     if kind == "nn":
         return NeuralActor.from_genome(genome)
-    raise ValueError(f"unknown actor kind {kind!r}; expected 'fuzzy' or 'nn'")
+    if kind == "linear":
+        return LinearLaw.from_genome(genome)
+    raise ValueError(f"unknown actor kind {kind!r}; expected 'fuzzy', 'nn' or 'linear'")
 
 
 def actor_from_dict(data: dict):

@@ -25,13 +25,39 @@ def _train_parser() -> argparse.ArgumentParser:
                    help="Ray actors (default: 2 locally, the cluster's CPUs with --address)")
     p.add_argument("--address", default=None,
                    help="join this Ray cluster (host:port or auto) instead of a local Ray")
-    p.add_argument("--population", type=int, default=d.population)
+    p.add_argument("--protocol", default=None, choices=["robust", "paper"],
+                   help="fitness protocol (default: robust; FRL types: paper)")
+    p.add_argument("--population", type=int, default=None,
+                   help="GA population per agent (default: paper 100, robust 20)")
     p.add_argument("--window-s", type=float, default=d.window_s)
     p.add_argument("--max-generations", type=int, default=d.max_generations)
     p.add_argument("--out", default=d.out)
     p.add_argument("--resume", action="store_true")
     p.add_argument("--crossover-probability", type=float, default=d.crossover_probability)
-    p.add_argument("--mutation-probability", type=float, default=d.mutation_probability)
+    p.add_argument("--mutation-probability", type=float, default=None,
+                   help="chance a child mutates at one site (default: paper 0.1, robust 0.5)")
+    p.add_argument("--mutation-range", type=float, default=None,
+                   help="mutation step U(-r, r) in gene scales (default: paper 1, robust 3)")
+    p.add_argument("--init-noise", type=float, default=None,
+                   help="start spread around the expert in gene scales "
+                        "(default: paper 0.1, robust 1)")
+    p.add_argument("--scenarios", type=int, default=d.scenarios,
+                   help="robust: K common scenario seeds per generation")
+    p.add_argument("--validation-seeds", type=int, default=d.validation_seeds,
+                   help="robust: M fixed validation seeds; success = 120 s on all M")
+    p.add_argument("--validation-top-k", type=int, default=d.validation_top_k,
+                   help="robust: top genomes of each agent validated per generation")
+    p.add_argument("--pairing", default=d.pairing, choices=["coevolution", "index"])
+    p.add_argument("--no-common-seeds", dest="common_seeds", action="store_false",
+                   help="robust: each evaluation draws its own scenario seeds")
+    p.add_argument("--ranking", default=d.ranking, choices=["survival", "critic"])
+    p.add_argument("--champion", default=d.champion, choices=["validated", "argmax"])
+    p.add_argument("--critic-warmup-generations", type=int,
+                   default=d.critic_warmup_generations)
+    p.add_argument("--max-sim-seconds", type=float, default=d.max_sim_seconds,
+                   help="training budget in simulated seconds")
+    p.add_argument("--reference-cache", default=None,
+                   help="folder caching the references' held-out walks (default: --out)")
     p.add_argument("--feedback", default=None, choices=["crisp", "fuzzy"])
     p.add_argument("--disturbances", default=d.disturbances)
     p.add_argument("--control-hz", type=int, default=d.control_hz)

@@ -7,7 +7,22 @@ from dataclasses import asdict, dataclass
 
 from agents.agent_types import get_agent_type
 from agents.ga import GAConfig
-from agents.paper import CROSSOVER_PROBABILITY, MUTATION_PROBABILITY, POPULATION
+from agents.paper import (CROSSOVER_PROBABILITY, MUTATION_PROBABILITY, MUTATION_RANGE,
+                          POPULATION)
+
+PROTOCOL_DEFAULTS = {
+    "paper": {"population": POPULATION, "init_noise": 0.1, "mutation_range": MUTATION_RANGE,
+              "mutation_probability": MUTATION_PROBABILITY},
+    "robust": {"population": 20, "init_noise": 1.0, "mutation_range": 3.0,
+               "mutation_probability": 0.5},
+}
+"""Per-protocol defaults of the options left as None. ``paper`` is §5.1 (population 100,
+mutation probability 0.1 at one site, U(−1, 1) gene-scale steps) with the near-clone start
+of the first build; ``robust`` gives the search the reach to move the expert's gains
+(about 6.6°/unit) to gains like (3, 1) within the budget (README, "Learning")."""
+CHOICES = {"pairing": ("coevolution", "index"), "ranking": ("survival", "critic"),
+           "champion": ("validated", "argmax")}
+"""Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
 
 @dataclass(frozen=True)
@@ -23,8 +38,11 @@ class TrainConfig:
     joining one."""
     address: str | None = None
     """Existing Ray cluster to join (host:port or "auto"); None starts a local Ray."""
-    population: int = POPULATION
-    """GA population per agent (paper: 100)."""
+    protocol: str | None = None
+    """Fitness protocol, "robust" or "paper" (``workers.protocols``); None: robust for GA
+    types, paper for FRL types (which learn online and accept only paper)."""
+    population: int | None = None
+    """GA population per agent; None: the protocol's (paper 100, robust 20)."""
     window_s: float = 6.0
     """GA evaluation window W (s): five gait cycles of 1.2 s. It must outlast the time in
     which a poor balance law falls (about 5 s with no correction, README); with two cycles,
@@ -35,8 +53,37 @@ class TrainConfig:
     """Output directory."""
     crossover_probability: float = CROSSOVER_PROBABILITY
     """GA crossover probability (paper: 0.9)."""
-    mutation_probability: float = MUTATION_PROBABILITY
-    """GA mutation probability (paper: 0.1)."""
+    mutation_probability: float | None = None
+    """Probability that a child is mutated at one site; None: the protocol's (paper 0.1)."""
+    mutation_range: float | None = None
+    """A mutation adds U(−range, range) gene scales; None: the protocol's (paper 1)."""
+    init_noise: float | None = None
+    """Spread of the start population around the expert, in gene scales (fuzzy actors);
+    None: the protocol's (paper 0.1)."""
+    scenarios: int = 3
+    """robust: K scenario seeds per generation, the same for every evaluation."""
+    validation_seeds: int = 5
+    """robust: M validation seeds, fixed for the run; success means 120 s on all M."""
+    validation_top_k: int = 2
+    """robust: the top k genomes of each agent are validated (with the other's champion)."""
+    pairing: str = "coevolution"
+    """robust: "coevolution" (each genome walks with the other agent's champion) or
+    "index" (pair i of the two populations walks together, as in paper)."""
+    common_seeds: bool = True
+    """robust: every evaluation of a generation sees the same K seeds (else its own)."""
+    ranking: str = "survival"
+    """robust: "survival" (windows survived, time survived, then the critic) or "critic"
+    (the paper's per-window 1/|r̂| with the faller cap, averaged over the K windows)."""
+    champion: str = "validated"
+    """robust: "validated" (best of the candidates on the M seeds) or "argmax" (the top
+    genome of each agent, validated only for the success test)."""
+    critic_warmup_generations: int = 0
+    """robust: generations in which the critic's score does not enter the ranking."""
+    max_sim_seconds: float = 60000.0
+    """Training budget (simulated s: windows, validation and champion walks, not the final
+    held-out walks); a run stops before a generation once it has spent it."""
+    reference_cache: str | None = None
+    """Folder caching the references' held-out walks; None: the run folder."""
     feedback: str | None = None
     """Evaluative feedback; None takes the agent type's. A contradiction is an error."""
     disturbances: str = "default"
@@ -52,8 +99,9 @@ class TrainConfig:
     every one does. The paper's protocol is 1 (GA types only; an FRL iteration is one trial)."""
     stop_on_success: bool = True
     """Stop at the first successful iteration (the paper's protocol)."""
-    held_out_seeds: int = 10
-    """Held-out seeds on which the final champion is evaluated."""
+    held_out_seeds: int = 50
+    """Held-out seeds (120 s walks) on which the final champion and the references are
+    evaluated."""
     frl_learning_rate: float = 0.01
     """η of the FRL actor update."""
     sam_sigma_deg: float = 1.0
@@ -61,6 +109,33 @@ class TrainConfig:
 
     def __post_init__(self) -> None:
         agent_type = get_agent_type(self.agent)  # raises on an unknown type
+        if self.protocol is None:
+            object.__setattr__(self, "protocol",
+                               "paper" if agent_type.learning == "frl" else "robust")
+        if self.protocol not in PROTOCOL_DEFAULTS:
+            raise ValueError(f"protocol must be one of {sorted(PROTOCOL_DEFAULTS)}, got "
+                             f"{self.protocol!r}")
+        if agent_type.learning == "frl" and self.protocol != "paper":
+            raise ValueError(f"agent type {self.agent!r} learns online and accepts only "
+                             f"--protocol paper, got {self.protocol!r}")
+        for name, value in PROTOCOL_DEFAULTS[self.protocol].items():
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, value)
+        for name, allowed in CHOICES.items():
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name} must be one of {list(allowed)}, got "
+                                 f"{getattr(self, name)!r}")
+        for name in ("scenarios", "validation_seeds", "validation_top_k", "held_out_seeds"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+        if not isinstance(self.critic_warmup_generations, int) or \
+                self.critic_warmup_generations < 0:
+            raise ValueError(f"critic_warmup_generations must be an integer >= 0, got "
+                             f"{self.critic_warmup_generations!r}")
+        if not (isinstance(self.max_sim_seconds, (int, float))
+                and self.max_sim_seconds > 0 and not math.isnan(self.max_sim_seconds)):
+            raise ValueError(f"max_sim_seconds must be > 0, got {self.max_sim_seconds!r}")
         if self.feedback is not None and self.feedback != agent_type.feedback:
             raise ValueError(f"--feedback {self.feedback!r} contradicts agent type "
                              f"{self.agent!r}, whose feedback is {agent_type.feedback!r}")
@@ -94,7 +169,8 @@ class TrainConfig:
         """The GA's parameters (validated by GAConfig)."""
         return GAConfig(population=self.population,
                         crossover_probability=self.crossover_probability,
-                        mutation_probability=self.mutation_probability)
+                        mutation_probability=self.mutation_probability,
+                        mutation_range=self.mutation_range, init_noise=self.init_noise)
 
     def env_config_dict(self) -> dict:
         """Plain dict from which every worker builds the same env."""
@@ -117,7 +193,8 @@ class TrainConfig:
         """The fields a resume must keep: all but where and how the run executes, and the
         generation limit (a stopped run may be resumed to go further)."""
         return {k: v for k, v in self.to_dict().items()
-                if k not in ("workers", "address", "out", "max_generations")}
+                if k not in ("workers", "address", "out", "max_generations", "max_sim_seconds",
+                             "reference_cache")}
 
 
 def env_config_from_dict(data: dict):

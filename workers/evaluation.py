@@ -28,6 +28,8 @@ FITNESS_EPSILON = 1e-3
 """ε of the fitness 1 / (mean|r̂| + ε): bounds the fitness of a perfect prediction (1000)."""
 FALL_PENALTY = 1.0
 """|r̂| counted for every window step after a fall."""
+CHATTER_JUMP_M = 0.04
+"""A control step *chatters* when the measured ZMP in x moves more than this (m)."""
 
 
 @dataclass
@@ -56,6 +58,10 @@ class RolloutResult:
     """Per-step ZMP trace (time, zmp, desired, model, support bounds per plane) if recorded."""
     compute_s: float = 0.0
     """Wall time the rollout took in its worker (s); for profiling only."""
+    chatter_steps: int = 0
+    """Control steps whose measured ZMP in x jumped more than CHATTER_JUMP_M."""
+    zmp_sq_error_m2: tuple = (0.0, 0.0)
+    """Sums over the steps of (measured − desired ZMP)² in x and y (m²)."""
 
 
 def _trace_row(trace: dict, infos: dict) -> None:
@@ -89,11 +95,19 @@ def rollout(env, actor_kind: str, genomes: dict, critics: dict, seed: int, max_t
     trace: dict | None = {} if record else None
     steps = 0
     fell = False
+    chatter, sq_x, sq_y = 0, 0.0, 0.0
+    last_zmp_x = infos["agent_x"]["zmp_m"]
     while env.agents and steps < steps_limit:
         actions = {a: np.array([actors[a].act(float(obs[a][0]), float(obs[a][1]))], np.float32)
                    for a in AGENTS}
         next_obs, rewards, terms, _, infos = env.step(actions)
         fell = any(terms.values())
+        ix, iy = infos["agent_x"], infos["agent_y"]
+        zmp_x = ix["zmp_m"]
+        chatter += abs(zmp_x - last_zmp_x) > CHATTER_JUMP_M
+        last_zmp_x = zmp_x
+        sq_x += (zmp_x - ix["zmp_desired_m"]) ** 2
+        sq_y += (iy["zmp_m"] - iy["zmp_desired_m"]) ** 2
         for a in AGENTS:
             x, x_next = obs[a], next_obs[a]
             r_hat = frozen[a].td_error(x, rewards[a], x_next, start=False, failed=fell)
@@ -128,7 +142,8 @@ def rollout(env, actor_kind: str, genomes: dict, critics: dict, seed: int, max_t
                          distance_m=info["distance_m"],
                          planned_distance_m=info["planned_distance_m"], fell=fell,
                          success=bool(info["success"]), steps=steps, agents=outcomes,
-                         trace=trace, compute_s=time.perf_counter() - started)
+                         trace=trace, compute_s=time.perf_counter() - started,
+                         chatter_steps=int(chatter), zmp_sq_error_m2=(sq_x, sq_y))
 
 
 def frl_trial(env, actor_kind: str, learners: dict, seed: int, max_time_s: float,

@@ -4,8 +4,9 @@
   num_cpus=workers)``, so a cluster already running on the machine is never joined by
   accident. With an ``address`` (or ``RAY_ADDRESS``) it joins that cluster instead and passes
   no ``num_cpus``.
-- A call evaluates a list of tasks. Tasks are batched per actor call (rollouts of a few
-  hundred ms each), and results are placed **by index**, never by completion order.
+- A call evaluates a list of tasks. Tasks are batched in small chunks per actor call and
+  handed out on demand (an idle actor takes the next chunk), and results are placed **by
+  index**, never by completion order.
 - Fault tolerance: actors restart when their process dies (``max_restarts``) and Ray retries
   the interrupted calls (``max_task_retries``). Every task is a pure function of its inputs,
   so a redone task gives the same result.
@@ -23,6 +24,8 @@ ACTOR_RESTARTS = 5
 """How often a dead actor is restarted."""
 TASK_RETRIES = 5
 """How often an interrupted actor call is retried."""
+IN_FLIGHT = 2
+"""Chunks queued on each actor at once: one running, one ready to start."""
 
 
 class _EvaluationActor:
@@ -129,7 +132,12 @@ class WorkerPool:
         return seen
 
     def map(self, tasks: list[tuple[str, dict]]) -> list:
-        """Run every (function name, kwargs) task; return the results in task order."""
+        """Run every (function name, kwargs) task; return the results in task order.
+
+        Work is handed out on demand: the tasks are cut into small chunks, each actor holds
+        at most two in flight, and whichever finishes first takes the next chunk. Results are
+        placed by index, so they never depend on which actor ran what.
+        """
         import ray
 
         if not self.actors:
@@ -137,14 +145,27 @@ class WorkerPool:
         n = len(tasks)
         if n == 0:
             return []
-        per_call = self.batch_size or max(1, -(-n // (2 * self.size)))
+        per_call = self.batch_size or max(1, n // (IN_FLIGHT * 4 * self.size))
         chunks = [list(range(i, min(i + per_call, n))) for i in range(0, n, per_call)]
-        refs = [self.actors[k % self.size].run.remote([tasks[i] for i in chunk])
-                for k, chunk in enumerate(chunks)]
         results: list = [None] * n
-        for chunk, values in zip(chunks, ray.get(refs)):
-            for i, value in zip(chunk, values):
+        pending: dict = {}
+        queue = iter(range(len(chunks)))
+
+        def submit(actor) -> None:
+            k = next(queue, None)
+            if k is not None:
+                ref = actor.run.remote([tasks[i] for i in chunks[k]])
+                pending[ref] = (k, actor)
+
+        for _ in range(IN_FLIGHT):
+            for actor in self.actors:
+                submit(actor)
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            k, actor = pending.pop(ready[0])
+            for i, value in zip(chunks[k], ray.get(ready[0])):
                 results[i] = value
+            submit(actor)
         return results
 
     def close(self) -> None:

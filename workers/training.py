@@ -1,24 +1,21 @@
 """The GA + TD training loop (and the online FRL loop), driving the worker pool.
 
-**A generation** (GA types): the two independent populations are paired by index; pair i
-walks from ``reset(seed(run, g, i))`` for the window W with frozen critics and gets one
-fitness per agent (``workers.evaluation``). Then each critic learns by TD from the
-transitions in index order, and each GA breeds.
+**A generation** (GA types): each GA asks for its population; the run's fitness protocol
+(``workers.protocols``: ``robust`` or ``paper``) runs the rollouts, scores every genome for
+each agent, lets the critics learn by TD, and picks the champion pair; then each GA is told
+the fitness and breeds. An iteration of the paper (§5.3) is one generation.
 
-**An iteration** (the paper's "attempt to walk until failure", §5.3): after each generation
-the champion (max-fitness agent_x genome with max-fitness agent_y genome) walks from reset
-until a fall or ``max_walk_time_s``; the critics may learn from it too. Success is the env's.
-FRL types run one online trial per iteration instead.
+FRL types run one online trial per iteration instead (``paper`` protocol only).
 
-Seeds are derived on the driver: resets from (run seed, generation, pair index), each GA
-stream and critic initialisation from (run seed, agent). Results never depend on which
-worker ran what.
+A run stops at its first success (if ``stop_on_success``), after ``max_generations``, or
+when it has simulated ``max_sim_seconds``. It ends with the held-out evaluation
+(``workers.held_out``). Seeds are derived on the driver (``workers.seeds``); results never
+depend on which worker ran what.
 """
 
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
 from dataclasses import dataclass, field
@@ -34,19 +31,11 @@ from agents.ga import RealCodedGA
 from . import artifacts
 from .config import TrainConfig
 from .evaluation import AGENTS
+from .held_out import REFERENCES, evaluate_policy, reference_rows, summarise
 from .pool import WorkerPool
-
-_RESET, _CHAMPION, _GA, _CRITIC, _HELD_OUT, _SAM, _ACTOR = range(7)
-
-
-def derived_seed(*key: int) -> int:
-    """A 32-bit seed from a tuple of non-negative integers (SeedSequence entropy)."""
-    return int(np.random.SeedSequence(list(key)).generate_state(1)[0])
-
-
-def agent_rng(run_seed: int, purpose: int, agent_index: int) -> np.random.Generator:
-    """The Generator of one (run seed, purpose, agent) stream."""
-    return np.random.default_rng(np.random.SeedSequence([run_seed, purpose, agent_index]))
+from .protocols import GenerationContext, get_protocol
+from .seeds import ACTOR as _ACTOR, CHAMPION as _CHAMPION, CRITIC as _CRITIC, GA as _GA
+from .seeds import SAM as _SAM, agent_rng, derived_seed, held_out_seeds  # noqa: F401
 
 
 @dataclass
@@ -63,6 +52,9 @@ class RunState:
     episodes: int = 0
     first_success: int | None = None
     champion: dict = field(default_factory=dict)
+    memory: dict = field(default_factory=dict)
+    """The protocol's own state (the robust protocol's validation cache)."""
+    sim_seconds_to_success: float | None = None
 
 
 class Trainer:
@@ -75,6 +67,7 @@ class Trainer:
         self.out = Path(config.out)
         self.progress = progress
         self.control_hz = config.control_hz
+        self.protocol = get_protocol(config.protocol)
 
     # ------------------------------------------------------------------ state
     def _initial_state(self) -> RunState:
@@ -127,8 +120,9 @@ class Trainer:
             artifacts.write_exports(self.out / "export_initial.npz", self._exports(state))
         started = time.perf_counter()
         done_before = state.generation
-        while state.generation < cfg.max_generations and not (
-                cfg.stop_on_success and state.first_success is not None):
+        while (state.generation < cfg.max_generations
+               and state.sim_seconds < cfg.max_sim_seconds
+               and not (cfg.stop_on_success and state.first_success is not None)):
             t0 = time.perf_counter()
             if self.type.learning == "ga":
                 timing = self._ga_iteration(state)
@@ -143,53 +137,32 @@ class Trainer:
         return self._finish(state)
 
     def _ga_iteration(self, state: RunState) -> dict:
-        cfg, g = self.config, state.generation
+        cfg = self.config
         gas = {a: RealCodedGA.from_dict(cfg.ga_config(), state.ga[a]) for a in AGENTS}
         pops = {a: gas[a].ask() for a in AGENTS}
-        tasks = [("rollout", {"actor_kind": self.type.actor,
-                              "genomes": {a: pops[a][i] for a in AGENTS},
-                              "critics": state.critics, "seed": derived_seed(cfg.seed, _RESET, g, i),
-                              "max_time_s": cfg.window_s, "index": i})
-                 for i in range(cfg.population)]
-        t0 = time.perf_counter()
-        results = self.pool.map(tasks)
-        rollout_s = time.perf_counter() - t0
-        if [r.index for r in results] != list(range(cfg.population)):
-            raise RuntimeError("pool returned results out of order")
-        fitness = {a: np.array([r.agents[a].fitness for r in results]) for a in AGENTS}
-        t0 = time.perf_counter()
         critics = {a: critic_from_dict(state.critics[a]) for a in AGENTS}
-        for r in results:  # index order
-            for a in AGENTS:
-                self._learn(critics[a], r.agents[a].transitions)
-        critic_s = time.perf_counter() - t0
-        champion = {a: pops[a][int(np.argmax(fitness[a]))].copy() for a in AGENTS}
-        seeds = [derived_seed(cfg.seed, _CHAMPION, g)] + [
-            derived_seed(cfg.seed, _CHAMPION, g, k) for k in range(1, cfg.success_trials)]
-        t0 = time.perf_counter()
-        trials = self.pool.map([("rollout", {
-            "actor_kind": self.type.actor, "genomes": champion,
-            "critics": {a: critics[a].to_dict() for a in AGENTS}, "seed": seed,
-            "max_time_s": cfg.max_walk_time_s, "record": k == 0, "index": k})
-            for k, seed in enumerate(seeds)])
-        champion_s = time.perf_counter() - t0
-        if cfg.critics_learn_from_champion:
-            for trial in trials:
-                for a in AGENTS:
-                    self._learn(critics[a], trial.agents[a].transitions)
+        ctx = GenerationContext(config=cfg, generation=state.generation,
+                                actor_kind=self.type.actor, map=self._map,
+                                incumbent={a: np.asarray(state.champion[a]) for a in AGENTS},
+                                memory=state.memory, learn=self._learn)
+        outcome = self.protocol.generation(ctx, pops, critics)
         t0 = time.perf_counter()
         for a in AGENTS:
-            gas[a].tell(fitness[a])
+            gas[a].tell(outcome.fitness[a])
             state.ga[a] = gas[a].to_dict()
             state.critics[a] = critics[a].to_dict()
         ga_s = time.perf_counter() - t0
-        state.champion = champion
-        state.sim_seconds += (sum(r.steps for r in results + trials)) / self.control_hz
-        state.episodes += len(results) + len(trials)
-        self._log_row(state, fitness, trials[0], sum(t.success for t in trials), len(trials))
-        compute = sum(r.compute_s for r in results)
-        return {"rollout_s": rollout_s, "rollout_compute_s": compute,
-                "critic_update_s": critic_s, "champion_s": champion_s, "ga_s": ga_s}
+        state.champion = outcome.champion
+        state.sim_seconds += outcome.steps / self.control_hz
+        state.episodes += outcome.episodes
+        self._log_row(state, outcome.row, outcome.trace)
+        return {**outcome.timings, "ga_s": ga_s}
+
+    def _map(self, tasks: list) -> list:
+        results = self.pool.map(tasks)
+        if [r.index for r in results] != [t[1]["index"] for t in tasks]:
+            raise RuntimeError("pool returned results out of order")
+        return results
 
     def _frl_iteration(self, state: RunState) -> dict:
         cfg, k = self.config, state.generation
@@ -204,8 +177,14 @@ class Trainer:
         state.critics = {a: learners[a]["critic"] for a in AGENTS}
         state.sim_seconds += trial.steps / self.control_hz
         state.episodes += 1
-        fitness = {a: np.array([1.0 / (trial.agents[a].mean_abs_r_hat + 1e-3)]) for a in AGENTS}
-        self._log_row(state, fitness, trial, int(trial.success), 1)
+        fitness = {a: 1.0 / (trial.agents[a].mean_abs_r_hat + 1e-3) for a in AGENTS}
+        self._log_row(state, {
+            "best_fitness_x": fitness["agent_x"], "best_fitness_y": fitness["agent_y"],
+            "mean_fitness_x": fitness["agent_x"], "mean_fitness_y": fitness["agent_y"],
+            "champion_walk_time_s": trial.walk_time_s, "champion_distance_m": trial.distance_m,
+            "champion_planned_distance_m": trial.planned_distance_m,
+            "champion_fell": trial.fell, "champion_successes": int(trial.success),
+            "success": bool(trial.success)}, trial.trace)
         return {"rollout_s": time.perf_counter() - t0, "critic_update_s": 0.0,
                 "champion_s": 0.0, "ga_s": 0.0}
 
@@ -216,29 +195,22 @@ class Trainer:
         for k in range(len(r)):
             critic.update(x[k], float(r[k]), x_next[k], start=False, failed=bool(failed[k]))
 
-    def _log_row(self, state: RunState, fitness: dict, trial, successes: int,
-                 trials: int) -> None:
+    def _log_row(self, state: RunState, fields: dict, trace: dict | None) -> None:
         iteration = state.generation + 1
-        success = successes == trials
-        state.rows.append({
-            "generation": iteration,
-            "best_fitness_x": float(fitness["agent_x"].max()),
-            "best_fitness_y": float(fitness["agent_y"].max()),
-            "mean_fitness_x": fixed_order.mean(fitness["agent_x"]),
-            "mean_fitness_y": fixed_order.mean(fitness["agent_y"]),
-            "champion_walk_time_s": trial.walk_time_s, "champion_distance_m": trial.distance_m,
-            "champion_planned_distance_m": trial.planned_distance_m,
-            "champion_fell": trial.fell, "sim_seconds_total": state.sim_seconds,
-            "episodes_total": state.episodes, "champion_successes": successes,
-            "success": success})
-        artifacts.write_trace(self.out / "zmp_last.csv", trial.trace)
-        if success and state.first_success is None:
+        state.rows.append({"generation": iteration, **fields,
+                           "sim_seconds_total": state.sim_seconds,
+                           "episodes_total": state.episodes})
+        if trace:
+            artifacts.write_trace(self.out / "zmp_last.csv", trace)
+        if fields["success"] and state.first_success is None:
             state.first_success = iteration
-            artifacts.write_trace(self.out / "zmp_first_success.csv", trial.trace)
+            state.sim_seconds_to_success = state.sim_seconds
+            if trace:
+                artifacts.write_trace(self.out / "zmp_first_success.csv", trace)
 
     def _write_tables(self, state: RunState) -> None:
         artifacts.write_table(self.out / "generations.csv", state.rows,
-                              artifacts.GENERATION_COLUMNS)
+                              artifacts.GENERATION_COLUMNS + self.protocol.columns)
         artifacts.write_table(self.out / "timings.csv", state.timings)
 
     def _report(self, state: RunState, started: float, done_before: int) -> None:
@@ -268,29 +240,29 @@ class Trainer:
                                    cfg.max_walk_time_s)
         artifacts.write_table(self.out / "held_out.csv",
                               [{k: v for k, v in r.items() if k != "trace"} for r in held_out])
-        success_rate = fixed_order.mean([r["success"] for r in held_out])
-        summary = {"agent": cfg.agent, "iterations": state.generation,
+        controllers = [summarise("champion", held_out, policy)]
+        cache = Path(cfg.reference_cache) if cfg.reference_cache else self.out
+        for name in REFERENCES:
+            rows = reference_rows(self.pool, name, cfg.env_config_dict(), cfg.seed,
+                                  cfg.held_out_seeds, cfg.max_walk_time_s, cache)
+            controllers.append(summarise(name, rows, _reference(name, cfg)))
+        artifacts.write_table(self.out / "held_out_summary.csv", controllers)
+        champion = controllers[0]
+        summary = {"agent": cfg.agent, "protocol": cfg.protocol, "seed": cfg.seed,
+                   "iterations": state.generation,
                    "iterations_to_success": state.first_success,
-                   "held_out_success_rate": success_rate,
-                   "sim_seconds_total": state.sim_seconds, "episodes_total": state.episodes}
+                   "sim_seconds_to_success": state.sim_seconds_to_success,
+                   "held_out_successes": champion["successes"],
+                   "held_out_seeds": champion["seeds"],
+                   "held_out_success_rate": champion["successes"] / champion["seeds"],
+                   "held_out_wilson_95": [champion["wilson_low"], champion["wilson_high"]],
+                   "sim_seconds_total": state.sim_seconds, "episodes_total": state.episodes,
+                   "held_out": controllers}
         (self.out / "summary.json").write_text(json.dumps(summary, indent=2))
         return summary
 
 
-def held_out_seeds(run_seed: int, count: int) -> list[int]:
-    """The run's held-out reset seeds, disjoint in derivation from training resets."""
-    return [derived_seed(run_seed, _HELD_OUT, k) for k in range(count)]
+def _reference(name: str, cfg: TrainConfig) -> dict:
+    from .held_out import reference_policy
 
-
-def evaluate_policy(pool: WorkerPool, policy: dict, run_seed: int, count: int,
-                    max_time_s: float, record: bool = False) -> list[dict]:
-    """Walk a policy deterministically on ``count`` held-out seeds; one row per seed."""
-    seeds = held_out_seeds(run_seed, count)
-    genomes = {a: np.asarray(policy["agents"][a]["genome"]) for a in AGENTS}
-    results = pool.map([("rollout", {"actor_kind": policy["actor_kind"], "genomes": genomes,
-                                     "critics": policy["critics"], "seed": s,
-                                     "max_time_s": max_time_s, "index": k, "record": record})
-                        for k, s in enumerate(seeds)])
-    return [{"seed": s, "walk_time_s": r.walk_time_s, "distance_m": r.distance_m,
-             "planned_distance_m": r.planned_distance_m, "fell": r.fell,
-             "success": r.success, "trace": r.trace} for s, r in zip(seeds, results)]
+    return reference_policy(name, cfg.env_config_dict())

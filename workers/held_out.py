@@ -1,0 +1,128 @@
+"""The held-out evaluation that ends every run, and the two references walked beside it.
+
+Every run's final champion walks N held-out seeds (120 s each), derived apart from the
+training, scenario and validation seeds. The same seeds are walked by two references: the
+untrained expert (Table 3 with its initial MFs) and the calibrated linear law (3, 1). Reference
+rows are cached per (seed set, env, code): a walk does not depend on the reward, so the
+feedback is left out of the key.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from agents.agent_types import actor_from_genome, get_agent_type, initial_critic
+from agents.asn import expert_genome
+from agents.linear_law import REFERENCE_GAINS, local_gains
+from biped_marl import fixed_order
+
+from . import artifacts
+from .evaluation import AGENTS
+from .seeds import held_out_seeds
+
+WILSON_Z = 1.959963984540054
+"""z of a two-sided 95 % interval."""
+REFERENCES = ("expert", "linear")
+"""The reference controllers: Table 3 untrained, and θ = −(3·x1 + 1·x2)."""
+
+
+def wilson_interval(successes: int, trials: int, z: float = WILSON_Z) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (95 % by default)."""
+    if trials <= 0:
+        raise ValueError(f"wilson_interval needs trials >= 1, got {trials}")
+    p = successes / trials
+    denom = 1.0 + z * z / trials
+    centre = (p + z * z / (2 * trials)) / denom
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def reference_policy(name: str, env_config: dict) -> dict:
+    """A reference controller as a policy dict (both agents alike)."""
+    critic = initial_critic(get_agent_type("gafrl-b"), np.random.default_rng(0)).to_dict()
+    if name == "expert":
+        kind, genome = "fuzzy", expert_genome()
+    elif name == "linear":
+        kind, genome = "linear", np.array(REFERENCE_GAINS)
+    else:
+        raise ValueError(f"unknown reference {name!r}; expected one of {list(REFERENCES)}")
+    return {"actor_kind": kind, "agents": {a: {"genome": genome} for a in AGENTS},
+            "critics": {a: critic for a in AGENTS}, "env": env_config}
+
+
+def evaluate_policy(pool, policy: dict, run_seed: int, count: int, max_time_s: float,
+                    record: bool = False) -> list[dict]:
+    """Walk a policy deterministically on ``count`` held-out seeds; one row per seed."""
+    seeds = held_out_seeds(run_seed, count)
+    genomes = {a: np.asarray(policy["agents"][a]["genome"]) for a in AGENTS}
+    results = pool.map([("rollout", {"actor_kind": policy["actor_kind"], "genomes": genomes,
+                                     "critics": policy["critics"], "seed": s,
+                                     "max_time_s": max_time_s, "index": k, "record": record})
+                        for k, s in enumerate(seeds)])
+    control_hz = policy["env"]["control_hz"]
+    rows = []
+    for s, r in zip(seeds, results):
+        steps = max(r.steps, 1)
+        rows.append({"seed": s, "walk_time_s": r.walk_time_s, "distance_m": r.distance_m,
+                     "planned_distance_m": r.planned_distance_m, "fell": r.fell,
+                     "success": r.success, "chatter_share": r.chatter_steps / steps,
+                     "zmp_rms_x_m": math.sqrt(r.zmp_sq_error_m2[0] / steps),
+                     "zmp_rms_y_m": math.sqrt(r.zmp_sq_error_m2[1] / steps),
+                     "steps": r.steps, "control_hz": control_hz, "trace": r.trace})
+    return rows
+
+
+def summarise(name: str, rows: list[dict], policy: dict) -> dict:
+    """One controller's held-out figures: successes with a Wilson interval, walk times,
+    chatter, RMS ZMP tracking error (step-weighted) and local gains at the origin."""
+    successes = sum(bool(r["success"]) for r in rows)
+    low, high = wilson_interval(successes, len(rows))
+    steps = fixed_order.fsum([r["steps"] for r in rows])
+    weighted = {key: fixed_order.fsum([r[key] * r["steps"] for r in rows]) / max(steps, 1)
+                for key in ("chatter_share",)}
+    rms = {axis: math.sqrt(fixed_order.fsum([r[f"zmp_rms_{axis}_m"] ** 2 * r["steps"]
+                                             for r in rows]) / max(steps, 1))
+           for axis in ("x", "y")}
+    out = {"controller": name, "successes": successes, "seeds": len(rows),
+           "wilson_low": low, "wilson_high": high,
+           "median_walk_s": float(np.median([r["walk_time_s"] for r in rows])),
+           "chatter_share": weighted["chatter_share"],
+           "zmp_rms_x_m": rms["x"], "zmp_rms_y_m": rms["y"]}
+    for agent, plane in zip(AGENTS, ("x", "y")):
+        actor = actor_from_genome(policy["actor_kind"], policy["agents"][agent]["genome"])
+        g1, g2 = local_gains(actor)
+        out[f"gain1_{plane}"], out[f"gain2_{plane}"] = g1, g2
+    return out
+
+
+def _cache_key(name: str, env_config: dict, seeds: list[int], max_time_s: float) -> str:
+    env = {k: v for k, v in env_config.items() if k != "feedback"}
+    blob = json.dumps({"reference": name, "env": env, "seeds": seeds, "max_time_s": max_time_s,
+                       "commit": artifacts.git_commit(),
+                       "versions": artifacts.package_versions()}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def reference_rows(pool, name: str, env_config: dict, run_seed: int, count: int,
+                   max_time_s: float, cache_dir: Path) -> list[dict]:
+    """A reference's held-out rows, walked once per (seed set, env, code) and cached as CSV
+    in ``cache_dir``."""
+    import pandas as pd
+
+    seeds = held_out_seeds(run_seed, count)
+    path = Path(cache_dir) / f"reference_{name}_{_cache_key(name, env_config, seeds, max_time_s)}.csv"
+    if path.exists():
+        frame = pd.read_csv(path)
+        if [int(s) for s in frame["seed"]] == seeds:
+            return frame.to_dict("records")
+    rows = evaluate_policy(pool, reference_policy(name, env_config), run_seed, count,
+                           max_time_s)
+    rows = [{k: v for k, v in r.items() if k != "trace"} for r in rows]
+    Path(cache_dir).mkdir(parents=True, exist_ok=True)
+    artifacts.write_table(path, rows)
+    return pd.read_csv(path).to_dict("records")  # the same values, fresh or cached

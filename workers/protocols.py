@@ -1,0 +1,310 @@
+"""Fitness protocols: what a generation runs, how it scores genomes, and who is champion.
+
+A protocol is the training loop's counterpart of EvoTorch's ``Problem``. The GA (``ask`` /
+``tell``) and the worker pool know nothing of it. Per generation it says
+
+- which rollouts run (as pool tasks),
+- how their results reduce to one fitness per genome per agent,
+- how the champion pair is chosen, and
+- whether the run has succeeded.
+
+Two ship:
+
+- :class:`PaperProtocol` (``--protocol paper``): the paper's §5.3 loop as first built. Pair i
+  of the two populations walks one window from its own reset seed; fitness is the critic's
+  1/|r̂| with fallers capped below survivors; the champion is the argmax pair, walked once
+  (or ``success_trials`` times) for 120 s; one 120 s walk is a success.
+- :class:`RobustProtocol` (``--protocol robust``, the default): the same two populations and
+  the same critics, made to generalise. Every evaluation of a generation sees the same K
+  scenario seeds (common random numbers); genomes rank by windows survived, then time
+  survived, then the critic's 1/(mean|r̂| + ε); each genome walks with the other agent's
+  champion (cooperative coevolution, Potter & De Jong 1994); the champion is the best
+  candidate on M fixed validation seeds, and success means 120 s on all M of them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from biped_marl import fixed_order
+
+from .evaluation import AGENTS, FITNESS_EPSILON
+from .seeds import CHAMPION, RESET, derived_seed, scenario_seeds, validation_seeds
+
+PROTOCOLS = ("robust", "paper")
+"""Names accepted by ``--protocol``."""
+ROBUST_COLUMNS = [
+    "mean_survived_x", "mean_survived_y", "best_survived_x", "best_survived_y",
+    "validation_successes", "validation_seeds", "validation_walk_time_s",
+    "champion_source", "candidates_walked"]
+"""generations.csv columns the robust protocol adds after the pinned ones."""
+
+
+@dataclass
+class GenerationContext:
+    """What a protocol may use in one generation."""
+
+    config: object
+    """The run's TrainConfig."""
+    generation: int
+    """0-based generation index."""
+    actor_kind: str
+    """Actor kind of both agents' genomes."""
+    map: object
+    """Runs a list of pool tasks, returning results in task order."""
+    incumbent: dict
+    """The champion pair so far (agent -> genome)."""
+    memory: dict
+    """Protocol state carried across generations and checkpoints (plain data)."""
+    learn: object
+    """``learn(critic, transitions)``: TD updates in order."""
+
+
+@dataclass
+class GenerationOutcome:
+    """What a generation gives the training loop."""
+
+    fitness: dict
+    """agent -> (P,) fitness for ``GA.tell`` (higher is better)."""
+    champion: dict
+    """agent -> genome of the new champion pair."""
+    row: dict
+    """generations.csv fields of this generation (the loop adds the running totals)."""
+    success: bool
+    """Whether the run has succeeded this generation."""
+    steps: int
+    """Control steps simulated."""
+    episodes: int
+    """Walks started."""
+    trace: dict | None = None
+    """A ZMP trace of the champion, if one was recorded."""
+    timings: dict = field(default_factory=dict)
+    """Wall-time split (s)."""
+
+
+def _rollout_task(ctx: GenerationContext, genomes: dict, critics: dict, seed: int,
+                  max_time_s: float, index: int, record: bool = False) -> tuple:
+    return ("rollout", {"actor_kind": ctx.actor_kind, "genomes": genomes, "critics": critics,
+                        "seed": seed, "max_time_s": max_time_s, "index": index,
+                        "record": record})
+
+
+class PaperProtocol:
+    """The paper's protocol as first built, kept bit for bit (a golden run guards it)."""
+
+    name = "paper"
+    columns: list[str] = []
+
+    def generation(self, ctx: GenerationContext, pops: dict, critics: dict
+                   ) -> GenerationOutcome:
+        cfg, g = ctx.config, ctx.generation
+        frozen = {a: critics[a].to_dict() for a in AGENTS}
+        tasks = [_rollout_task(ctx, {a: pops[a][i] for a in AGENTS}, frozen,
+                               derived_seed(cfg.seed, RESET, g, i), cfg.window_s, i)
+                 for i in range(cfg.population)]
+        t0 = time.perf_counter()
+        results = ctx.map(tasks)
+        rollout_s = time.perf_counter() - t0
+        fitness = {a: np.array([r.agents[a].fitness for r in results]) for a in AGENTS}
+        t0 = time.perf_counter()
+        for r in results:  # index order
+            for a in AGENTS:
+                ctx.learn(critics[a], r.agents[a].transitions)
+        critic_s = time.perf_counter() - t0
+        champion = {a: pops[a][int(np.argmax(fitness[a]))].copy() for a in AGENTS}
+        seeds = [derived_seed(cfg.seed, CHAMPION, g)] + [
+            derived_seed(cfg.seed, CHAMPION, g, k) for k in range(1, cfg.success_trials)]
+        t0 = time.perf_counter()
+        trials = ctx.map([
+            _rollout_task(ctx, champion, {a: critics[a].to_dict() for a in AGENTS}, seed,
+                          cfg.max_walk_time_s, k, record=k == 0)
+            for k, seed in enumerate(seeds)])
+        champion_s = time.perf_counter() - t0
+        if cfg.critics_learn_from_champion:
+            for trial in trials:
+                for a in AGENTS:
+                    ctx.learn(critics[a], trial.agents[a].transitions)
+        successes = sum(t.success for t in trials)
+        trial = trials[0]
+        row = {"best_fitness_x": float(fitness["agent_x"].max()),
+               "best_fitness_y": float(fitness["agent_y"].max()),
+               "mean_fitness_x": fixed_order.mean(fitness["agent_x"]),
+               "mean_fitness_y": fixed_order.mean(fitness["agent_y"]),
+               "champion_walk_time_s": trial.walk_time_s,
+               "champion_distance_m": trial.distance_m,
+               "champion_planned_distance_m": trial.planned_distance_m,
+               "champion_fell": trial.fell, "champion_successes": successes,
+               "success": successes == len(trials)}
+        return GenerationOutcome(
+            fitness=fitness, champion=champion, row=row, success=row["success"],
+            steps=sum(r.steps for r in results + trials), episodes=len(results) + len(trials),
+            trace=trial.trace,
+            timings={"rollout_s": rollout_s,
+                     "rollout_compute_s": sum(r.compute_s for r in results),
+                     "critic_update_s": critic_s, "champion_s": champion_s})
+
+
+def pair_key(genomes: dict) -> str:
+    """A stable key of a genome pair (its float64 bytes), for the validation cache."""
+    h = hashlib.sha256()
+    for a in AGENTS:
+        h.update(np.asarray(genomes[a], dtype=np.float64).tobytes())
+    return h.hexdigest()[:32]
+
+
+def survival_key(windows: list) -> tuple[int, float]:
+    """(windows survived, time survived in s): the first two keys of the robust ranking."""
+    survived = sum(not w.fell for w in windows)
+    walked = fixed_order.fsum([w.walk_time_s for w in windows])
+    return survived, walked
+
+
+def ranks(keys: list[tuple]) -> np.ndarray:
+    """Fitness values that order genomes as ``keys`` do (equal keys, equal fitness)."""
+    distinct = sorted(set(keys))
+    position = {k: i for i, k in enumerate(distinct)}
+    return np.array([float(position[k]) for k in keys])
+
+
+class RobustProtocol:
+    """Common scenarios, survival first, coevolution, validated champion (module doc)."""
+
+    name = "robust"
+    columns = ROBUST_COLUMNS
+
+    def generation(self, ctx: GenerationContext, pops: dict, critics: dict
+                   ) -> GenerationOutcome:
+        cfg, g = ctx.config, ctx.generation
+        frozen = {a: critics[a].to_dict() for a in AGENTS}
+        population = pops[AGENTS[0]].shape[0]
+        # --- which rollouts: (evaluated agent, genome index, scenario) ---------------------
+        jobs = []  # (agent whose genome is scored, index, genomes, seed)
+        for agent_index, agent in enumerate(AGENTS):
+            if cfg.pairing == "index" and agent_index > 0:
+                break
+            for i in range(population):
+                if cfg.pairing == "coevolution":
+                    genomes = {a: (pops[a][i] if a == agent else ctx.incumbent[a])
+                               for a in AGENTS}
+                    key = (agent_index, i)
+                else:
+                    genomes = {a: pops[a][i] for a in AGENTS}
+                    key = (i,)
+                seeds = (scenario_seeds(cfg.seed, g, cfg.scenarios) if cfg.common_seeds
+                         else scenario_seeds(cfg.seed, g, cfg.scenarios, *key))
+                for seed in seeds:
+                    jobs.append((agent, i, genomes, seed))
+        tasks = [_rollout_task(ctx, genomes, frozen, seed, cfg.window_s, n)
+                 for n, (_, _, genomes, seed) in enumerate(jobs)]
+        t0 = time.perf_counter()
+        results = ctx.map(tasks)
+        rollout_s = time.perf_counter() - t0
+        # --- reduce: one fitness per genome per agent ---------------------------------------
+        windows = {a: [[] for _ in range(population)] for a in AGENTS}
+        for (agent, i, _, _), r in zip(jobs, results):
+            scored = AGENTS if cfg.pairing == "index" else (agent,)
+            for a in scored:
+                windows[a][i].append(r)
+        keys, critic_scores, survived = {}, {}, {}
+        for a in AGENTS:
+            keys[a], critic_scores[a], survived[a] = [], [], []
+            for i in range(population):
+                w = windows[a][i]
+                mean_abs = fixed_order.mean([r.agents[a].mean_abs_r_hat for r in w])
+                score = 1.0 / (mean_abs + FITNESS_EPSILON)
+                use_critic = g >= cfg.critic_warmup_generations
+                if cfg.ranking == "survival":
+                    keys[a].append((*survival_key(w), score if use_critic else 0.0))
+                else:  # critic only: the paper's per-window fitness, averaged
+                    keys[a].append((fixed_order.mean([r.agents[a].fitness for r in w]),))
+                critic_scores[a].append(score)
+                survived[a].append(sum(not r.fell for r in w))
+        fitness = {a: ranks(keys[a]) for a in AGENTS}
+        # --- critics learn from their own agent's evaluations, in task order ------------------
+        t0 = time.perf_counter()
+        for (agent, _, _, _), r in zip(jobs, results):
+            for a in (AGENTS if cfg.pairing == "index" else (agent,)):
+                ctx.learn(critics[a], r.agents[a].transitions)
+        critic_s = time.perf_counter() - t0
+        # --- champion: validated on M fixed seeds ---------------------------------------------
+        order = {a: sorted(range(population), key=lambda i, a=a: (-fitness[a][i], i))
+                 for a in AGENTS}
+        best = {a: pops[a][order[a][0]] for a in AGENTS}
+        candidates: list[tuple[str, dict]] = []
+        if cfg.champion == "argmax":
+            candidates.append(("both", dict(best)))
+        else:
+            candidates.append(("incumbent", dict(ctx.incumbent)))
+            x, y = AGENTS
+            for i in order[x][:cfg.validation_top_k]:
+                candidates.append(("x", {x: pops[x][i], y: ctx.incumbent[y]}))
+            for i in order[y][:cfg.validation_top_k]:
+                candidates.append(("y", {x: ctx.incumbent[x], y: pops[y][i]}))
+            candidates.append(("both", dict(best)))
+        unique, seen = [], set()
+        for source, genomes in candidates:
+            k = pair_key(genomes)
+            if k not in seen:
+                seen.add(k)
+                unique.append((source, genomes, k))
+        cache = ctx.memory.setdefault("validation", {})
+        seeds = validation_seeds(cfg.seed, cfg.validation_seeds)
+        fresh = [(source, genomes, k) for source, genomes, k in unique if k not in cache]
+        t0 = time.perf_counter()
+        walks = ctx.map([
+            _rollout_task(ctx, genomes, frozen, seed, cfg.max_walk_time_s, n,
+                          record=m == 0)
+            for n, ((_, genomes, _), (m, seed)) in enumerate(
+                (c, s) for c in fresh for s in enumerate(seeds))])
+        validation_s = time.perf_counter() - t0
+        traces = {}
+        for j, (_, _, k) in enumerate(fresh):
+            mine = walks[j * len(seeds):(j + 1) * len(seeds)]
+            cache[k] = [[w.walk_time_s, bool(w.success), w.distance_m, w.planned_distance_m]
+                        for w in mine]
+            traces[k] = mine[0].trace
+        scored = []
+        for n, (source, genomes, k) in enumerate(unique):
+            record = cache[k]
+            scored.append(((sum(w[1] for w in record), fixed_order.fsum([w[0] for w in record]),
+                            -n), source, genomes, k))
+        (successes, walked, _), source, champion, champion_key = max(scored,
+                                                                      key=lambda s: s[0])
+        champion = {a: np.array(champion[a], dtype=float) for a in AGENTS}
+        record = cache[champion_key]
+        row = {"best_fitness_x": critic_scores["agent_x"][order["agent_x"][0]],
+               "best_fitness_y": critic_scores["agent_y"][order["agent_y"][0]],
+               "mean_fitness_x": fixed_order.mean(critic_scores["agent_x"]),
+               "mean_fitness_y": fixed_order.mean(critic_scores["agent_y"]),
+               "champion_walk_time_s": walked / len(record),
+               "champion_distance_m": fixed_order.mean([w[2] for w in record]),
+               "champion_planned_distance_m": fixed_order.mean([w[3] for w in record]),
+               "champion_fell": successes < len(record), "champion_successes": successes,
+               "success": successes == len(record),
+               "mean_survived_x": fixed_order.mean(survived["agent_x"]) / cfg.scenarios,
+               "mean_survived_y": fixed_order.mean(survived["agent_y"]) / cfg.scenarios,
+               "best_survived_x": survived["agent_x"][order["agent_x"][0]] / cfg.scenarios,
+               "best_survived_y": survived["agent_y"][order["agent_y"][0]] / cfg.scenarios,
+               "validation_successes": successes, "validation_seeds": len(record),
+               "validation_walk_time_s": walked, "champion_source": source,
+               "candidates_walked": len(fresh)}
+        return GenerationOutcome(
+            fitness=fitness, champion=champion, row=row, success=row["success"],
+            steps=sum(r.steps for r in results) + sum(w.steps for w in walks),
+            episodes=len(results) + len(walks), trace=traces.get(champion_key),
+            timings={"rollout_s": rollout_s,
+                     "rollout_compute_s": sum(r.compute_s for r in results),
+                     "critic_update_s": critic_s, "champion_s": validation_s})
+
+
+def get_protocol(name: str):
+    """The protocol called ``name``."""
+    if name == "paper":
+        return PaperProtocol()
+    if name == "robust":
+        return RobustProtocol()
+    raise ValueError(f"unknown protocol {name!r}; expected one of {list(PROTOCOLS)}")
