@@ -19,7 +19,9 @@ from workers.pool import WorkerPool
 from workers.training import Trainer
 
 SMALL = ["--population", "6", "--window-s", "0.5", "--max-generations", "2",
-         "--max-walk-time-s", "3", "--held-out-seeds", "2", "--keep-going", "--quiet"]
+         "--max-walk-time-s", "3", "--held-out-seeds", "2", "--scenarios", "2",
+         "--validation-seeds", "2", "--keep-going", "--quiet"]
+"""A small run of the default (robust) protocol."""
 
 
 def _csv(path: Path) -> bytes:
@@ -41,13 +43,18 @@ def test_small_run_writes_its_outputs(two_worker_run):
     out = two_worker_run
     for name in ("config.json", "generations.csv", "timings.csv", "zmp_last.csv",
                  "export_initial.npz", "export_final.npz", "policy.json", "checkpoint.pkl",
-                 "held_out.csv", "summary.json"):
+                 "held_out.csv", "held_out_summary.csv", "summary.json"):
         assert (out / name).exists(), name
     import pandas as pd
     rows = pd.read_csv(out / "generations.csv")
     assert list(rows["generation"]) == [1, 2]
     assert rows["sim_seconds_total"].is_monotonic_increasing
-    assert (rows["episodes_total"] == [7, 14]).all()
+    # 2 agents x 6 genomes x 2 scenarios, plus 2 validation walks per fresh candidate
+    first = 24 + 2 * rows["candidates_walked"][0]
+    assert list(rows["episodes_total"]) == [first, first + 24 + 2 * rows["candidates_walked"][1]]
+    summary = pd.read_csv(out / "held_out_summary.csv")
+    assert list(summary["controller"]) == ["champion", "expert", "linear"]
+    assert (summary["seeds"] == 2).all()
     trace = pd.read_csv(out / "zmp_last.csv")
     assert {"zmp_x_m", "desired_x_m", "support_y_min_m"} <= set(trace.columns)
 
@@ -61,7 +68,8 @@ def test_resume_matches_an_uninterrupted_run(two_worker_run, tmp_path):
     out = tmp_path / "resumed"
     base = ["--agent", "gafrl-a", "--seed", "3", "--out", str(out), "--workers", "2",
             "--population", "6", "--window-s", "0.5", "--max-walk-time-s", "3",
-            "--held-out-seeds", "2", "--keep-going", "--quiet"]
+            "--held-out-seeds", "2", "--scenarios", "2", "--validation-seeds", "2",
+            "--keep-going", "--quiet"]
     train_main(base + ["--max-generations", "1"])  # a run stopped after one generation
     train_main(base + ["--max-generations", "2", "--resume"])
     assert _csv(out) == _csv(two_worker_run)
@@ -213,7 +221,8 @@ def test_frl_run_learns_online_through_the_pool(tmp_path):
 
 
 def test_success_needs_every_champion_trial(tmp_path):
-    out = _train(tmp_path, "strict", "--workers", "2", "--success-trials", "3")
+    out = _train(tmp_path, "strict", "--workers", "2", "--success-trials", "3",
+                 "--protocol", "paper")
     import pandas as pd
     rows = pd.read_csv(out / "generations.csv")
     assert (rows["episodes_total"] == [9, 18]).all()  # 6 rollouts + 3 champion trials each

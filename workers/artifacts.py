@@ -28,6 +28,27 @@ def git_commit() -> str | None:
     return out.stdout.strip() or None
 
 
+def code_fingerprint() -> str:
+    """A hash of the source that shapes a walk (the env, the learners, the rollout) and of
+    the URDF: equal fingerprints walk alike."""
+    import hashlib
+
+    import agents
+    import biped_marl
+    from biped_marl.robot import urdf_path
+
+    from . import evaluation
+
+    files = sorted(Path(biped_marl.__file__).parent.glob("*.py"))
+    files += sorted(Path(agents.__file__).parent.glob("*.py"))
+    files += [Path(evaluation.__file__), Path(urdf_path())]
+    digest = hashlib.sha256()
+    for path in files:
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 def package_versions() -> dict:
     """Installed versions of the packages the results depend on."""
     versions = {}

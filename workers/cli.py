@@ -29,13 +29,14 @@ def _train_parser() -> argparse.ArgumentParser:
                    help="fitness protocol (default: robust; FRL types: paper)")
     p.add_argument("--population", type=int, default=None,
                    help="GA population per agent (default: paper 100, robust 20)")
-    p.add_argument("--window-s", type=float, default=d.window_s)
+    p.add_argument("--window-s", type=float, default=None,
+                   help="GA evaluation window in s (default: paper 6, robust 8)")
     p.add_argument("--max-generations", type=int, default=d.max_generations)
     p.add_argument("--out", default=d.out)
     p.add_argument("--resume", action="store_true")
     p.add_argument("--crossover-probability", type=float, default=d.crossover_probability)
     p.add_argument("--mutation-probability", type=float, default=None,
-                   help="chance a child mutates at one site (default: paper 0.1, robust 0.5)")
+                   help="chance a child mutates at one site (default: paper 0.1, robust 0.8)")
     p.add_argument("--mutation-range", type=float, default=None,
                    help="mutation step U(-r, r) in gene scales (default: paper 1, robust 3)")
     p.add_argument("--init-noise", type=float, default=None,

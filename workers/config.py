@@ -11,15 +11,16 @@ from agents.paper import (CROSSOVER_PROBABILITY, MUTATION_PROBABILITY, MUTATION_
                           POPULATION)
 
 PROTOCOL_DEFAULTS = {
-    "paper": {"population": POPULATION, "init_noise": 0.1, "mutation_range": MUTATION_RANGE,
-              "mutation_probability": MUTATION_PROBABILITY},
-    "robust": {"population": 20, "init_noise": 1.0, "mutation_range": 3.0,
-               "mutation_probability": 0.5},
+    "paper": {"population": POPULATION, "window_s": 6.0, "init_noise": 0.1,
+              "mutation_range": MUTATION_RANGE, "mutation_probability": MUTATION_PROBABILITY},
+    "robust": {"population": 20, "window_s": 8.0, "init_noise": 1.0, "mutation_range": 3.0,
+               "mutation_probability": 0.8},
 }
 """Per-protocol defaults of the options left as None. ``paper`` is §5.1 (population 100,
 mutation probability 0.1 at one site, U(−1, 1) gene-scale steps) with the near-clone start
 of the first build; ``robust`` gives the search the reach to move the expert's gains
-(about 6.6°/unit) to gains like (3, 1) within the budget (README, "Learning")."""
+(about 6.6°/unit) to gains like (3, 1) within the budget, with longer windows than paper
+(README, "Learning")."""
 CHOICES = {"pairing": ("coevolution", "index"), "ranking": ("survival", "critic"),
            "champion": ("validated", "argmax")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
@@ -43,10 +44,10 @@ class TrainConfig:
     types, paper for FRL types (which learn online and accept only paper)."""
     population: int | None = None
     """GA population per agent; None: the protocol's (paper 100, robust 20)."""
-    window_s: float = 6.0
-    """GA evaluation window W (s): five gait cycles of 1.2 s. It must outlast the time in
-    which a poor balance law falls (about 5 s with no correction, README); with two cycles,
-    the GA bred champions that fell just after the window."""
+    window_s: float | None = None
+    """GA evaluation window W (s); None: the protocol's. paper: 6 s, five gait cycles of
+    1.2 s, which outlasts the time in which a poor law falls (about 5 s with no correction);
+    with two cycles the GA bred champions that fell just after the window. robust: 8 s."""
     max_generations: int = 100
     """Stop after this many iterations if no success came first."""
     out: str = "results/run"
@@ -62,9 +63,9 @@ class TrainConfig:
     None: the protocol's (paper 0.1)."""
     scenarios: int = 3
     """robust: K scenario seeds per generation, the same for every evaluation."""
-    validation_seeds: int = 5
+    validation_seeds: int = 8
     """robust: M validation seeds, fixed for the run; success means 120 s on all M."""
-    validation_top_k: int = 2
+    validation_top_k: int = 1
     """robust: the top k genomes of each agent are validated (with the other's champion)."""
     pairing: str = "coevolution"
     """robust: "coevolution" (each genome walks with the other agent's champion) or

@@ -3,7 +3,7 @@
 Every run's final champion walks N held-out seeds (120 s each), derived apart from the
 training, scenario and validation seeds. The same seeds are walked by two references: the
 untrained expert (Table 3 with its initial MFs) and the calibrated linear law (3, 1). Reference
-rows are cached per (seed set, env, code): a walk does not depend on the reward, so the
+rows are cached per (seed set, env, source fingerprint, package versions): a walk does not depend on the reward, so the
 feedback is left out of the key.
 """
 
@@ -103,7 +103,7 @@ def summarise(name: str, rows: list[dict], policy: dict) -> dict:
 def _cache_key(name: str, env_config: dict, seeds: list[int], max_time_s: float) -> str:
     env = {k: v for k, v in env_config.items() if k != "feedback"}
     blob = json.dumps({"reference": name, "env": env, "seeds": seeds, "max_time_s": max_time_s,
-                       "commit": artifacts.git_commit(),
+                       "code": artifacts.code_fingerprint(),
                        "versions": artifacts.package_versions()}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 

@@ -37,6 +37,8 @@ from .seeds import CHAMPION, RESET, derived_seed, scenario_seeds, validation_see
 
 PROTOCOLS = ("robust", "paper")
 """Names accepted by ``--protocol``."""
+RACE_SEEDS = 2
+"""Validation seeds walked per racing round (see ``RobustProtocol._race``)."""
 ROBUST_COLUMNS = [
     "mean_survived_x", "mean_survived_y", "best_survived_x", "best_survived_y",
     "validation_successes", "validation_seeds", "validation_walk_time_s",
@@ -163,6 +165,19 @@ def survival_key(windows: list) -> tuple[int, float]:
     return survived, walked
 
 
+def select_champion(records: list[list]) -> tuple[int, int, float]:
+    """The best candidate on validation: most seeds succeeded, then the longest total walk,
+    then the earliest in the list (the incumbent comes first). ``records[c]`` holds one
+    ``[walk_time_s, success, ...]`` per validation seed. Returns (index, successes, total
+    walk time in s)."""
+    if not records:
+        raise ValueError("select_champion needs at least one candidate")
+    keys = [(sum(bool(w[1]) for w in r), fixed_order.fsum([w[0] for w in r]), -n)
+            for n, r in enumerate(records)]
+    successes, walked, minus_index = max(keys)
+    return -minus_index, successes, walked
+
+
 def ranks(keys: list[tuple]) -> np.ndarray:
     """Fitness values that order genomes as ``keys`` do (equal keys, equal fitness)."""
     distinct = sorted(set(keys))
@@ -253,27 +268,15 @@ class RobustProtocol:
                 unique.append((source, genomes, k))
         cache = ctx.memory.setdefault("validation", {})
         seeds = validation_seeds(cfg.seed, cfg.validation_seeds)
-        fresh = [(source, genomes, k) for source, genomes, k in unique if k not in cache]
         t0 = time.perf_counter()
-        walks = ctx.map([
-            _rollout_task(ctx, genomes, frozen, seed, cfg.max_walk_time_s, n,
-                          record=m == 0)
-            for n, ((_, genomes, _), (m, seed)) in enumerate(
-                (c, s) for c in fresh for s in enumerate(seeds))])
+        fresh = [(genomes, k) for _, genomes, k in unique if k not in cache]
+        walks, traces = self._race(ctx, fresh, seeds, frozen,
+                                   [cache[k] for _, _, k in unique if k in cache])
+        for _, k in fresh:
+            cache[k] = traces[k][1]
         validation_s = time.perf_counter() - t0
-        traces = {}
-        for j, (_, _, k) in enumerate(fresh):
-            mine = walks[j * len(seeds):(j + 1) * len(seeds)]
-            cache[k] = [[w.walk_time_s, bool(w.success), w.distance_m, w.planned_distance_m]
-                        for w in mine]
-            traces[k] = mine[0].trace
-        scored = []
-        for n, (source, genomes, k) in enumerate(unique):
-            record = cache[k]
-            scored.append(((sum(w[1] for w in record), fixed_order.fsum([w[0] for w in record]),
-                            -n), source, genomes, k))
-        (successes, walked, _), source, champion, champion_key = max(scored,
-                                                                      key=lambda s: s[0])
+        best_index, successes, walked = select_champion([cache[k] for _, _, k in unique])
+        source, champion, champion_key = unique[best_index]
         champion = {a: np.array(champion[a], dtype=float) for a in AGENTS}
         record = cache[champion_key]
         row = {"best_fitness_x": critic_scores["agent_x"][order["agent_x"][0]],
@@ -283,22 +286,59 @@ class RobustProtocol:
                "champion_walk_time_s": walked / len(record),
                "champion_distance_m": fixed_order.mean([w[2] for w in record]),
                "champion_planned_distance_m": fixed_order.mean([w[3] for w in record]),
-               "champion_fell": successes < len(record), "champion_successes": successes,
-               "success": successes == len(record),
+               "champion_fell": successes < len(seeds), "champion_successes": successes,
+               "success": successes == len(seeds),
                "mean_survived_x": fixed_order.mean(survived["agent_x"]) / cfg.scenarios,
                "mean_survived_y": fixed_order.mean(survived["agent_y"]) / cfg.scenarios,
                "best_survived_x": survived["agent_x"][order["agent_x"][0]] / cfg.scenarios,
                "best_survived_y": survived["agent_y"][order["agent_y"][0]] / cfg.scenarios,
-               "validation_successes": successes, "validation_seeds": len(record),
+               "validation_successes": successes, "validation_seeds": len(seeds),
                "validation_walk_time_s": walked, "champion_source": source,
                "candidates_walked": len(fresh)}
         return GenerationOutcome(
             fitness=fitness, champion=champion, row=row, success=row["success"],
             steps=sum(r.steps for r in results) + sum(w.steps for w in walks),
-            episodes=len(results) + len(walks), trace=traces.get(champion_key),
+            episodes=len(results) + len(walks),
+            trace=traces[champion_key][0] if champion_key in traces else None,
             timings={"rollout_s": rollout_s,
                      "rollout_compute_s": sum(r.compute_s for r in results),
                      "critic_update_s": critic_s, "champion_s": validation_s})
+
+
+    @staticmethod
+    def _race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
+              known: list) -> tuple[list, dict]:
+        """Walk the fresh candidates on the validation seeds, RACE_SEEDS at a time, and drop
+        a candidate as soon as it cannot win: its successes plus the seeds left fall short of
+        the successes some candidate already has. Exact (a dropped candidate could never be
+        champion, now or later, as the champion's record never gets worse). Returns the walks
+        and, per candidate key, (trace of its first walk, its record)."""
+        records = {k: [] for _, k in fresh}
+        traces: dict = {}
+        active = list(fresh)
+        walks_all: list = []
+        floor = max((sum(bool(w[1]) for w in r) for r in known), default=0)
+        for start in range(0, len(seeds), RACE_SEEDS):
+            batch = seeds[start:start + RACE_SEEDS]
+            tasks = [_rollout_task(ctx, genomes, critics, seed, ctx.config.max_walk_time_s,
+                                   n, record=start == 0 and m == 0)
+                     for n, ((genomes, _), (m, seed)) in enumerate(
+                         (c, s) for c in active for s in enumerate(batch))]
+            walks = ctx.map(tasks)
+            walks_all += walks
+            for j, (_, k) in enumerate(active):
+                mine = walks[j * len(batch):(j + 1) * len(batch)]
+                if start == 0:
+                    traces[k] = mine[0].trace
+                records[k] += [[w.walk_time_s, bool(w.success), w.distance_m,
+                                w.planned_distance_m] for w in mine]
+            left = len(seeds) - start - len(batch)
+            floor = max([floor] + [sum(w[1] for w in records[k]) for _, k in active])
+            active = [(g, k) for g, k in active
+                      if sum(w[1] for w in records[k]) + left >= floor]
+            if not active:
+                break
+        return walks_all, {k: (traces.get(k), records[k]) for _, k in fresh}
 
 
 def get_protocol(name: str):

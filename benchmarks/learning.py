@@ -1,0 +1,138 @@
+"""Does the GA + critic learn a controller that balances on seeds it never saw?
+
+Trains each agent type with the default robust protocol for run seeds 0 and 1, on the default
+task, and prints every final champion's held-out record (50 seeds, 120 s each) beside the two
+references walked on the same seeds: the untrained expert (Table 3) and the linear law (3, 1).
+For each controller it prints successes with a Wilson 95 % interval, the training cost in
+simulated and wall seconds, the local gains at the origin (x plane, y plane), the chatter (share
+of control steps whose measured ZMP in x jumps more than 4 cm) and the RMS ZMP tracking error.
+
+``--ablate`` trains gafrl-c on run seed 0 with one robust component removed at a time.
+
+Runs go to ``--out`` (default ``results/learning``) and are resumed where they stopped: a
+finished run (one with summary.json) is read, not retrained, and the table says so.
+
+    python benchmarks/learning.py                 # the targets (8 runs)
+    python benchmarks/learning.py --ablate        # the ablation (6 runs)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+AGENTS = ("gafrl-a", "gafrl-b", "gafrl-c", "garl")
+RUN_SEEDS = (0, 1)
+TARGETS = {"gafrl-a": 45, "gafrl-b": 45, "gafrl-c": 45, "garl": 40}
+"""Held-out successes of 50 each final champion must reach (the learning issue)."""
+ABLATIONS = {
+    "robust (default)": [],
+    "no common seeds": ["--no-common-seeds"],
+    "critic-only ranking": ["--ranking", "critic"],
+    "paper's reach": ["--init-noise", "0.1", "--mutation-range", "1",
+                      "--mutation-probability", "0.1"],
+    "argmax champion": ["--champion", "argmax"],
+    "index pairing": ["--pairing", "index"],
+}
+"""Each ablation removes one component of the robust protocol (its options)."""
+
+
+def run(out: Path, agent: str, seed: int, extra: list[str], cache: Path,
+        workers: int | None, budget: float | None, held_out: int | None = None
+        ) -> tuple[dict, str]:
+    """Train (or resume, or read) one run; return its summary and how it was obtained."""
+    from workers.cli import train_main
+
+    if (out / "summary.json").exists():
+        return json.loads((out / "summary.json").read_text()), "read"
+    argv = ["--agent", agent, "--seed", str(seed), "--out", str(out), "--quiet",
+            "--reference-cache", str(cache), *extra]
+    if workers:
+        argv += ["--workers", str(workers)]
+    if budget:
+        argv += ["--max-sim-seconds", str(budget)]
+    if held_out:
+        argv += ["--held-out-seeds", str(held_out)]
+    how = "trained"
+    if (out / "checkpoint.pkl").exists():
+        argv.append("--resume")
+        how = "resumed"
+    print(f"--- {how[:-2]}ing {agent} seed {seed} {' '.join(extra)} -> {out}", file=sys.stderr,
+          flush=True)
+    return train_main(argv), how
+
+
+def rows_of(label: str, agent: str, seed: int, summary: dict, how: str, out: Path) -> list:
+    """Table rows: the champion, then the references."""
+    timings = pd.read_csv(out / "timings.csv")
+    wall = float(timings["total_s"].sum())
+    rows = []
+    for entry in summary["held_out"]:
+        is_champion = entry["controller"] == "champion"
+        rows.append({
+            "run": label, "agent": agent, "seed": seed,
+            "controller": entry["controller"],
+            "held_out": f"{entry['successes']}/{entry['seeds']}",
+            "wilson_95": f"[{entry['wilson_low']:.2f}, {entry['wilson_high']:.2f}]",
+            "target": TARGETS.get(agent, "") if is_champion and label == "target" else "",
+            "sim_s": round(summary["sim_seconds_total"]) if is_champion else "",
+            "wall_s": round(wall) if is_champion else "",
+            "iterations": summary["iterations"] if is_champion else "",
+            "to_success": summary["iterations_to_success"] if is_champion else "",
+            "gains_x": f"({entry['gain1_x']:.1f}, {entry['gain2_x']:.1f})",
+            "gains_y": f"({entry['gain1_y']:.1f}, {entry['gain2_y']:.1f})",
+            "chatter": round(entry["chatter_share"], 3),
+            "rms_x_cm": round(100 * entry["zmp_rms_x_m"], 2),
+            "rms_y_cm": round(100 * entry["zmp_rms_y_m"], 2),
+            "how": how if is_champion else "cached"})
+    return rows
+
+
+def main(argv: list[str] | None = None) -> pd.DataFrame:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", default="results/learning")
+    p.add_argument("--ablate", action="store_true", help="the ablation table instead")
+    p.add_argument("--agents", default=",".join(AGENTS))
+    p.add_argument("--seeds", default=",".join(map(str, RUN_SEEDS)))
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--max-sim-seconds", type=float, default=None,
+                   help="override the training budget (default: the protocol's 60,000)")
+    p.add_argument("--held-out-seeds", type=int, default=None,
+                   help="override the held-out seed count (default: 50); for smoke tests")
+    ns = p.parse_args(argv)
+    root = Path(ns.out)
+    cache = root / "references"
+    rows = []
+    if ns.ablate:
+        for label, extra in ABLATIONS.items():
+            slug = label.split(" (")[0].replace(" ", "-").replace("'", "")
+            # the default is the target run of gafrl-c, seed 0: trained once, used twice
+            out = root / ("gafrl-c-seed0" if not extra else f"ablation/{slug}")
+            summary, how = run(out, "gafrl-c", 0, extra, cache, ns.workers, ns.max_sim_seconds,
+                               ns.held_out_seeds)
+            rows += [r for r in rows_of(label, "gafrl-c", 0, summary, how, out)
+                     if r["controller"] == "champion" or label == "robust (default)"]
+    else:
+        for seed in map(int, ns.seeds.split(",")):
+            for agent in ns.agents.split(","):
+                out = root / f"{agent}-seed{seed}"
+                summary, how = run(out, agent, seed, [], cache, ns.workers,
+                                   ns.max_sim_seconds, ns.held_out_seeds)
+                mine = rows_of("target", agent, seed, summary, how, out)
+                rows += [r for r in mine if r["controller"] == "champion"
+                         or agent == ns.agents.split(",")[0]]
+    table = pd.DataFrame(rows)
+    with pd.option_context("display.max_columns", None, "display.width", 200):
+        print(table.to_string(index=False))
+    name = "ablation.csv" if ns.ablate else "learning.csv"
+    root.mkdir(parents=True, exist_ok=True)
+    table.to_csv(root / name, index=False)
+    return table
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,174 @@
+"""The fitness protocols: paper kept bit for bit, and what the robust protocol promises."""
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from agents.agent_types import initial_critic, get_agent_type
+from agents.asn import expert_genome
+from biped_marl.env import BipedWalkEnv
+from workers.cli import parse_train_args, train_main
+from workers.evaluation import AGENTS, rollout
+from workers.pool import WorkerPool
+from workers.protocols import (GenerationContext, RobustProtocol, ranks, select_champion,
+                               survival_key)
+from workers.seeds import validation_seeds
+from workers.training import Trainer
+
+GOLDEN = Path(__file__).resolve().parent / "golden"
+PAPER_GOLDEN = ["--protocol", "paper", "--seed", "7", "--population", "8", "--window-s", "1.5",
+                "--max-generations", "3", "--max-walk-time-s", "4", "--held-out-seeds", "3",
+                "--keep-going", "--quiet", "--workers", "2"]
+TINY = ["--agent", "gafrl-b", "--seed", "4", "--population", "3", "--scenarios", "2",
+        "--window-s", "0.4", "--validation-seeds", "2", "--validation-top-k", "1",
+        "--max-walk-time-s", "1.5", "--held-out-seeds", "1", "--quiet"]
+
+
+@pytest.mark.parametrize("agent", ["gafrl-b", "garl"])
+def test_paper_protocol_is_unchanged_against_the_golden_run(tmp_path, agent):
+    out = tmp_path / agent
+    train_main(["--agent", agent, "--out", str(out), *PAPER_GOLDEN])
+    golden = f"paper_{agent}_seed7"
+    assert (out / "generations.csv").read_bytes() == \
+        (GOLDEN / f"{golden}_generations.csv").read_bytes()
+    expected = pd.read_csv(GOLDEN / f"{golden}_held_out.csv")
+    held_out = pd.read_csv(out / "held_out.csv")[expected.columns]
+    assert held_out.to_csv(index=False) == expected.to_csv(index=False)
+
+
+class _Recorder:
+    """Runs tasks on the real pool and keeps them for inspection."""
+
+    def __init__(self, pool):
+        self.pool, self.calls = pool, []
+
+    def __call__(self, tasks):
+        self.calls.append(tasks)
+        return self.pool.map(tasks)
+
+
+@pytest.fixture(scope="module")
+def robust_generation(tmp_path_factory):
+    config, _, _ = parse_train_args([*TINY, "--out", str(tmp_path_factory.mktemp("g"))])
+    agent_type = get_agent_type(config.agent)
+    rng = np.random.default_rng(0)
+    pops = {a: expert_genome() + rng.normal(0, 1.0, (3, 17)) * np.r_[np.full(10, 0.1),
+                                                                     np.ones(7)]
+            for a in AGENTS}
+    critics = {a: initial_critic(agent_type, rng) for a in AGENTS}
+    memory: dict = {}
+    with WorkerPool(config.env_config_dict(), workers=2) as pool:
+        recorder = _Recorder(pool)
+        ctx = GenerationContext(config=config, generation=0, actor_kind="fuzzy",
+                                map=recorder, incumbent={a: expert_genome() for a in AGENTS},
+                                memory=memory, learn=Trainer._learn)
+        outcome = RobustProtocol().generation(ctx, pops, critics)
+    return config, pops, recorder.calls, outcome, memory
+
+
+def test_robust_every_evaluation_sees_the_same_scenario_seeds(robust_generation):
+    config, pops, calls, _, _ = robust_generation
+    rollouts = calls[0]
+    assert len(rollouts) == 2 * 3 * config.scenarios  # both agents, each genome, K seeds
+    seeds_by_genome = {}
+    for k in range(0, len(rollouts), config.scenarios):
+        block = rollouts[k:k + config.scenarios]
+        seeds_by_genome[k] = [t[1]["seed"] for t in block]
+        assert all(t[1]["max_time_s"] == config.window_s for t in block)
+    assert len({tuple(s) for s in seeds_by_genome.values()}) == 1
+    assert len(set(next(iter(seeds_by_genome.values())))) == config.scenarios
+
+
+def test_robust_each_genome_walks_with_the_other_agents_champion(robust_generation):
+    config, pops, calls, _, _ = robust_generation
+    for n, (_, kwargs) in enumerate(calls[0]):
+        agent_index, i = divmod(n // config.scenarios, 3)
+        evaluated, partner = AGENTS[agent_index], AGENTS[1 - agent_index]
+        assert np.array_equal(kwargs["genomes"][evaluated], pops[evaluated][i])
+        assert np.array_equal(kwargs["genomes"][partner], expert_genome())
+
+
+def test_robust_champion_is_the_validated_best(robust_generation):
+    config, _, calls, outcome, memory = robust_generation
+    seeds = validation_seeds(config.seed, config.validation_seeds)
+    validation = calls[1]
+    assert [t[1]["seed"] for t in validation[:len(seeds)]] == seeds
+    assert all(t[1]["max_time_s"] == config.max_walk_time_s for t in validation)
+    records = memory["validation"]
+    assert len(records) == len(validation) // len(seeds)  # every fresh candidate cached
+    best = max((sum(w[1] for w in r), sum(w[0] for w in r)) for r in records.values())
+    assert (outcome.row["validation_successes"], outcome.row["validation_walk_time_s"]) == \
+        pytest.approx(best)
+    assert outcome.success == (outcome.row["validation_successes"] == len(seeds))
+
+
+def test_select_champion_needs_every_validation_seed_and_prefers_the_incumbent():
+    walked_all = [[120.0, True], [120.0, True]]
+    one_fall = [[120.0, True], [40.0, False]]
+    assert select_champion([one_fall, walked_all]) == (1, 2, 240.0)
+    assert select_champion([walked_all, list(walked_all)])[0] == 0  # tie: the incumbent
+    index, successes, _ = select_champion([one_fall, [[119.0, False], [120.0, True]]])
+    assert (index, successes) == (1, 1)  # equal successes: the longer total walk (239 s)
+
+
+def test_a_survivor_ranks_above_a_faller_whatever_the_critic_says():
+    env = BipedWalkEnv(max_walk_time_s=10.0)
+    critic = initial_critic(get_agent_type("gafrl-b"), np.random.default_rng(0)).to_dict()
+    critics = {a: critic for a in AGENTS}
+    good = {a: expert_genome() * np.r_[np.ones(10), np.full(7, 0.45)] for a in AGENTS}
+    bad = {a: expert_genome() + np.r_[np.zeros(10), np.full(7, 8.0)] for a in AGENTS}
+    seeds = (1, 2)
+    survivor = [rollout(env, "fuzzy", good, critics, s, 2.5) for s in seeds]
+    faller = [rollout(env, "fuzzy", bad, critics, s, 2.5) for s in seeds]
+    env.close()
+    assert not any(w.fell for w in survivor) and all(w.fell for w in faller)
+    # give the faller the best critic score possible: survival still comes first
+    keys = [(*survival_key(survivor), 0.0), (*survival_key(faller), 1e9)]
+    fitness = ranks(keys)
+    assert fitness[0] > fitness[1]
+
+
+def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_path):
+    base = [*TINY, "--max-generations", "3", "--keep-going"]
+    train_main([*base, "--out", str(tmp_path / "w2"), "--workers", "2"])
+    train_main([*base, "--out", str(tmp_path / "w1"), "--workers", "1"])
+    resumed = tmp_path / "resumed"
+    stopped = [*TINY, "--keep-going", "--out", str(resumed), "--workers", "2"]
+    train_main([*stopped, "--max-generations", "1"])
+    train_main([*stopped, "--max-generations", "3", "--resume"])
+    reference = (tmp_path / "w2" / "generations.csv").read_bytes()
+    assert (tmp_path / "w1" / "generations.csv").read_bytes() == reference
+    assert (resumed / "generations.csv").read_bytes() == reference
+    rows = pd.read_csv(tmp_path / "w2" / "generations.csv")
+    assert len(rows) == 3 and (rows["validation_seeds"] == 2).all()
+    assert (rows["success"] == (rows["validation_successes"] == 2)).all()
+
+
+def test_budget_stops_a_run(tmp_path):
+    summary = train_main([*TINY, "--max-generations", "50", "--keep-going",
+                          "--max-sim-seconds", "10", "--out", str(tmp_path / "b"),
+                          "--workers", "2"])
+    rows = pd.read_csv(tmp_path / "b" / "generations.csv")
+    assert summary["iterations"] == len(rows) < 50
+    assert rows["sim_seconds_total"].iloc[-2] < 10 <= rows["sim_seconds_total"].iloc[-1] \
+        if len(rows) > 1 else rows["sim_seconds_total"].iloc[-1] >= 10
+
+
+def test_frl_types_accept_only_the_paper_protocol(capsys):
+    with pytest.raises(SystemExit) as exc:
+        parse_train_args(["--agent", "frl-a", "--protocol", "robust"])
+    assert exc.value.code == 2 and "only" in capsys.readouterr().err
+    config, _, _ = parse_train_args(["--agent", "frl-a"])
+    assert config.protocol == "paper"
+
+
+def test_resume_refuses_a_changed_protocol(tmp_path):
+    out = tmp_path / "p"
+    train_main([*TINY, "--max-generations", "1", "--keep-going", "--out", str(out),
+                "--workers", "1"])
+    config, _, _ = parse_train_args([*TINY, "--protocol", "paper", "--out", str(out)])
+    with WorkerPool(config.env_config_dict(), workers=1) as pool:
+        with pytest.raises(ValueError, match="protocol"):
+            Trainer(config, pool, progress=False).run(resume=True)
