@@ -17,6 +17,15 @@ import numpy as np
 
 Range = tuple[float, float]
 
+MAX_SLOPE_DEG = 15.0
+"""Largest ground slope accepted (degrees): beyond it the pads slide and the fall test, which
+is written for level ground, no longer means a fall."""
+MAX_PAYLOAD_KG = 12.0
+"""Largest payload accepted (kg): the robot's own mass, well within what the payload's fixed
+constraint (1e4 N) holds."""
+MAX_PAYLOAD_OFFSET_M = 0.3
+"""Largest payload offset from the trunk centre along any axis (m)."""
+
 
 @dataclass(frozen=True)
 class DisturbanceConfig:
@@ -33,7 +42,7 @@ class DisturbanceConfig:
     push_direction_deg: Range = (-180.0, 180.0)
     """Horizontal push direction, 0 = forward (+x), 90 = left (+y) (degrees)."""
     payload_mass_kg: Range = (0.0, 0.0)
-    """Mass fixed on the trunk (kg)."""
+    """Mass fixed on the trunk (kg), at most MAX_PAYLOAD_KG (12 kg)."""
     payload_offset_x_m: Range = (0.0, 0.0)
     """Payload position ahead of the trunk centre (m)."""
     payload_offset_y_m: Range = (0.0, 0.0)
@@ -41,13 +50,14 @@ class DisturbanceConfig:
     payload_offset_z_m: float = 0.12
     """Payload height above the trunk centre (m)."""
     trunk_mass_scale: Range = (1.0, 1.0)
-    """Model mismatch: the real trunk's mass over the planner's model."""
+    """Model mismatch: the real trunk's mass over the planner's model; must be > 0 (at 0
+    pybullet would make the trunk static)."""
     planner_com_height_scale: float = 1.0
     """Model mismatch: the planner's LIPM CoM height over the true one (fixed per env)."""
     slope_pitch_deg: Range = (0.0, 0.0)
-    """Ground slope along x, uphill positive (degrees)."""
+    """Ground slope along x, uphill positive (degrees), within ±MAX_SLOPE_DEG (15°)."""
     slope_roll_deg: Range = (0.0, 0.0)
-    """Ground slope along y, rising to the left positive (degrees)."""
+    """Ground slope along y, rising to the left positive (degrees), within ±15°."""
     force_noise_n: float = 0.0
     """Standard deviation of Gaussian noise on each force reading (N)."""
     foot_friction: Range = (0.8, 0.8)
@@ -71,6 +81,20 @@ class DisturbanceConfig:
                                  f"{getattr(self, name)!r}")
         if self.push_interval_s[0] <= 0 or self.push_duration_s <= 0:
             raise ValueError("DisturbanceConfig: push_interval_s and push_duration_s must be > 0")
+        if self.trunk_mass_scale[0] <= 0:
+            raise ValueError(f"DisturbanceConfig.trunk_mass_scale must be > 0, got "
+                             f"{self.trunk_mass_scale!r}")
+        for name in ("slope_pitch_deg", "slope_roll_deg"):
+            if max(abs(v) for v in getattr(self, name)) > MAX_SLOPE_DEG:
+                raise ValueError(f"DisturbanceConfig.{name} must lie within ±{MAX_SLOPE_DEG:g}°,"
+                                 f" got {getattr(self, name)!r}")
+        if self.payload_mass_kg[1] > MAX_PAYLOAD_KG:
+            raise ValueError(f"DisturbanceConfig.payload_mass_kg must be at most "
+                             f"{MAX_PAYLOAD_KG:g} kg, got {self.payload_mass_kg!r}")
+        offsets = (*self.payload_offset_x_m, *self.payload_offset_y_m, self.payload_offset_z_m)
+        if max(abs(v) for v in offsets) > MAX_PAYLOAD_OFFSET_M:
+            raise ValueError(f"DisturbanceConfig: payload offsets must lie within "
+                             f"±{MAX_PAYLOAD_OFFSET_M:g} m of the trunk centre")
         if self.force_noise_n < 0 or self.planner_com_height_scale <= 0:
             raise ValueError("DisturbanceConfig: force_noise_n must be >= 0 and "
                              "planner_com_height_scale > 0")

@@ -30,6 +30,8 @@ from .geometry import DEFAULT_GEOMETRY, LEG_JOINTS, SENSOR_NAMES, SIDES, BipedGe
 FALL_TRUNK_HEIGHT_M = 0.40
 """Below this trunk-centre height (m) the robot has fallen."""
 FALL_TILT_DEG = 40.0
+FALL_TRUNK_RISE_M = 0.3
+"""A trunk this far above its standing height has been thrown: a fall too (m)."""
 """Past this trunk tilt from vertical (degrees) the robot has fallen."""
 
 
@@ -114,6 +116,7 @@ class BipedRobot:
         self.payload = -1
         self._episode: EpisodeDisturbances | None = None
         self._rng: np.random.Generator | None = None
+        self._pushes: tuple = ()
         self.time_s = 0.0
         self._steps = 0
 
@@ -151,6 +154,10 @@ class BipedRobot:
         self._rng = noise_rng
         self.time_s = 0.0
         self._steps = 0
+        self._standing_z = float(trunk_m[2])
+        self._pushes = tuple(sorted(episode.pushes, key=lambda p: p.start_s))  # stable
+        self._next_push = 0  # the next push not yet started
+        self._active_pushes: list = []
         self.set_joint_targets(joints_rad)
 
     def _index_links(self) -> None:
@@ -203,15 +210,23 @@ class BipedRobot:
     def step(self, n_steps: int) -> None:
         """Advance the physics ``n_steps`` time steps, applying any scheduled push."""
         c, dt = self.client, self.physics.dt_s
-        pushes = self._episode.pushes if self._episode is not None else ()
+        pushes = self._pushes
         for _ in range(n_steps):
-            for push in pushes:
-                if push.start_s <= self.time_s < push.start_s + push.duration_s:
-                    # WORLD_FRAME takes the point of application in world coordinates:
-                    # push at the trunk's centre of mass, not at the world origin
-                    centre, _ = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
-                    pb.applyExternalForce(self.body, -1, [push.force_x_n, push.force_y_n, 0.0],
-                                          centre, pb.WORLD_FRAME, physicsClientId=c)
+            # O(1) per step: admit the pushes that have started, drop those that have ended,
+            # and apply the active ones in schedule order
+            t = self.time_s
+            while self._next_push < len(pushes) and pushes[self._next_push].start_s <= t:
+                self._active_pushes.append(pushes[self._next_push])
+                self._next_push += 1
+            if self._active_pushes:
+                self._active_pushes = [p for p in self._active_pushes
+                                       if t < p.start_s + p.duration_s]
+            for push in self._active_pushes:
+                # WORLD_FRAME takes the point of application in world coordinates:
+                # push at the trunk's centre of mass, not at the world origin
+                centre, _ = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
+                pb.applyExternalForce(self.body, -1, [push.force_x_n, push.force_y_n, 0.0],
+                                      centre, pb.WORLD_FRAME, physicsClientId=c)
             pb.stepSimulation(physicsClientId=c)
             self._steps += 1
             self.time_s = self._steps * dt
@@ -284,13 +299,15 @@ class BipedRobot:
         return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
 
     def fallen(self, reading: RobotReading) -> bool:
-        """Fall test: trunk too low or tilted, a non-foot link on the ground, or a NaN state."""
+        """Fall test: trunk too low, thrown up (FALL_TRUNK_RISE_M above standing) or tilted, a
+        non-foot link on the ground, or a NaN state."""
         roll, pitch, _ = reading.trunk_rpy_rad
         z = reading.trunk_m[2]
         if not all(math.isfinite(v) for v in (*reading.com_m, z, roll, pitch)):
             return True
         tilt = math.degrees(math.acos(max(-1.0, min(1.0, math.cos(roll) * math.cos(pitch)))))
-        return z < FALL_TRUNK_HEIGHT_M or tilt > FALL_TILT_DEG or reading.non_foot_contact
+        return (z < FALL_TRUNK_HEIGHT_M or z > self._standing_z + FALL_TRUNK_RISE_M
+                or tilt > FALL_TILT_DEG or reading.non_foot_contact)
 
     def close(self) -> None:
         """Disconnect this robot's pybullet client."""

@@ -1,4 +1,12 @@
-"""Shared fixtures: short, undisturbed walks."""
+"""Shared fixtures: short, undisturbed walks, and a suite that leaves no Ray state behind."""
+
+import os
+import shutil
+import subprocess
+import tempfile
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -6,6 +14,84 @@ import pytest
 from biped_marl.disturbances import NO_DISTURBANCES, sample_episode
 from biped_marl.gait import GaitConfig, plan_gait
 from biped_marl.robot import BipedRobot, PhysicsConfig
+
+GLOBAL_ADDRESS_FILE = Path(os.environ.get("RAY_TMPDIR", "/tmp")) / "ray" / "ray_current_cluster"
+"""Where a plain ``ray.init()`` looks for a running cluster on this machine."""
+
+
+def _address_file_state() -> bytes | None:
+    return GLOBAL_ADDRESS_FILE.read_bytes() if GLOBAL_ADDRESS_FILE.exists() else None
+
+
+def ray_processes(marker: str) -> list[int]:
+    """PIDs of live processes whose command line mentions ``marker`` (a Ray temp dir)."""
+    pids = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit() or int(entry.name) == os.getpid():
+            continue
+        try:
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+            environ = (entry / "environ").read_bytes()
+        except OSError:
+            continue
+        if marker in cmdline or marker.encode() in environ:
+            pids.append(int(entry.name))
+    return pids
+
+
+def short_temp_dir() -> Path:
+    """A fresh folder with a short path: Ray's socket paths must stay under 107 bytes, which
+    pytest's own folders exceed. Callers remove it."""
+    return Path(tempfile.mkdtemp(prefix="bm", dir="/tmp"))
+
+
+def plain_ray_init_works(temp_dir: Path) -> subprocess.CompletedProcess:
+    """Run a user's plain ``ray.init(num_cpus=1)`` in a fresh process with the user's own
+    environment (its session files go to ``temp_dir``)."""
+    env = {k: v for k, v in os.environ.items() if k not in ("RAY_TMPDIR", "RAY_ADDRESS")}
+    if ORIGINAL_RAY_TMPDIR is not None:
+        env["RAY_TMPDIR"] = ORIGINAL_RAY_TMPDIR
+    code = ("import ray; ray.init(num_cpus=1, include_dashboard=False, _temp_dir="
+            f"{str(temp_dir)!r}); print('ok'); ray.shutdown()")
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env=env, timeout=120)
+
+
+ORIGINAL_RAY_TMPDIR = os.environ.get("RAY_TMPDIR")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def ray_leaves_nothing_behind(tmp_path_factory):
+    """Every Ray the suite starts keeps its files in a pytest folder (RAY_TMPDIR), and at
+    the end the machine's address file is as it was and none of those Rays is alive."""
+    before = _address_file_state()
+    ray_tmp = short_temp_dir()
+    os.environ["RAY_TMPDIR"] = str(ray_tmp)
+    yield ray_tmp
+    import ray
+
+    if ray.is_initialized():
+        ray.shutdown()
+    if ORIGINAL_RAY_TMPDIR is None:
+        os.environ.pop("RAY_TMPDIR", None)
+    else:
+        os.environ["RAY_TMPDIR"] = ORIGINAL_RAY_TMPDIR
+    deadline = time.time() + 90  # Ray's agents may take a minute to exit (NOTES.md)
+    while ray_processes(str(ray_tmp)) and time.time() < deadline:
+        time.sleep(1.0)
+    left = ray_processes(str(ray_tmp))
+    for pid in left:
+        try:
+            os.kill(pid, 9)
+        except OSError:
+            pass
+    assert _address_file_state() == before, f"the suite changed {GLOBAL_ADDRESS_FILE}"
+    assert not left, f"the suite left Ray processes running: {left}"
+    plain = short_temp_dir()
+    done = plain_ray_init_works(plain)
+    shutil.rmtree(plain, ignore_errors=True)
+    shutil.rmtree(ray_tmp, ignore_errors=True)
+    assert done.returncode == 0 and "ok" in done.stdout, done.stderr[-2000:]
 
 
 @pytest.fixture(scope="session")

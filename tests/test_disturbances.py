@@ -98,3 +98,43 @@ def test_a_push_changes_the_trunk_momentum_by_its_impulse():
     gained = (after[1] - before[1]) * robot.total_mass_kg
     assert episode.pushes[0].force_y_n > 0
     assert 1.5 < gained <= 4.0 + 0.5  # N·s, less what the feet's friction takes back
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"trunk_mass_scale": (0.0, 1.0)}, "trunk_mass_scale must be > 0"),
+    ({"slope_pitch_deg": (180.0, 180.0)}, "slope_pitch_deg must lie within"),
+    ({"slope_roll_deg": (-20.0, 0.0)}, "slope_roll_deg must lie within"),
+    ({"payload_mass_kg": (0.0, 1e30)}, "at most 12 kg"),
+    ({"payload_offset_y_m": (-1.0, 0.0)}, "payload offsets"),
+])
+def test_physically_absurd_disturbances_are_refused(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        DisturbanceConfig(**kwargs)
+
+
+def test_each_physics_step_touches_only_the_active_pushes():
+    cfg = DisturbanceConfig(push_first_s=(0.0, 0.0), push_interval_s=(0.01, 0.01),
+                            push_impulse_ns=(0.1, 0.1), push_duration_s=0.1)
+    episode = sample_episode(cfg, np.random.default_rng(0), 600.0)
+    assert len(episode.pushes) > 50_000  # a push every 10 ms for 10 minutes
+    plan = plan_gait(GaitConfig(), 3.0, 1 / 240)
+    robot = BipedRobot()
+    robot.load(episode, plan.trunk_m[0] + np.array([0, 0, 0.0005]), plan.joints_rad[0],
+               np.random.default_rng(1))
+    widest = 0
+    for _ in range(120):
+        before = robot.time_s
+        robot.step(1)
+        widest = max(widest, len(robot._active_pushes))
+        assert robot._next_push == sum(p.start_s <= before for p in episode.pushes[:200])
+    robot.close()
+    assert widest <= 11  # duration / interval + 1, whatever the push count
+
+
+def test_a_trunk_thrown_upward_is_a_fall(standing_robot):
+    from dataclasses import replace
+    reading = standing_robot.read()
+    assert not standing_robot.fallen(reading)
+    x, y, z = reading.trunk_m
+    assert standing_robot.fallen(replace(reading, trunk_m=(x, y, z + 0.31)))
+    assert not standing_robot.fallen(replace(reading, trunk_m=(x, y, z + 0.2)))

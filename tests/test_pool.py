@@ -42,7 +42,7 @@ def two_worker_run(tmp_path_factory):
 def test_small_run_writes_its_outputs(two_worker_run):
     out = two_worker_run
     for name in ("config.json", "generations.csv", "timings.csv", "zmp_last.csv",
-                 "export_initial.npz", "export_final.npz", "policy.json", "checkpoint.pkl",
+                 "export_initial.npz", "export_final.npz", "policy.json", "checkpoint.json",
                  "held_out.csv", "held_out_summary.csv", "summary.json"):
         assert (out / name).exists(), name
     import pandas as pd
@@ -156,10 +156,14 @@ def test_joins_a_ray_head_on_loopback(tmp_path, two_worker_run):
     env = {**os.environ, "RAY_ADDRESS": ""}
     # --block keeps the head in this child process; stopping the child stops that head
     # alone (``ray stop`` would stop every Ray on the machine)
+    # the head keeps its files (and its address file) in the suite's RAY_TMPDIR, never in
+    # the machine's /tmp/ray, where a user's plain ray.init() would find a dead cluster
+    temp_dir = Path(os.environ["RAY_TMPDIR"]) / "head"
     head = subprocess.Popen([ray_bin, "start", "--head", "--block", "--node-ip-address=127.0.0.1",
                              f"--port={port}", "--num-cpus=2", "--include-dashboard=false",
-                             "--disable-usage-stats"], env=env, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, start_new_session=True)
+                             f"--temp-dir={temp_dir}", "--disable-usage-stats"], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
     try:
         deadline = time.time() + 60
         while True:
@@ -181,6 +185,7 @@ def test_joins_a_ray_head_on_loopback(tmp_path, two_worker_run):
     assert _csv(out) == _csv(two_worker_run)
     config = (out / "config.json").read_text()
     assert f"127.0.0.1:{port}" in config
+    assert (temp_dir / "ray_current_cluster").exists()  # the head's address file stayed here
 
 
 def test_gafrl_eval_on_the_expert(tmp_path, capsys):

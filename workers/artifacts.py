@@ -1,14 +1,15 @@
-"""What a run writes to its output directory. Plain files: JSON, CSV (pandas), NPZ, pickle."""
+"""What a run writes to its output directory: JSON, CSV (pandas) and NPZ, each atomically."""
 
 from __future__ import annotations
 
 import json
-import pickle
 import subprocess
 from importlib import metadata
 from pathlib import Path
 
 import numpy as np
+
+from .run_folder import atomic_savez, atomic_write
 
 GENERATION_COLUMNS = [
     "generation", "best_fitness_x", "best_fitness_y", "mean_fitness_x", "mean_fitness_y",
@@ -70,7 +71,7 @@ def write_config(out: Path, config_dict: dict, worker_platforms: list | None = N
 
     payload = {"config": config_dict, "versions": package_versions(), "git_commit": git_commit(),
                "platform": {"driver": platform_info(), "workers": worker_platforms or []}}
-    (out / "config.json").write_text(json.dumps(payload, indent=2, sort_keys=True))
+    atomic_write(out / "config.json", json.dumps(payload, indent=2, sort_keys=True))
 
 
 def read_config(out: Path) -> dict | None:
@@ -84,7 +85,7 @@ def write_table(path: Path, rows: list[dict], columns: list[str] | None = None) 
     import pandas as pd
 
     frame = pd.DataFrame(rows, columns=columns)
-    frame.to_csv(path, index=False, float_format="%.10g")
+    atomic_write(path, frame.to_csv(index=False, float_format="%.10g"))
 
 
 def write_trace(path: Path, trace: dict | None) -> None:
@@ -101,7 +102,7 @@ def write_exports(path: Path, exports: dict) -> None:
         for part, arrays in parts.items():
             for name, value in arrays.items():
                 flat[f"{agent}/{part}/{name}"] = np.asarray(value)
-    np.savez(path, **flat)
+    atomic_savez(path, flat)
 
 
 def _plain(value):
@@ -114,7 +115,7 @@ def _plain(value):
 
 def write_policy(path: Path, policy: dict) -> None:
     """policy.json: both agents' actors and critics as plain lists, plus the env config."""
-    path.write_text(json.dumps(_plain(policy), indent=2))
+    atomic_write(path, json.dumps(_plain(policy), indent=2))
 
 
 def read_policy(path: Path) -> dict:
@@ -128,17 +129,3 @@ def read_policy(path: Path) -> dict:
     out = arrays(data)
     out["env"] = env
     return out
-
-
-def save_checkpoint(path: Path, state: dict) -> None:
-    """Atomically write the checkpoint (populations, critics, RNG states, rows)."""
-    tmp = path.with_suffix(".tmp")
-    with open(tmp, "wb") as handle:
-        pickle.dump(state, handle)
-    tmp.replace(path)
-
-
-def load_checkpoint(path: Path) -> dict:
-    """Read a checkpoint written by :func:`save_checkpoint`."""
-    with open(path, "rb") as handle:
-        return pickle.load(handle)

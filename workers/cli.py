@@ -33,7 +33,10 @@ def _train_parser() -> argparse.ArgumentParser:
                    help="GA evaluation window in s (default: paper 6, robust 8)")
     p.add_argument("--max-generations", type=int, default=d.max_generations)
     p.add_argument("--out", default=d.out)
-    p.add_argument("--resume", action="store_true")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the run checkpointed in --out (same options)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the run that --out already holds")
     p.add_argument("--crossover-probability", type=float, default=d.crossover_probability)
     p.add_argument("--mutation-probability", type=float, default=None,
                    help="chance a child mutates at one site (default: paper 0.1, robust 0.8)")
@@ -74,17 +77,27 @@ def _train_parser() -> argparse.ArgumentParser:
 
 def parse_train_args(argv: list[str] | None = None) -> tuple[TrainConfig, bool, bool]:
     """Parse and validate; exits with status 2 and a clear message on a bad config."""
+    config, resume, quiet, _ = _parse_train_args(argv)
+    return config, resume, quiet
+
+
+def _parse_train_args(argv):
+    from .run_folder import RunFolder
+
     parser = _train_parser()
     ns = parser.parse_args(argv)
-    values = {k: v for k, v in vars(ns).items() if k not in ("resume", "quiet")}
+    values = {k: v for k, v in vars(ns).items() if k not in ("resume", "quiet", "overwrite")}
     try:
         config = TrainConfig(**values)
+        RunFolder.check_path(config.out)
         if config.address:
             from .pool import check_address
             check_address(config.address)
     except ValueError as exc:
         parser.error(str(exc))
-    return config, ns.resume, ns.quiet
+    if ns.resume and ns.overwrite:
+        parser.error("--resume and --overwrite contradict each other; choose one")
+    return config, ns.resume, ns.quiet, ns.overwrite
 
 
 def train_main(argv: list[str] | None = None) -> dict:
@@ -92,10 +105,24 @@ def train_main(argv: list[str] | None = None) -> dict:
     from .pool import WorkerPool
     from .training import Trainer
 
-    config, resume, quiet = parse_train_args(argv)
-    with WorkerPool(config.env_config_dict(), workers=config.pool_workers(),
-                    address=config.address) as pool:
-        summary = Trainer(config, pool, progress=not quiet).run(resume=resume)
+    import sys
+
+    from .run_folder import RunFolder, RunFolderError
+
+    config, resume, quiet, overwrite = _parse_train_args(argv)
+    folder = RunFolder(config.out)
+    try:  # before Ray starts: a refused folder costs nothing and writes nothing
+        saved = folder.open(config.result_affecting(), resume, overwrite)
+    except RunFolderError as exc:
+        print(f"gafrl-train: error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
+    try:
+        with WorkerPool(config.env_config_dict(), workers=config.pool_workers(),
+                        address=config.address) as pool:
+            summary = Trainer(config, pool, progress=not quiet).run(folder=folder,
+                                                                   saved=saved)
+    finally:
+        folder.close()
     print(json.dumps(summary, indent=2))
     return summary
 
@@ -127,7 +154,8 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
     p.add_argument("--record", default=None, help="write a GIF of the first seed")
     p.add_argument("--record-seconds", type=float, default=10.0,
                    help="length of the recorded GIF (s)")
-    p.add_argument("--out", default=None, help="where to save ZMP traces (default: policy dir)")
+    p.add_argument("--out", default=None,
+                   help="where to save ZMP traces (default: results/eval/<policy folder name>)")
     ns = p.parse_args(argv)
     if ns.seeds < 1:
         p.error(f"--seeds must be >= 1, got {ns.seeds}")
@@ -141,10 +169,15 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
         out = Path(ns.out or "results/expert_eval")
     else:
         path = Path(ns.policy) / "policy.json"
-        if not path.exists():
+        if not path.is_file():
             p.error(f"--policy {ns.policy!r} has no policy.json")
-        policy = artifacts.read_policy(path)
-        out = Path(ns.out or ns.policy)
+        try:
+            policy = load_policy(path)
+        except ValueError as exc:
+            p.error(str(exc))
+        out = Path(ns.out or Path("results") / "eval" / Path(ns.policy).resolve().name)
+        if out.resolve() == Path(ns.policy).resolve():
+            p.error("--out must not be the --policy folder that is read")
     out.mkdir(parents=True, exist_ok=True)
     env_dict = dict(policy["env"])
     env_dict["max_walk_time_s"] = ns.max_walk_time_s
@@ -170,6 +203,33 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
     return rows
 
 
+def load_policy(path: Path) -> dict:
+    """Read and check a policy.json; ValueError naming the file and the problem."""
+    from agents.agent_types import actor_from_genome
+    from agents.critics import critic_from_dict
+
+    from . import artifacts
+    from .config import env_config_from_dict
+    from .evaluation import AGENTS
+
+    try:
+        policy = artifacts.read_policy(path)
+        for key in ("actor_kind", "agents", "critics", "env"):
+            if key not in policy:
+                raise ValueError(f"missing key {key!r}")
+        for agent in AGENTS:
+            genome = np.asarray(policy["agents"][agent]["genome"])
+            if genome.dtype.kind not in "iuf":
+                raise ValueError(f"{agent} genome must be numbers, got dtype {genome.dtype}")
+            actor_from_genome(policy["actor_kind"], genome.astype(float))
+            critic_from_dict(policy["critics"][agent])
+        env_config_from_dict(policy["env"])
+    except (ValueError, KeyError, TypeError, AttributeError, UnicodeDecodeError) as exc:
+        reason = f"missing key {exc}" if isinstance(exc, KeyError) else str(exc)
+        raise ValueError(f"{path} is not a valid policy: {reason}") from None
+    return policy
+
+
 def _record(env, policy: dict, seed: int, max_time_s: float, every: int = 4) -> list:
     from agents.agent_types import actor_from_genome
 
@@ -187,8 +247,16 @@ def _record(env, policy: dict, seed: int, max_time_s: float, every: int = 4) -> 
 
 
 def train_cli() -> int:
-    """Console entry point of ``gafrl-train`` (exit status 0)."""
-    train_main()
+    """Console entry point of ``gafrl-train``: exit 0 when done, 2 on a bad config, 130 on
+    Ctrl-C (after Ray has been shut down; the last checkpoint resumes with --resume)."""
+    import sys
+
+    try:
+        train_main()
+    except KeyboardInterrupt:
+        print("gafrl-train: interrupted; the last finished generation is checkpointed, "
+              "continue with --resume", file=sys.stderr)
+        sys.exit(130)
     return 0
 
 

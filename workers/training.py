@@ -33,6 +33,7 @@ from .config import TrainConfig
 from .evaluation import AGENTS
 from .held_out import REFERENCES, evaluate_policy, reference_rows, summarise
 from .pool import WorkerPool
+from .run_folder import RunFolder, atomic_write
 from .protocols import GenerationContext, get_protocol
 from .seeds import ACTOR as _ACTOR, CHAMPION as _CHAMPION, CRITIC as _CRITIC, GA as _GA
 from .seeds import SAM as _SAM, agent_rng, derived_seed, held_out_seeds  # noqa: F401
@@ -100,20 +101,26 @@ class Trainer:
         return out
 
     # ------------------------------------------------------------------ running
-    def run(self, resume: bool = False) -> dict:
-        """Train until success or ``max_generations``; return the summary."""
+    def run(self, resume: bool = False, overwrite: bool = False,
+            folder: RunFolder | None = None, saved: dict | None = None) -> dict:
+        """Train until success, ``max_generations`` or ``max_sim_seconds``; return the summary.
+
+        ``folder`` and ``saved`` come from a :meth:`RunFolder.open` done by the caller (the
+        CLI opens the folder before Ray starts); without them the folder is opened here.
+        RunFolderError (a ValueError) when the folder cannot be used as asked.
+        """
+        if folder is None:
+            folder = RunFolder(self.out)
+            saved = folder.open(self.config.result_affecting(), resume, overwrite)
+        try:
+            return self._run(folder, saved)
+        finally:
+            folder.close()
+
+    def _run(self, folder: RunFolder, saved: dict | None) -> dict:
         cfg = self.config
-        self.out.mkdir(parents=True, exist_ok=True)
-        checkpoint = self.out / "checkpoint.pkl"
-        previous = artifacts.read_config(self.out)
-        if resume and checkpoint.exists():
-            kept = cfg.result_affecting()
-            if previous is None or {k: previous.get(k) for k in kept} != kept:
-                changed = sorted(k for k in kept
-                                 if previous is None or previous.get(k) != kept[k])
-                raise ValueError(f"--resume refused: the config differs from the stopped run "
-                                 f"in {changed}; use the same options or a new --out")
-            state = artifacts.load_checkpoint(checkpoint)
+        if saved is not None:
+            state = RunState(**saved)
         else:
             state = self._initial_state()
             artifacts.write_config(self.out, cfg.to_dict(), self.pool.worker_platforms())
@@ -131,7 +138,7 @@ class Trainer:
             timing["total_s"] = time.perf_counter() - t0
             state.timings.append({"generation": state.generation, **timing})
             state.generation += 1
-            artifacts.save_checkpoint(checkpoint, state)
+            folder.save_checkpoint(cfg.result_affecting(), vars(state))
             self._write_tables(state)
             self._report(state, started, done_before)
         return self._finish(state)
@@ -258,7 +265,7 @@ class Trainer:
                    "held_out_wilson_95": [champion["wilson_low"], champion["wilson_high"]],
                    "sim_seconds_total": state.sim_seconds, "episodes_total": state.episodes,
                    "held_out": controllers}
-        (self.out / "summary.json").write_text(json.dumps(summary, indent=2))
+        atomic_write(self.out / "summary.json", json.dumps(summary, indent=2))
         return summary
 
 

@@ -1,0 +1,161 @@
+"""Run folders hold one run and only its own; bad input exits 2 with one line, no traceback."""
+
+import json
+import os
+import pickle
+import shutil
+
+import numpy as np
+import pytest
+
+from workers.cli import eval_main, train_main
+from workers.run_folder import RunFolder, RunFolderError, atomic_write, from_data, to_data
+
+TINY = ["--agent", "gafrl-a", "--seed", "1", "--population", "3", "--scenarios", "1",
+        "--window-s", "0.3", "--validation-seeds", "1", "--max-walk-time-s", "1",
+        "--held-out-seeds", "1", "--max-generations", "1", "--keep-going", "--quiet",
+        "--workers", "1"]
+
+
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "done"
+    train_main([*TINY, "--out", str(out)])
+    return out
+
+
+def _refused(argv, capsys, main=train_main) -> str:
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert "Traceback" not in err and err
+    return err.splitlines()[-1]
+
+
+def test_a_fresh_run_never_takes_over_a_finished_one(finished_run, tmp_path, capsys):
+    out = tmp_path / "R"
+    shutil.copytree(finished_run, out)
+    before = (out / "generations.csv").read_bytes()
+    line = _refused([*TINY, "--seed", "2", "--out", str(out)], capsys)
+    assert "already holds a run" in line
+    assert (out / "generations.csv").read_bytes() == before  # nothing written
+    # --overwrite removes the old run before anything else: interrupted at once, nothing
+    # of the old run is left for a --resume to pick up
+    folder = RunFolder(out)
+    folder.open({"seed": 2}, resume=False, overwrite=True)
+    folder.close()
+    assert not (out / "checkpoint.json").exists() and not (out / "generations.csv").exists()
+    assert "holds no checkpoint.json" in _refused([*TINY, "--seed", "2", "--out", str(out),
+                                                   "--resume"], capsys)
+
+
+def test_resume_checks_the_checkpoint_not_the_config_file(finished_run, tmp_path, capsys):
+    out = tmp_path / "R"
+    shutil.copytree(finished_run, out)
+    config = json.loads((out / "config.json").read_text())
+    config["config"]["seed"] = 99  # a stray edit of config.json does not fool --resume
+    (out / "config.json").write_text(json.dumps(config))
+    assert "seed" in _refused([*TINY, "--seed", "99", "--out", str(out), "--resume"], capsys)
+    train_main([*TINY, "--out", str(out), "--resume", "--max-generations", "2"])
+    assert (out / "generations.csv").read_text().count("\n") == 3
+
+
+def test_a_crafted_pickle_is_never_loaded(tmp_path, capsys):
+    out = tmp_path / "evil"
+    out.mkdir()
+    marker = tmp_path / "ran"
+
+    class Exploit:
+        def __reduce__(self):
+            return (os.system, (f"touch {marker}",))
+
+    (out / "checkpoint.pkl").write_bytes(pickle.dumps(Exploit()))
+    line = _refused([*TINY, "--out", str(out), "--resume"], capsys)
+    assert "never loaded" in line and not marker.exists()
+
+
+@pytest.mark.parametrize("content", [b"", b'{"config": {}, "sta', b"\x80\x04\x95binary"])
+def test_a_corrupt_checkpoint_is_refused(finished_run, tmp_path, capsys, content):
+    out = tmp_path / "R"
+    shutil.copytree(finished_run, out)
+    (out / "checkpoint.json").write_bytes(content)
+    assert "corrupt" in _refused([*TINY, "--out", str(out), "--resume"], capsys)
+
+
+def test_a_second_run_on_a_locked_folder_is_refused_and_told_the_owner(tmp_path, capsys):
+    out = tmp_path / "busy"
+    owner = RunFolder(out)
+    owner.open({}, resume=False, overwrite=False)
+    try:
+        line = _refused([*TINY, "--out", str(out)], capsys)
+        assert "in use by" in line and f"pid {os.getpid()}" in line
+    finally:
+        owner.close()
+
+
+def test_resume_of_an_empty_or_mistyped_folder_is_refused(tmp_path, capsys):
+    assert "holds no" in _refused([*TINY, "--out", str(tmp_path / "typo"), "--resume"],
+                                  capsys)
+
+
+@pytest.mark.parametrize("extra, match", [
+    (["--control-hz", "70"], "control_hz"),
+    (["--held-out-seeds", "0"], "held_out_seeds"),
+    (["--max-walk-time-s", "1e9"], "max_walk_time_s"),
+    (["--protocol", "paper", "--agent", "frl-a", "--scenarios", "0"], "scenarios"),
+])
+def test_bad_configs_exit_2_with_one_line(tmp_path, capsys, extra, match):
+    out = tmp_path / "never"
+    assert match in _refused([*TINY, "--out", str(out), *extra], capsys)
+    assert not out.exists()
+
+
+def test_out_naming_a_file_or_under_a_file_is_refused(tmp_path, capsys):
+    afile = tmp_path / "file.txt"
+    afile.write_text("x")
+    assert "names a file" in _refused([*TINY, "--out", str(afile)], capsys)
+    assert "under the file" in _refused([*TINY, "--out", str(afile / "sub")], capsys)
+
+
+@pytest.mark.parametrize("edit, match", [
+    (lambda p: "", "not a valid policy"),
+    (lambda p: json.dumps(p)[:40], "not a valid policy"),
+    (lambda p: "\x00\x01\x02binary", "not a valid policy"),
+    (lambda p: json.dumps({k: v for k, v in p.items() if k != "critics"}), "critics"),
+    (lambda p: json.dumps({**p, "agents": {a: {"genome": g["genome"][:5]}
+                                          for a, g in p["agents"].items()}}), "shape"),
+    (lambda p: json.dumps({**p, "agents": {a: {"genome": [float("nan")] * 17}
+                                          for a in p["agents"]}}), "finite"),
+    (lambda p: json.dumps({**p, "agents": {a: {"genome": ["x"] * 17}
+                                          for a in p["agents"]}}), "numbers"),
+])
+def test_gafrl_eval_refuses_a_bad_policy_file(finished_run, tmp_path, capsys, edit, match):
+    folder = tmp_path / "p"
+    folder.mkdir()
+    policy = json.loads((finished_run / "policy.json").read_text())
+    (folder / "policy.json").write_text(edit(policy))
+    line = _refused(["--policy", str(folder), "--seeds", "1", "--out", str(tmp_path / "o")],
+                    capsys, main=eval_main)
+    assert match in line
+    assert not (tmp_path / "o").exists()
+
+
+def test_checkpoint_data_round_trips_exactly_and_atomic_writes_leave_no_temporaries(tmp_path):
+    rng = np.random.default_rng(3)
+    state = {"population": rng.normal(size=(4, 17)), "rng": rng.bit_generator.state,
+             "rows": [{"x": np.float64(0.1) + 1e-17, "ok": np.bool_(True), "n": np.int64(3)}],
+             "nothing": None, "nan": float("nan")}
+    back = from_data(json.loads(json.dumps(to_data(state))))
+    assert np.array_equal(back["population"], state["population"])
+    assert back["population"].dtype == np.float64
+    assert back["rng"] == state["rng"]
+    assert back["rows"][0] == {"x": 0.10000000000000002, "ok": True, "n": 3}  # exact bits
+    target = tmp_path / "f.txt"
+    atomic_write(target, "one")
+    atomic_write(target, "two")
+    assert target.read_text() == "two" and os.listdir(tmp_path) == ["f.txt"]
+    with pytest.raises(ValueError, match="non-numeric"):
+        from_data({"__ndarray__": [1], "dtype": "|O", "shape": [1]})
+    with pytest.raises(RunFolderError):
+        RunFolder.check_path(target)

@@ -1,0 +1,197 @@
+"""A run folder holds one run, and only its own.
+
+- **One owner.** An exclusive ``fcntl.flock`` on ``.lock`` (which names the owner's host and
+  PID) is held for the whole run; a second run on the folder is refused and told the owner.
+- **No silent mixing.** A fresh run in a folder that already holds a run is refused unless
+  ``overwrite``, which first removes the old run's files; ``resume`` needs a checkpoint, and
+  refuses one whose config differs from the run's.
+- **Data, not code.** The checkpoint is one JSON file (arrays as typed lists, floats written
+  exactly); nothing on load can execute code. An old ``checkpoint.pkl`` is never loaded.
+- **Atomic writes.** Every output is written to a unique temporary name, fsynced, then renamed.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import io
+import json
+import os
+import socket
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+CHECKPOINT = "checkpoint.json"
+LOCK = ".lock"
+RUN_FILES = ("config.json", CHECKPOINT, "checkpoint.pkl", "generations.csv", "timings.csv",
+             "zmp_last.csv", "zmp_first_success.csv", "export_initial.npz",
+             "export_final.npz", "policy.json", "held_out.csv", "held_out_summary.csv",
+             "summary.json")
+"""Files a run writes; ``overwrite`` removes exactly these (and cached reference walks)."""
+
+
+class RunFolderError(ValueError):
+    """A run folder cannot be used as asked (the CLIs exit 2 with its message)."""
+
+
+def atomic_write(path: Path, data: bytes | str) -> None:
+    """Write ``data`` to ``path`` through a unique temporary file, fsync, then rename."""
+    path = Path(path)
+    raw = data.encode() if isinstance(data, str) else data
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(raw)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_savez(path: Path, arrays: dict) -> None:
+    """``np.savez`` through :func:`atomic_write`."""
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    atomic_write(path, buffer.getvalue())
+
+
+# ------------------------------------------------------------------ checkpoint encoding
+def to_data(value):
+    """Plain JSON data from nested dicts, lists, numpy arrays and scalars."""
+    if isinstance(value, np.ndarray):
+        return {"__ndarray__": value.tolist(), "dtype": value.dtype.str, "shape": value.shape}
+    if isinstance(value, dict):
+        if not all(isinstance(k, str) for k in value):
+            raise TypeError("checkpoint dict keys must be strings")
+        return {k: to_data(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_data(v) for v in value]
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    raise TypeError(f"cannot store {type(value).__name__} in a checkpoint")
+
+
+def from_data(value):
+    """Inverse of :func:`to_data`."""
+    if isinstance(value, dict):
+        if "__ndarray__" in value:
+            dtype = np.dtype(value["dtype"])
+            if dtype.kind not in "biuf":
+                raise ValueError(f"checkpoint array has a non-numeric dtype {dtype}")
+            return np.array(value["__ndarray__"], dtype=dtype).reshape(value["shape"])
+        return {k: from_data(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [from_data(v) for v in value]
+    return value
+
+
+class RunFolder:
+    """The output folder of one run, locked for as long as the run holds it."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self._lock_handle = None
+
+    # ------------------------------------------------------------------ checks
+    @staticmethod
+    def check_path(path: str | Path) -> None:
+        """RunFolderError unless ``path`` is, or can become, a folder."""
+        p = Path(path)
+        for parent in [p, *p.parents]:
+            if parent.exists() and not parent.is_dir():
+                what = "names a file" if parent == p else f"lies under the file {parent}"
+                raise RunFolderError(f"--out {str(p)!r} {what}; expected a folder")
+
+    def holds_a_run(self) -> bool:
+        """Whether the folder already holds a run's files."""
+        return any((self.path / name).exists() for name in RUN_FILES)
+
+    def open(self, result_affecting: dict, resume: bool, overwrite: bool) -> dict | None:
+        """Lock the folder and check it; return the checkpoint's state on resume.
+
+        Raises RunFolderError (nothing written) when another run holds the folder, when a
+        fresh run meets an old one without ``overwrite``, when ``resume`` finds no
+        checkpoint, a pickle, a corrupt file, or a checkpoint of another config.
+        """
+        self.check_path(self.path)
+        self.path.mkdir(parents=True, exist_ok=True)
+        self._lock()
+        try:
+            if resume:
+                return self._load(result_affecting)
+            if self.holds_a_run():
+                if not overwrite:
+                    raise RunFolderError(
+                        f"--out {str(self.path)!r} already holds a run; use --resume to "
+                        f"continue it, --overwrite to replace it, or another --out")
+                for name in RUN_FILES:
+                    (self.path / name).unlink(missing_ok=True)
+            return None
+        except BaseException:
+            self.close()
+            raise
+
+    def _lock(self) -> None:
+        handle = open(self.path / LOCK, "a+")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.seek(0)
+            owner = handle.read().strip() or "another process"
+            handle.close()
+            raise RunFolderError(f"--out {str(self.path)!r} is in use by {owner}; wait for "
+                                 f"it or use another --out") from None
+        handle.seek(0)
+        handle.truncate()
+        handle.write(f"host {socket.gethostname()} pid {os.getpid()}\n")
+        handle.flush()
+        self._lock_handle = handle
+
+    def close(self) -> None:
+        """Release the lock."""
+        if self._lock_handle is not None:
+            fcntl.flock(self._lock_handle, fcntl.LOCK_UN)
+            self._lock_handle.close()
+            self._lock_handle = None
+
+    # ------------------------------------------------------------------ checkpoint
+    def _load(self, result_affecting: dict) -> dict:
+        path = self.path / CHECKPOINT
+        if not path.exists():
+            if (self.path / "checkpoint.pkl").exists():
+                raise RunFolderError(
+                    f"{self.path / 'checkpoint.pkl'} is a pickle from an older version; "
+                    f"pickles are never loaded (loading one can run code). Start again with "
+                    f"--overwrite")
+            raise RunFolderError(f"--resume: {str(self.path)!r} holds no {CHECKPOINT}; "
+                                 f"start without --resume")
+        try:
+            payload = json.loads(path.read_text())
+            saved_config, state = payload["config"], from_data(payload["state"])
+            if not isinstance(state, dict):
+                raise ValueError("no state")
+        except (ValueError, KeyError, TypeError, UnicodeDecodeError) as exc:
+            raise RunFolderError(f"--resume: {path} is corrupt or truncated ({exc}); start "
+                                 f"again with --overwrite") from None
+        if saved_config != json.loads(json.dumps(result_affecting)):
+            changed = sorted(k for k in set(saved_config) | set(result_affecting)
+                             if saved_config.get(k) != json.loads(json.dumps(
+                                 result_affecting)).get(k))
+            raise RunFolderError(f"--resume refused: the config differs from the stopped run "
+                                 f"in {changed}; use the same options or a new --out")
+        return state
+
+    def save_checkpoint(self, result_affecting: dict, state: dict) -> None:
+        """Atomically write the checkpoint, with the config it belongs to."""
+        payload = {"format": 1, "config": result_affecting, "state": to_data(state)}
+        atomic_write(self.path / CHECKPOINT, json.dumps(payload))
