@@ -44,7 +44,7 @@ def _train_parser() -> argparse.ArgumentParser:
                    help="mutation step U(-r, r) in gene scales (default: paper 1, robust 3)")
     p.add_argument("--init-noise", type=float, default=None,
                    help="start spread around the expert in gene scales "
-                        "(default: paper 0.1, robust 1)")
+                        "(default: paper 0.1, robust 3)")
     p.add_argument("--scenarios", type=int, default=d.scenarios,
                    help="robust: K common scenario seeds per generation")
     p.add_argument("--validation-seeds", type=int, default=d.validation_seeds,

@@ -13,7 +13,7 @@ from agents.paper import (CROSSOVER_PROBABILITY, MUTATION_PROBABILITY, MUTATION_
 PROTOCOL_DEFAULTS = {
     "paper": {"population": POPULATION, "window_s": 6.0, "init_noise": 0.1,
               "mutation_range": MUTATION_RANGE, "mutation_probability": MUTATION_PROBABILITY},
-    "robust": {"population": 20, "window_s": 8.0, "init_noise": 1.0, "mutation_range": 3.0,
+    "robust": {"population": 20, "window_s": 8.0, "init_noise": 3.0, "mutation_range": 3.0,
                "mutation_probability": 0.8},
 }
 """Per-protocol defaults of the options left as None. ``paper`` is §5.1 (population 100,
@@ -65,7 +65,7 @@ class TrainConfig:
     """robust: K scenario seeds per generation, the same for every evaluation."""
     validation_seeds: int = 8
     """robust: M validation seeds, fixed for the run; success means 120 s on all M."""
-    validation_top_k: int = 1
+    validation_top_k: int = 2
     """robust: the top k genomes of each agent are validated (with the other's champion)."""
     pairing: str = "coevolution"
     """robust: "coevolution" (each genome walks with the other agent's champion) or

@@ -1,6 +1,12 @@
 """Reproduce the paper's Table 5 and Figs. 10–14 into ``results/`` (``gafrl-reproduce``).
 
-For each agent type it runs ``gafrl-train`` (local Ray, 2 workers by default), then:
+``gafrl-reproduce --quick`` is the main job of a fresh clone: one robust gafrl-c run (run seed
+0, population 12, a budget of 12,000 simulated seconds, about 10 minutes on 2 cores), whose
+champion walks 10 held-out seeds beside the expert and the linear law. It writes
+``results/quick/`` (not committed) and promises no success.
+
+Without ``--quick``, for each agent type it runs ``gafrl-train`` with the ``paper`` protocol
+(local Ray, 2 workers by default), then:
 
 - ``table5.csv`` / ``table5.md``: iterations to a 120 s walk per type, beside the paper's
   88, 59, 50, 33 (Table 5), plus held-out success rates and experience used;
@@ -49,6 +55,39 @@ class ReproduceArgs:
     """Resume runs that were stopped."""
     success_trials: int = 1
     """Champion trials that must all succeed for an iteration to count (paper: 1)."""
+    quick: bool = False
+    """Run the quick main job instead (module docstring)."""
+
+
+QUICK = {"agent": "gafrl-c", "seed": 0, "population": 12, "max_sim_seconds": 12000.0,
+         "held_out_seeds": 10, "max_generations": 100}
+"""The quick main job: robust gafrl-c with a small population and budget."""
+
+
+def run_quick(out: Path, workers: int) -> dict:
+    """Train (or resume, or read) the quick job; print its champion against the references."""
+    from .pool import WorkerPool
+    from .run_folder import RunFolder
+    from .training import Trainer
+
+    config = TrainConfig(**QUICK, workers=workers, out=str(out))
+    folder = RunFolder(out)
+    if (out / "summary.json").exists():
+        print(f"{out} holds a finished quick run; showing it (delete the folder to train again)")
+        summary = json.loads((out / "summary.json").read_text())
+    else:
+        resume = (out / "checkpoint.json").exists()
+        saved = folder.open(config.result_affecting(), resume=resume, overwrite=not resume)
+        print(f"{'resuming' if resume else 'training'} robust gafrl-c (population "
+              f"{config.population}, budget {config.max_sim_seconds:.0f} simulated s) -> {out}",
+              flush=True)
+        with WorkerPool(config.env_config_dict(), workers=workers) as pool:
+            summary = Trainer(config, pool).run(folder=folder, saved=saved)
+    for row in summary["held_out"]:
+        print(f"{row['controller']:>9}: {row['successes']}/{row['seeds']} held-out seeds walked "
+              f"120 s (Wilson 95 % [{row['wilson_low']:.2f}, {row['wilson_high']:.2f}]), "
+              f"median walk {row['median_walk_s']:.1f} s")
+    return summary
 
 
 def run_all(args: ReproduceArgs) -> dict:
@@ -59,19 +98,27 @@ def run_all(args: ReproduceArgs) -> dict:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     types = GA_TYPES + (FRL_TYPES if args.frl else ())
+    from .run_folder import RunFolder
+
     summaries = {}
     for name in types:
         run_dir = out / name
         summary_path = run_dir / "summary.json"
-        if summary_path.exists() and not args.resume:
+        if summary_path.exists():
+            print(f"skipping {name}: {run_dir} holds a finished run", flush=True)
             summaries[name] = json.loads(summary_path.read_text())
             continue
-        config = TrainConfig(agent=name, seed=args.seed, workers=args.workers,
-                             population=args.population, max_generations=args.max_generations,
-                             success_trials=args.success_trials, out=str(run_dir))
+        config = TrainConfig(agent=name, protocol="paper", seed=args.seed,
+                             workers=args.workers, population=args.population,
+                             max_generations=args.max_generations,
+                             success_trials=args.success_trials, out=str(run_dir),
+                             held_out_seeds=10)
+        resume = (run_dir / "checkpoint.json").exists()
+        folder = RunFolder(run_dir)
+        saved = folder.open(config.result_affecting(), resume=resume, overwrite=not resume)
         with WorkerPool(config.env_config_dict(), workers=args.workers) as pool:
-            print(f"training {name} -> {run_dir}", flush=True)
-            summaries[name] = Trainer(config, pool).run(resume=args.resume)
+            print(f"{'resuming' if resume else 'training'} {name} -> {run_dir}", flush=True)
+            summaries[name] = Trainer(config, pool).run(folder=folder, saved=saved)
     write_table5(out, summaries)
     plot_figures(out, types)
     return summaries
@@ -185,12 +232,24 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--max-generations", type=int, default=d.max_generations)
     p.add_argument("--population", type=int, default=d.population)
     p.add_argument("--no-frl", dest="frl", action="store_false")
-    p.add_argument("--resume", action="store_true")
+    p.add_argument("--resume", action="store_true",
+                   help="(kept for old scripts) checkpointed runs are always resumed")
     p.add_argument("--success-trials", type=int, default=d.success_trials)
+    p.add_argument("--quick", action="store_true",
+                   help="the quick main job: one robust gafrl-c run, about 10 minutes")
     ns = p.parse_args(argv)
     args = replace(d, **vars(ns))
+    if args.quick:
+        out = Path(args.out if args.out != d.out else "results/quick")
+        from .run_folder import RunFolderError
+        try:
+            TrainConfig(**QUICK, workers=args.workers, out=str(out))
+            run_quick(out, args.workers)
+        except (ValueError, RunFolderError) as exc:
+            p.error(str(exc))
+        return 0
     try:  # validate before any Ray start
-        TrainConfig(agent="garl", seed=args.seed, workers=args.workers,
+        TrainConfig(agent="garl", protocol="paper", seed=args.seed, workers=args.workers,
                     population=args.population, max_generations=args.max_generations,
                     success_trials=args.success_trials)
     except ValueError as exc:
