@@ -2,7 +2,7 @@
 
 This module ties the robot, gait, ZMP and feedback modules together; it holds no physics of
 its own. The user's documentation is the README's "Environment API" section and the
-docstring of ``biped_walk_v0``.
+docstring of ``biped_walk_v1``.
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ def default_disturbances() -> DisturbanceConfig:
 
 @dataclass(frozen=True)
 class EnvConfig:
-    """Everything that defines a biped_walk_v0 env."""
+    """Everything that defines a biped_walk_v1 env."""
 
     obs_mode: str = "paper"
     """"paper": [Δzmp/pos_scale, Δżmp/rate_scale]; "full" adds joints, trunk, contacts."""
@@ -114,9 +114,9 @@ class EnvConfig:
 
 
 class BipedWalkEnv(ParallelEnv):
-    """Two balance agents on a walking 12 kg biped. See ``biped_walk_v0`` for the full doc."""
+    """Two balance agents on a walking 12 kg biped. See ``biped_walk_v1`` for the full doc."""
 
-    metadata = {"name": "biped_walk_v0", "render_modes": ["rgb_array", "human"],
+    metadata = {"name": "biped_walk_v1", "render_modes": ["rgb_array", "human"],
                 "is_parallelizable": True, "render_fps": 30}
 
     def __init__(self, config: EnvConfig | None = None, **kwargs) -> None:
@@ -156,6 +156,8 @@ class BipedWalkEnv(ParallelEnv):
         self._seed_seq = np.random.SeedSequence()
         self.robot: BipedRobot | None = None
         self._ended = True
+        self._reset_once = False
+        self._last_reading = None
 
     # ------------------------------------------------------------------ spaces
     def _make_obs_space(self, agent: str) -> gymnasium.spaces.Box:
@@ -195,9 +197,11 @@ class BipedWalkEnv(ParallelEnv):
             if not isinstance(seed, (int, np.integer)) or seed < 0:
                 raise ValueError(f"reset: seed must be a non-negative int, got {seed!r}")
             seq = np.random.SeedSequence(int(seed))
+            disturbance_seq, noise_seq = seq.spawn(2)
+            self._seed_seq = seq  # later unseeded resets continue from this seed (Gymnasium)
         else:
             seq = self._seed_seq.spawn(1)[0]
-        disturbance_seq, noise_seq = seq.spawn(2)
+            disturbance_seq, noise_seq = seq.spawn(2)
         self.episode = sample_episode(self.config.disturbances,
                                       np.random.default_rng(disturbance_seq),
                                       self.config.max_walk_time_s)
@@ -221,14 +225,18 @@ class BipedWalkEnv(ParallelEnv):
         self._alpha_swing = 1.0 if tau <= 0 else self.control_dt_s / (tau + self.control_dt_s)
         self.agents = list(AGENTS)
         self._ended = False
+        self._reset_once = True
         self._fell = False
         reading = self.robot.read(with_joints=self.config.obs_mode == "full")
+        self._last_reading = reading
         self._measure(reading)
         return self._observations(reading), self._infos(reading, {a: 0.0 for a in AGENTS},
                                                          {a: 0.0 for a in AGENTS})
 
     def step(self, actions: dict):
         """Apply both agents' actions for one control period (1 / control_hz s)."""
+        if not self._reset_once:
+            raise RuntimeError("step() called before reset(); call reset() first")
         if self._ended:
             raise RuntimeError("step() called after the episode ended (a fall or "
                                "max_walk_time_s); call reset() first")
@@ -253,6 +261,7 @@ class BipedWalkEnv(ParallelEnv):
         robot.step(self._substeps)
         self._index = next_index
         reading = robot.read(with_joints=self.config.obs_mode == "full")
+        self._last_reading = reading
         fell = robot.fallen(reading)
         if not fell:
             self._measure(reading)
@@ -282,26 +291,36 @@ class BipedWalkEnv(ParallelEnv):
             missing = [a for a in AGENTS if a not in actions]
             raise ValueError(f"actions is missing agent {missing[0]!r}; expected keys "
                              f"{list(AGENTS)}")
-        commands = {}
-        for agent in AGENTS:
-            space = self._action_spaces[agent]
-            raw = actions[agent]
-            try:
-                value = np.asarray(raw, dtype=np.float64).reshape(-1)
-            except (TypeError, ValueError) as exc:
-                raise ValueError(f"action of {agent} must be numeric with shape "
-                                 f"{space.shape}, got {raw!r}") from exc
-            if value.shape != space.shape:
-                raise ValueError(f"action of {agent} must have shape {space.shape} "
-                                 f"({self.config.action_mode} mode), got shape {np.shape(raw)}")
-            low, high = self._action_bounds[agent]
-            out = []
-            for v in value.tolist():
-                if not math.isfinite(v):
-                    raise ValueError(f"action of {agent} must be finite, got {value.tolist()}")
-                out.append(low if v < low else (high if v > high else v))  # documented clip
-            commands[agent] = out
-        return commands
+        return {agent: self.validate_action(agent, actions[agent]) for agent in AGENTS}
+
+    def validate_action(self, agent: str, raw) -> list[float]:
+        """One agent's action as plain floats, clipped to its box (degrees).
+
+        ValueError naming the agent and what was expected for ``None``, a non-numeric,
+        complex or boolean action, a shape other than the space's (no flattening), and NaN
+        or inf. Nothing is applied when it raises.
+        """
+        space = self._action_spaces[self._check_agent(agent)]
+        expected = f"a real array of shape {space.shape} ({self.config.action_mode} mode)"
+        if raw is None:
+            raise ValueError(f"action of {agent} is None; expected {expected}")
+        try:
+            value = np.asarray(raw)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"action of {agent} must be {expected}, got {raw!r}") from exc
+        if value.dtype.kind not in "iuf":
+            raise ValueError(f"action of {agent} must be {expected}, got dtype {value.dtype} "
+                             f"({raw!r})")
+        if value.shape != space.shape:
+            raise ValueError(f"action of {agent} must have shape {space.shape} "
+                             f"({self.config.action_mode} mode), got shape {value.shape}")
+        low, high = self._action_bounds[agent]
+        out = []
+        for v in value.astype(np.float64).tolist():
+            if not math.isfinite(v):
+                raise ValueError(f"action of {agent} must be finite, got {value.tolist()}")
+            out.append(low if v < low else (high if v > high else v))  # documented clip
+        return out
 
     # ------------------------------------------------------------------ measuring
     def _measure(self, reading) -> None:
@@ -394,7 +413,8 @@ class BipedWalkEnv(ParallelEnv):
                 "zmp_m": float(self.zmp_m[axis]),
                 "zmp_desired_m": float(self.zmp_desired_m[axis]),
                 "zmp_model_m": float(self.zmp_model_m[axis]),
-                "support_m": (float(self.support[2 * axis]), float(self.support[2 * axis + 1])),
+                "support_m": (None if math.isnan(self.support[2 * axis]) else
+                              (float(self.support[2 * axis]), float(self.support[2 * axis + 1]))),
                 "zmp_error_m": self._error[agent],
                 "zmp_error_rate_m_s": self._rate[agent],
                 "r_crisp": r_crisp[agent],
@@ -419,9 +439,9 @@ class BipedWalkEnv(ParallelEnv):
         """Global state (16,) float32 for centralised learners: both agents' paper observations,
         trunk roll and pitch (rad) and rates (rad/s), CoM velocity x, y (m/s) and height (m),
         sin and cos of the gait phase, and whether each foot is loaded."""
-        if self.robot is None or self.robot.body < 0:
+        if self._last_reading is None:
             raise RuntimeError("state() needs a reset() first")
-        r = self.robot.read()
+        r = self._last_reading  # no new reading: state() draws no sensor noise
         phase = 2 * math.pi * (self.walk_time_s % self.config.gait.step_period_s) \
             / self.config.gait.step_period_s
         loaded = _feet_loaded(r.foot_forces_n)

@@ -1,4 +1,4 @@
-"""A linear balance law on biped_walk_v0, through the public PettingZoo API alone.
+"""A linear balance law on biped_walk_v1, through the public PettingZoo API alone.
 
 θ = −k1·obs0 − k2·obs1 for each agent (the calibration's best linear law, README).
 Run: ``python examples/linear_feedback.py --seconds 120 --seed 0``.
@@ -8,7 +8,7 @@ import argparse
 
 import numpy as np
 
-from biped_marl import biped_walk_v0
+from biped_marl import biped_walk_v1
 
 
 def main(argv=None) -> dict:
@@ -18,7 +18,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--k1", type=float, default=3.0)
     parser.add_argument("--k2", type=float, default=1.0)
     args = parser.parse_args(argv)
-    env = biped_walk_v0.parallel_env(max_walk_time_s=args.seconds)
+    env = biped_walk_v1.parallel_env(max_walk_time_s=args.seconds)
     observations, infos = env.reset(seed=args.seed)
     while env.agents:
         actions = {agent: np.array([-args.k1 * obs[0] - args.k2 * obs[1]], dtype=np.float32)

@@ -1,4 +1,4 @@
-"""The PettingZoo contract of biped_walk_v0, and its errors."""
+"""The PettingZoo contract of biped_walk_v1, and its errors."""
 
 import pickle
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pettingzoo.test import parallel_api_test
 
-from biped_marl import biped_walk_v0
+from biped_marl import biped_walk_v1
 from biped_marl.disturbances import NO_DISTURBANCES
 from biped_marl.env import AGENTS
 
@@ -18,14 +18,14 @@ INFO_KEYS = {"walk_time_s", "distance_m", "planned_distance_m", "zmp_m", "zmp_de
 @pytest.mark.parametrize("action_mode", ["swing", "joints"])
 @pytest.mark.parametrize("feedback", ["crisp", "fuzzy"])
 def test_parallel_api(obs_mode, action_mode, feedback):
-    env = biped_walk_v0.parallel_env(obs_mode=obs_mode, action_mode=action_mode,
+    env = biped_walk_v1.parallel_env(obs_mode=obs_mode, action_mode=action_mode,
                                      feedback=feedback, max_walk_time_s=2.0)
     parallel_api_test(env, num_cycles=200)
     env.close()
 
 
 def test_aec_conversion_runs():
-    aec = biped_walk_v0.env(max_walk_time_s=0.5)
+    aec = biped_walk_v1.env(max_walk_time_s=0.5)
     aec.reset(seed=0)
     for agent in aec.agent_iter(max_iter=20):
         obs, reward, term, trunc, info = aec.last()
@@ -35,7 +35,7 @@ def test_aec_conversion_runs():
 
 @pytest.mark.parametrize("obs_mode", ["paper", "full"])
 def test_observations_lie_in_their_spaces(obs_mode):
-    env = biped_walk_v0.parallel_env(obs_mode=obs_mode, max_walk_time_s=3.0)
+    env = biped_walk_v1.parallel_env(obs_mode=obs_mode, max_walk_time_s=3.0)
     obs, _ = env.reset(seed=3)
     rng = np.random.default_rng(0)
     while env.agents:
@@ -47,7 +47,7 @@ def test_observations_lie_in_their_spaces(obs_mode):
 
 
 def test_infos_carry_keys_with_units():
-    env = biped_walk_v0.parallel_env(max_walk_time_s=1.0, disturbances=NO_DISTURBANCES)
+    env = biped_walk_v1.parallel_env(max_walk_time_s=1.0, disturbances=NO_DISTURBANCES)
     env.reset(seed=0)
     for _ in range(30):
         _, rewards, _, _, infos = env.step({a: np.zeros(1, np.float32) for a in AGENTS})
@@ -67,7 +67,7 @@ def test_infos_carry_keys_with_units():
 
 
 def test_state_in_state_space_and_render_shape():
-    env = biped_walk_v0.parallel_env(render_mode="rgb_array", max_walk_time_s=1.0)
+    env = biped_walk_v1.parallel_env(render_mode="rgb_array", max_walk_time_s=1.0)
     env.reset(seed=1)
     assert env.state_space.contains(env.state())
     frame = env.render()
@@ -77,7 +77,7 @@ def test_state_in_state_space_and_render_shape():
 
 
 def test_pickle_round_trip_keeps_config():
-    env = biped_walk_v0.parallel_env(feedback="fuzzy", max_walk_time_s=1.0)
+    env = biped_walk_v1.parallel_env(feedback="fuzzy", max_walk_time_s=1.0)
     env.reset(seed=2)
     clone = pickle.loads(pickle.dumps(env))
     assert clone.config == env.config
@@ -97,11 +97,11 @@ def test_two_envs_in_one_process_do_not_interfere():
             obs, *_ = env.step({a: np.array([1.0], np.float32) for a in AGENTS})
             trace.append(obs["agent_x"].copy())
         return np.array(trace)
-    solo = biped_walk_v0.parallel_env(max_walk_time_s=2.0)
+    solo = biped_walk_v1.parallel_env(max_walk_time_s=2.0)
     reference = run(solo, 60)
     solo.close()
-    e1 = biped_walk_v0.parallel_env(max_walk_time_s=2.0)
-    e2 = biped_walk_v0.parallel_env(max_walk_time_s=2.0)
+    e1 = biped_walk_v1.parallel_env(max_walk_time_s=2.0)
+    e2 = biped_walk_v1.parallel_env(max_walk_time_s=2.0)
     e1.reset(seed=7)
     e2.reset(seed=99)
     interleaved = []
@@ -124,7 +124,7 @@ def test_two_envs_in_one_process_do_not_interfere():
     ({"agent_x": "left", "agent_y": np.zeros(1)}, "agent_x"),
 ])
 def test_bad_actions_raise_clear_errors(bad, match):
-    env = biped_walk_v0.parallel_env(max_walk_time_s=1.0)
+    env = biped_walk_v1.parallel_env(max_walk_time_s=1.0)
     env.reset(seed=0)
     with pytest.raises(ValueError, match=match):
         env.step(bad)
@@ -135,7 +135,7 @@ def test_bad_actions_raise_clear_errors(bad, match):
 
 
 def test_step_after_end_raises_and_agents_empty():
-    env = biped_walk_v0.parallel_env(max_walk_time_s=0.1)
+    env = biped_walk_v1.parallel_env(max_walk_time_s=0.1)
     env.reset(seed=0)
     while env.agents:
         _, _, term, trunc, infos = env.step({a: np.zeros(1, np.float32) for a in env.agents})
@@ -147,7 +147,7 @@ def test_step_after_end_raises_and_agents_empty():
 
 
 def test_out_of_box_actions_are_clipped():
-    env = biped_walk_v0.parallel_env(max_walk_time_s=0.5, disturbances=NO_DISTURBANCES)
+    env = biped_walk_v1.parallel_env(max_walk_time_s=0.5, disturbances=NO_DISTURBANCES)
     runs = []
     for value in (10.0, 50.0):
         env.reset(seed=4)
@@ -167,18 +167,18 @@ def test_out_of_box_actions_are_clipped():
 ])
 def test_invalid_config_raises(kwargs, match):
     with pytest.raises(ValueError, match=match):
-        biped_walk_v0.parallel_env(**kwargs)
+        biped_walk_v1.parallel_env(**kwargs)
 
 
 def test_unknown_agent_space_raises():
-    env = biped_walk_v0.parallel_env(max_walk_time_s=1.0)
+    env = biped_walk_v1.parallel_env(max_walk_time_s=1.0)
     with pytest.raises(ValueError, match="agent_q"):
         env.observation_space("agent_q")
 
 
 def test_physics_blow_up_is_a_fall_not_a_crash():
     import pybullet as pb
-    env = biped_walk_v0.parallel_env(max_walk_time_s=2.0)
+    env = biped_walk_v1.parallel_env(max_walk_time_s=2.0)
     env.reset(seed=0)
     pb.resetBaseVelocity(env.robot.body, [float("nan")] * 3, [0.0] * 3,
                          physicsClientId=env.robot.client)
@@ -188,3 +188,103 @@ def test_physics_blow_up_is_a_fall_not_a_crash():
     for a in AGENTS:
         assert np.all(np.isfinite(obs[a])) and rewards[a] == -1.0
     env.close()
+
+
+# --- the v1 contracts: PettingZoo's own test kit, seeding, side effects, shims, shapes ---
+def test_pettingzoo_seed_and_state_tests_pass():
+    from pettingzoo.test import parallel_seed_test, state_test
+    parallel_seed_test(lambda: biped_walk_v1.parallel_env(max_walk_time_s=2.0))
+    state_test(biped_walk_v1.env(max_walk_time_s=1.0),
+               biped_walk_v1.parallel_env(max_walk_time_s=1.0), num_cycles=10)
+
+
+def _walk_hash(env, steps=40):
+    import hashlib
+    h = hashlib.sha256()
+    for _ in range(steps):
+        obs, *_ = env.step({a: np.full(1, 2.0, np.float32) for a in AGENTS})
+        h.update(obs["agent_x"].tobytes() + obs["agent_y"].tobytes())
+    return h.hexdigest()
+
+
+def test_seeded_reset_then_unseeded_reset_is_reproducible():
+    env = biped_walk_v1.parallel_env(max_walk_time_s=3.0)
+    runs = []
+    for _ in range(2):
+        env.reset(seed=8)
+        first = _walk_hash(env)
+        env.reset()  # unseeded: continues the seed's stream
+        runs.append((first, _walk_hash(env)))
+    env.close()
+    assert runs[0] == runs[1]
+    assert runs[0][0] != runs[0][1]  # the unseeded episode is a new one
+
+
+def test_state_has_no_side_effects():
+    env = biped_walk_v1.parallel_env(max_walk_time_s=3.0)  # default task: noisy sensors
+    env.reset(seed=2)
+    plain = _walk_hash(env)
+    env.reset(seed=2)
+    for _ in range(40):
+        first = env.state()
+        assert np.array_equal(first, env.state())
+        env.step({a: np.full(1, 2.0, np.float32) for a in AGENTS})
+    env.reset(seed=2)
+    env.state()
+    assert _walk_hash(env) == plain
+    env.close()
+
+
+def test_shims_are_the_ones_pettingzoo_ships():
+    from pettingzoo import AECEnv, ParallelEnv
+    from pettingzoo.utils.wrappers import OrderEnforcingWrapper
+    raw = biped_walk_v1.raw_env(max_walk_time_s=0.5)
+    wrapped = biped_walk_v1.env(max_walk_time_s=0.5)
+    assert isinstance(raw, AECEnv) and not isinstance(raw, OrderEnforcingWrapper)
+    assert isinstance(wrapped, OrderEnforcingWrapper)
+    assert isinstance(biped_walk_v1.parallel_env(), ParallelEnv)
+    from biped_marl import biped_walk_v0
+    assert biped_walk_v0.parallel_env is biped_walk_v1.parallel_env
+
+
+def test_aec_form_survives_a_rejected_action():
+    aec = biped_walk_v1.env(max_walk_time_s=1.0)
+    aec.reset(seed=0)
+    with pytest.raises(ValueError, match="agent_x.*finite"):
+        aec.step(np.array([np.nan], np.float32))
+    steps = 0
+    for agent in aec.agent_iter(max_iter=10):
+        obs, reward, term, trunc, info = aec.last()
+        aec.step(None if term or trunc else np.zeros(1, np.float32))
+        steps += 1
+    assert steps == 10 and aec.agents
+
+
+@pytest.mark.parametrize("action, match", [
+    (np.zeros((1, 1)), r"shape \(1,\).*got shape \(1, 1\)"),
+    (np.float32(1.0), r"got shape \(\)"),
+    ("1.0", "dtype"),
+    (np.array([1 + 2j]), "dtype complex"),
+    (np.array([True]), "dtype bool"),
+    (None, "agent_x is None"),
+])
+def test_actions_need_the_exact_shape_and_a_real_dtype(action, match):
+    env = biped_walk_v1.parallel_env(max_walk_time_s=1.0)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=match):
+        env.step({"agent_x": action, "agent_y": np.zeros(1, np.float32)})
+    env.step({a: np.zeros(1, np.float32) for a in AGENTS})  # the episode goes on
+    joints = biped_walk_v1.parallel_env(max_walk_time_s=1.0, action_mode="joints")
+    joints.reset(seed=0)
+    with pytest.raises(ValueError, match=r"shape \(6,\)"):
+        joints.step({"agent_x": np.zeros((6, 1)), "agent_y": np.zeros(4)})
+    env.close()
+    joints.close()
+
+
+def test_step_before_reset_says_so():
+    env = biped_walk_v1.parallel_env()
+    with pytest.raises(RuntimeError, match="before reset"):
+        env.step({a: np.zeros(1, np.float32) for a in AGENTS})
+    with pytest.raises(RuntimeError, match="reset"):
+        env.state()

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from biped_marl import biped_walk_v0
+from biped_marl import biped_walk_v1
 from biped_marl.disturbances import DisturbanceConfig
 from biped_marl.env import AGENTS
 from biped_marl.feedback import crisp_feedback, fuzzy_feedback
@@ -28,7 +28,7 @@ def test_crisp_feedback_follows_eq12():
 def test_crisp_signal_fires_on_a_pushed_robot_before_it_falls():
     push = DisturbanceConfig(push_first_s=(2.0, 2.0), push_interval_s=(100.0, 100.0),
                              push_impulse_ns=(12.0, 12.0), push_direction_deg=(0.0, 0.0))
-    env = biped_walk_v0.parallel_env(disturbances=push, max_walk_time_s=8.0)
+    env = biped_walk_v1.parallel_env(disturbances=push, max_walk_time_s=8.0)
     obs, _ = env.reset(seed=0)
     first_alarm, fall_time = None, None
     while env.agents:
@@ -46,7 +46,7 @@ def test_crisp_signal_fires_on_a_pushed_robot_before_it_falls():
 
 
 def test_fuzzy_reward_is_the_agents_reward_in_fuzzy_mode():
-    env = biped_walk_v0.parallel_env(feedback="fuzzy", max_walk_time_s=1.0)
+    env = biped_walk_v1.parallel_env(feedback="fuzzy", max_walk_time_s=1.0)
     env.reset(seed=0)
     _, rewards, _, _, infos = env.step({a: np.zeros(1, np.float32) for a in AGENTS})
     for a in AGENTS:

@@ -122,8 +122,8 @@ def test_nominal_gait_advances_the_planned_distance(plan):
 
 
 def test_balanced_walk_through_the_env_advances_the_planned_distance():
-    from biped_marl import biped_walk_v0
-    env = biped_walk_v0.parallel_env(max_walk_time_s=15.0, disturbances=NO_DISTURBANCES)
+    from biped_marl import biped_walk_v1
+    env = biped_walk_v1.parallel_env(max_walk_time_s=15.0, disturbances=NO_DISTURBANCES)
     obs, _ = env.reset(seed=0)
     while env.agents:
         obs, _, _, _, infos = env.step({a: np.array([-3.0 * o[0] - 1.0 * o[1]], np.float32)

@@ -6,12 +6,12 @@ import sys
 
 import numpy as np
 
-from biped_marl import biped_walk_v0
+from biped_marl import biped_walk_v1
 
 SCRIPT = """
 import hashlib, numpy as np
-from biped_marl import biped_walk_v0
-env = biped_walk_v0.parallel_env(max_walk_time_s=4.0, feedback="fuzzy")
+from biped_marl import biped_walk_v1
+env = biped_walk_v1.parallel_env(max_walk_time_s=4.0, feedback="fuzzy")
 obs, infos = env.reset(seed=11)
 h = hashlib.sha256()
 k = 0
@@ -40,7 +40,7 @@ def test_trajectory_hash_is_identical_across_processes():
 
 
 def test_reset_with_same_seed_repeats_and_other_seed_differs():
-    env = biped_walk_v0.parallel_env(max_walk_time_s=3.0)
+    env = biped_walk_v1.parallel_env(max_walk_time_s=3.0)
 
     def run(seed):
         env.reset(seed=seed)

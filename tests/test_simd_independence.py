@@ -16,11 +16,11 @@ from workers.platform_info import lowered_dispatch_env, numpy_simd
 
 WALK = """
 import hashlib, numpy as np
-from biped_marl import biped_walk_v0
+from biped_marl import biped_walk_v1
 from biped_marl.gait import GaitConfig, plan_gait
 plan = plan_gait(GaitConfig(), 8.0, 1 / 240)
 h = hashlib.sha256(plan.com_m.tobytes() + plan.trunk_m.tobytes() + plan.joints_rad.tobytes())
-env = biped_walk_v0.parallel_env(max_walk_time_s=3.0, feedback="fuzzy")
+env = biped_walk_v1.parallel_env(max_walk_time_s=3.0, feedback="fuzzy")
 obs, infos = env.reset(seed=11)
 k = 0
 while env.agents:

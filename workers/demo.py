@@ -35,26 +35,23 @@ def run_demo(args: DemoArgs) -> dict:
     """Walk once with θ = −k1·obs0 − k2·obs1 for both agents; write and return the summary."""
     import pandas as pd
 
-    from biped_marl import biped_walk_v0
+    from biped_marl import biped_walk_v1
+
+    from .evaluation import trace_row
 
     if not args.seconds > 0:
         raise ValueError(f"--seconds must be > 0, got {args.seconds}")
-    env = biped_walk_v0.parallel_env(max_walk_time_s=args.seconds)
+    env = biped_walk_v1.parallel_env(max_walk_time_s=args.seconds)
     obs, infos = env.reset(seed=args.seed)
     rows = []
     while env.agents:
         actions = {a: np.array([-args.k1 * obs[a][0] - args.k2 * obs[a][1]], np.float32)
                    for a in env.agents}
         obs, rewards, terms, truncs, infos = env.step(actions)
-        row = {"time_s": infos["agent_x"]["walk_time_s"]}
+        row = trace_row(infos)
         for agent, plane in (("agent_x", "x"), ("agent_y", "y")):
-            i = infos[agent]
-            row.update({f"zmp_{plane}_m": i["zmp_m"], f"desired_{plane}_m": i["zmp_desired_m"],
-                        f"model_{plane}_m": i["zmp_model_m"],
-                        f"support_{plane}_min_m": i["support_m"][0],
-                        f"support_{plane}_max_m": i["support_m"][1],
-                        f"theta_{plane}_deg": float(actions[agent][0]),
-                        f"r_crisp_{plane}": i["r_crisp"]})
+            row.update({f"theta_{plane}_deg": float(actions[agent][0]),
+                        f"r_crisp_{plane}": infos[agent]["r_crisp"]})
         rows.append(row)
     env.close()
     last = infos["agent_x"]

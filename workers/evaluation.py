@@ -64,16 +64,23 @@ class RolloutResult:
     """Sums over the steps of (measured − desired ZMP)² in x and y (m²)."""
 
 
-def _trace_row(trace: dict, infos: dict) -> None:
-    trace.setdefault("time_s", []).append(infos["agent_x"]["walk_time_s"])
+def trace_row(infos: dict) -> dict:
+    """One step of a ZMP trace from the env's infos: time, then per plane the measured,
+    desired and model ZMP and the support extents (NaN when no sensor is loaded), in m."""
+    row = {"time_s": infos["agent_x"]["walk_time_s"]}
     for agent, plane in (("agent_x", "x"), ("agent_y", "y")):
         i = infos[agent]
-        for key, value in ((f"zmp_{plane}_m", i["zmp_m"]),
-                           (f"desired_{plane}_m", i["zmp_desired_m"]),
-                           (f"model_{plane}_m", i["zmp_model_m"]),
-                           (f"support_{plane}_min_m", i["support_m"][0]),
-                           (f"support_{plane}_max_m", i["support_m"][1])):
-            trace.setdefault(key, []).append(value)
+        support = i["support_m"] or (math.nan, math.nan)
+        row.update({f"zmp_{plane}_m": i["zmp_m"], f"desired_{plane}_m": i["zmp_desired_m"],
+                    f"model_{plane}_m": i["zmp_model_m"],
+                    f"support_{plane}_min_m": support[0],
+                    f"support_{plane}_max_m": support[1]})
+    return row
+
+
+def _trace_row(trace: dict, infos: dict) -> None:
+    for key, value in trace_row(infos).items():
+        trace.setdefault(key, []).append(value)
 
 
 def rollout(env, actor_kind: str, genomes: dict, critics: dict, seed: int, max_time_s: float,
