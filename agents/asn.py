@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .fuzzy import memberships, partition_scalar
+from .fuzzy import memberships, partition_scalar, table_inference_scalar
 from .policy import GenomePolicy
 from .paper import (INITIAL_INPUT_CENTRES, INITIAL_OUTPUT_CENTRES_DEG, TABLE3_RULES)
 
@@ -90,11 +90,7 @@ class FuzzyActionNetwork(GenomePolicy):
 
     def act(self, x1: float, x2: float) -> float:
         """θ in degrees for one observation, in plain floats (the per-step fast path)."""
-        i, wi = partition_scalar(x1, self._c1)
-        j, wj = partition_scalar(x2, self._c2)
-        r = self._rule_values
-        return ((1 - wi) * ((1 - wj) * r[i][j] + wj * r[i][j + 1])
-                + wi * ((1 - wj) * r[i + 1][j] + wj * r[i + 1][j + 1]))
+        return table_inference_scalar(x1, x2, self._c1, self._c2, self._rule_values)
 
     # -------------------------------------------------------------- gradients (FRL)
     def gradient(self, x1: float, x2: float) -> np.ndarray:

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .fuzzy import memberships, partition_scalar
+from .fuzzy import memberships, partition_scalar, table_inference_scalar
 from .paper import (BETA, BETA_H, CRITIC_HIDDEN_UNITS, CRITIC_INIT_RANGE, EVAL_INPUT_CENTRES,
                     EVAL_OUTPUT_VALUES, GAMMA, TABLE4_RULES)
 
@@ -172,11 +172,8 @@ class FuzzyCritic(TDCritic):
 
     def value(self, x) -> float:
         """The predicted discounted reinforcement at state ``x``."""
-        i, wi = partition_scalar(min(abs(float(x[0])), 1.0), self._centres)
-        j, wj = partition_scalar(min(abs(float(x[1])), 1.0), self._centres)
-        q = self._q_rows
-        return ((1 - wi) * ((1 - wj) * q[i][j] + wj * q[i][j + 1])
-                + wi * ((1 - wj) * q[i + 1][j] + wj * q[i + 1][j + 1]))
+        return table_inference_scalar(min(abs(float(x[0])), 1.0), min(abs(float(x[1])), 1.0),
+                                      self._centres, self._centres, self._q_rows)
 
     def values(self, xs) -> np.ndarray:
         """Vectorised value over a batch of states (..., 2)."""

@@ -28,30 +28,16 @@ INITIAL_OUTPUT_CENTRES_DEG = np.array([-10.0, -6.6, -3.3, 0.0, 3.3, 6.6, 10.0])
 """Initial MF centres of θ^d in degrees (§5.1, Fig. 10a)."""
 LEARNED_OUTPUT_CENTRES_EXAMPLE_DEG = np.array([-8.90, -4.06, -1.78, 0.0, 3.31, 7.78, 9.91])
 """The paper's example of learned output centres (§5.1, Fig. 10b); for reference only."""
-SWING_LIMIT_DEG = 10.0
-"""Largest body-swing magnitude: the outermost output MF centre (§5.1)."""
 for _arr in (INITIAL_INPUT_CENTRES, INITIAL_OUTPUT_CENTRES_DEG,
              LEARNED_OUTPUT_CENTRES_EXAMPLE_DEG):
     _arr.setflags(write=False)
 
 # --- Table 4: evaluation rules (fuzzy evaluative feedback, §3.4 and §5.2) -------------------
-EVAL_INPUT_LABELS = ("Zero", "Small", "Big")
-"""Labels of |Δzmp| and |Δżmp| (Table 4)."""
-EVAL_OUTPUT_LABELS = ("Very Bad", "Bad", "OK", "Good", "Very Good")
-"""Labels of the fuzzy reinforcement, worst to best, so that Eq. 9's order holds."""
-_T4 = [["Very Good", "Good", "OK"],
-       ["Good", "OK", "Bad"],
-       ["Bad", "Very Bad", "Very Bad"]]
-TABLE4_RULES = np.array([[EVAL_OUTPUT_LABELS.index(v) for v in row] for row in _T4],
-                        dtype=np.int64)
-"""Table 4: output label index for (|Δzmp| label row, |Δżmp| label column)."""
-TABLE4_RULES.setflags(write=False)
-EVAL_INPUT_CENTRES = np.array([0.0, 0.5, 1.0])
-"""MF centres of the normalised |Δzmp| and |Δżmp| for Zero, Small, Big."""
-EVAL_OUTPUT_VALUES = np.array([-1.0, -0.5, 0.0, 0.5, 1.0])
-"""Defuzzified value of each output label: −1 ≤ … ≤ 1, in Eq. 9's order."""
-for _arr in (EVAL_INPUT_CENTRES, EVAL_OUTPUT_VALUES):
-    _arr.setflags(write=False)
+# The env owns its reward definition; re-exported here so that the paper's numbers read in
+# one place.
+from biped_marl.reward_tables import (EVAL_INPUT_CENTRES, EVAL_INPUT_LABELS,  # noqa: E402,F401
+                                      EVAL_OUTPUT_LABELS, EVAL_OUTPUT_VALUES, SWING_LIMIT_DEG,
+                                      TABLE4_RULES)
 
 # --- Critic (Eqs. 3–6, §5.1) -----------------------------------------------------------------
 GAMMA = 0.9

@@ -12,9 +12,9 @@ import time
 
 import numpy as np
 
-from agents.agent_types import get_agent_type, initial_actor, initial_critic
-from agents.frl import FRLLearner
-from agents.sam import StochasticActionModifier
+from biped_marl.agents.agent_types import get_agent_type, initial_actor, initial_critic
+from biped_marl.agents.frl import FRLLearner
+from biped_marl.agents.sam import StochasticActionModifier
 from biped_marl.env import BipedWalkEnv
 
 

@@ -45,7 +45,7 @@ def run(out: Path, agent: str, seed: int, extra: list[str], cache: Path,
         workers: int | None, budget: float | None, held_out: int | None = None
         ) -> tuple[dict, str]:
     """Train (or resume, or read) one run; return its summary and how it was obtained."""
-    from workers.cli import train_main
+    from biped_marl.workers.cli import train_main
 
     if (out / "summary.json").exists():
         return json.loads((out / "summary.json").read_text()), "read"

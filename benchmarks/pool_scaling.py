@@ -13,9 +13,9 @@ from __future__ import annotations
 import argparse
 import tempfile
 
-from workers.config import TrainConfig
-from workers.pool import WorkerPool
-from workers.training import Trainer
+from biped_marl.workers.config import TrainConfig
+from biped_marl.workers.pool import WorkerPool
+from biped_marl.workers.training import Trainer
 
 
 def one_generation(workers: int, population: int, window_s: float) -> dict:

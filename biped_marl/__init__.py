@@ -1,1 +1,14 @@
-"""biped_marl: a 12 kg pybullet biped as a two-agent PettingZoo ParallelEnv (paper §4–5)."""
+"""biped_marl: a two-agent biped balance env (PettingZoo) and the GAFRL learners that use it.
+
+One import root: ``biped_marl`` (the env), ``biped_marl.agents`` (the learners) and
+``biped_marl.workers`` (the Ray pool, training loop and CLIs). In the source tree the last two
+sit beside this package (``agents/``, ``workers/``), and an install puts them inside it. So
+that a checkout imported without installing still finds them, they are looked up there too.
+"""
+
+from pathlib import Path as _Path
+
+_ROOT = _Path(__file__).resolve().parent.parent
+if not (_Path(__file__).resolve().parent / "agents").is_dir() and \
+        (_ROOT / "agents" / "__init__.py").is_file() and (_ROOT / "pyproject.toml").is_file():
+    __path__.append(str(_ROOT))  # a source checkout: biped_marl.agents is <root>/agents

@@ -14,11 +14,11 @@ import gymnasium
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from agents.paper import SWING_LIMIT_DEG
 
 from .disturbances import DisturbanceConfig, sample_episode
 from .feedback import crisp_feedback, fuzzy_feedback
 from .gait import GaitConfig, plan_gait, swing_joint_targets
+from .reward_tables import SWING_LIMIT_DEG
 from .geometry import DEFAULT_GEOMETRY, LEG_JOINTS
 from .robot import BipedRobot, PhysicsConfig
 from .tasks import DEFAULT_DISTURBANCES

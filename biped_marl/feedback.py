@@ -11,8 +11,8 @@
 
 from __future__ import annotations
 
-from agents.fuzzy import table_inference_scalar
-from agents.paper import EVAL_INPUT_CENTRES, EVAL_OUTPUT_VALUES, TABLE4_RULES
+from .fuzzy_sets import table_inference_scalar
+from .reward_tables import EVAL_INPUT_CENTRES, EVAL_OUTPUT_VALUES, TABLE4_RULES
 
 from .zmp import inside_support
 

@@ -5,7 +5,7 @@ import runpy
 import sys
 from pathlib import Path
 
-from workers.demo import main as demo_main
+from biped_marl.workers.demo import main as demo_main
 
 ROOT = Path(__file__).resolve().parent.parent
 

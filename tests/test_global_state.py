@@ -10,7 +10,7 @@ from pathlib import Path
 
 from conftest import GLOBAL_ADDRESS_FILE, plain_ray_init_works, ray_processes, short_temp_dir
 
-TRAIN = "from workers.cli import train_cli; train_cli()"
+TRAIN = "from biped_marl.workers.cli import train_cli; train_cli()"
 
 
 def _gafrl_train(args: list[str], env: dict, **kwargs) -> subprocess.Popen:

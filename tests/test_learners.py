@@ -6,17 +6,17 @@ import sys
 import numpy as np
 import pytest
 
-from agents import asn
-from agents.agent_types import (AGENT_TYPES, actor_from_dict, get_agent_type, initial_actor,
+from biped_marl.agents import asn
+from biped_marl.agents.agent_types import (AGENT_TYPES, actor_from_dict, get_agent_type, initial_actor,
                                 initial_critic, initial_ga)
-from agents.asn import FuzzyActionNetwork, expert_genome
-from agents.critics import AHCCritic, FuzzyCritic, critic_from_dict, table4_initial_values
-from agents.frl import FRLLearner
-from agents.ga import GAConfig, RealCodedGA
-from agents.nn_actor import NeuralActor
-from agents.paper import (INITIAL_INPUT_CENTRES, INITIAL_OUTPUT_CENTRES_DEG, TABLE3_RULES,
+from biped_marl.agents.asn import FuzzyActionNetwork, expert_genome
+from biped_marl.agents.critics import AHCCritic, FuzzyCritic, critic_from_dict, table4_initial_values
+from biped_marl.agents.frl import FRLLearner
+from biped_marl.agents.ga import GAConfig, RealCodedGA
+from biped_marl.agents.nn_actor import NeuralActor
+from biped_marl.agents.paper import (INITIAL_INPUT_CENTRES, INITIAL_OUTPUT_CENTRES_DEG, TABLE3_RULES,
                           TABLE4_RULES)
-from agents.sam import StochasticActionModifier
+from biped_marl.agents.sam import StochasticActionModifier
 
 
 @pytest.fixture

@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from workers.cli import parse_train_args, train_main
-from workers.evaluation import rollout
-from workers.pool import WorkerPool
-from workers.training import Trainer
+from biped_marl.workers.cli import parse_train_args, train_main
+from biped_marl.workers.evaluation import rollout
+from biped_marl.workers.pool import WorkerPool
+from biped_marl.workers.training import Trainer
 
 SMALL = ["--population", "6", "--window-s", "0.5", "--max-generations", "2",
          "--max-walk-time-s", "3", "--held-out-seeds", "2", "--scenarios", "2",
@@ -104,8 +104,8 @@ def test_killing_a_worker_mid_run_gives_identical_results(two_worker_run, tmp_pa
 
 
 def test_early_faller_ranks_below_survivor():
-    from agents.asn import expert_genome
-    from agents.critics import FuzzyCritic
+    from biped_marl.agents.asn import expert_genome
+    from biped_marl.agents.critics import FuzzyCritic
     from biped_marl.env import BipedWalkEnv
     env = BipedWalkEnv(max_walk_time_s=10.0)
     critic = FuzzyCritic.from_table4("crisp").to_dict()
@@ -189,7 +189,7 @@ def test_joins_a_ray_head_on_loopback(tmp_path, two_worker_run):
 
 
 def test_gafrl_eval_on_the_expert(tmp_path, capsys):
-    from workers.cli import eval_main
+    from biped_marl.workers.cli import eval_main
     gif = tmp_path / "walk.gif"
     rows = eval_main(["--policy", "expert", "--seeds", "2", "--max-walk-time-s", "3",
                       "--out", str(tmp_path), "--record", str(gif), "--record-seconds", "0.5"])
@@ -202,7 +202,7 @@ def test_gafrl_eval_on_the_expert(tmp_path, capsys):
 
 
 def test_gafrl_eval_replays_a_trained_policy(two_worker_run, tmp_path):
-    from workers.cli import eval_main
+    from biped_marl.workers.cli import eval_main
     rows = eval_main(["--policy", str(two_worker_run), "--seeds", "1", "--run-seed", "3",
                       "--max-walk-time-s", "3", "--out", str(tmp_path)])
     import pandas as pd
@@ -238,7 +238,7 @@ def test_success_needs_every_champion_trial(tmp_path):
 def test_reproduction_tables_and_figures_from_real_runs(tmp_path):
     import json
 
-    from workers.reproduce import plot_figures, write_table5
+    from biped_marl.workers.reproduce import plot_figures, write_table5
     summaries = {}
     for agent in ("gafrl-b", "gafrl-c"):
         train_main(["--agent", agent, "--seed", "2", "--out", str(tmp_path / agent),

@@ -6,16 +6,16 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from agents.agent_types import initial_critic, get_agent_type
-from agents.asn import expert_genome
+from biped_marl.agents.agent_types import initial_critic, get_agent_type
+from biped_marl.agents.asn import expert_genome
 from biped_marl.env import BipedWalkEnv
-from workers.cli import parse_train_args, train_main
-from workers.evaluation import AGENTS, rollout
-from workers.pool import WorkerPool
-from workers.protocols import (GenerationContext, RobustProtocol, ranks, select_champion,
+from biped_marl.workers.cli import parse_train_args, train_main
+from biped_marl.workers.evaluation import AGENTS, rollout
+from biped_marl.workers.pool import WorkerPool
+from biped_marl.workers.protocols import (GenerationContext, RobustProtocol, ranks, select_champion,
                                survival_key)
-from workers.seeds import validation_seeds
-from workers.training import Trainer
+from biped_marl.workers.seeds import validation_seeds
+from biped_marl.workers.training import Trainer
 
 GOLDEN = Path(__file__).resolve().parent / "golden"
 PAPER_GOLDEN = ["--protocol", "paper", "--seed", "7", "--population", "8", "--window-s", "1.5",

@@ -8,8 +8,8 @@ import shutil
 import numpy as np
 import pytest
 
-from workers.cli import eval_main, train_main
-from workers.run_folder import RunFolder, RunFolderError, atomic_write, from_data, to_data
+from biped_marl.workers.cli import eval_main, train_main
+from biped_marl.workers.run_folder import RunFolder, RunFolderError, atomic_write, from_data, to_data
 
 TINY = ["--agent", "gafrl-a", "--seed", "1", "--population", "3", "--scenarios", "1",
         "--window-s", "0.3", "--validation-seeds", "1", "--max-walk-time-s", "1",

@@ -12,7 +12,7 @@ import sys
 
 import pytest
 
-from workers.platform_info import lowered_dispatch_env, numpy_simd
+from biped_marl.workers.platform_info import lowered_dispatch_env, numpy_simd
 
 WALK = """
 import hashlib, numpy as np
@@ -52,7 +52,7 @@ def _python(code: str, lowered: bool) -> str:
 
 
 def test_lowering_really_changes_the_dispatch():
-    code = ("import json; from workers.platform_info import numpy_simd; "
+    code = ("import json; from biped_marl.workers.platform_info import numpy_simd; "
             "print(json.dumps(numpy_simd()['active']))")
     native, lowered = json.loads(_python(code, False)), json.loads(_python(code, True))
     assert native == numpy_simd()["active"] or os.environ.get("NPY_DISABLE_CPU_FEATURES")
@@ -71,7 +71,7 @@ def test_training_run_has_the_same_bytes_at_any_simd_level(tmp_path, agent):
     for lowered in (False, True):
         out = tmp_path / ("lowered" if lowered else "native")
         done = subprocess.run(
-            [sys.executable, "-c", "from workers.cli import train_cli; train_cli()",
+            [sys.executable, "-c", "from biped_marl.workers.cli import train_cli; train_cli()",
              "--agent", agent, "--seed", "5", "--out", str(out), "--workers", "2", "--population", "6",
              "--window-s", "1", "--max-generations", "2", "--max-walk-time-s", "2",
              "--held-out-seeds", "2", "--keep-going", "--quiet"],

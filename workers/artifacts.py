@@ -34,7 +34,7 @@ def code_fingerprint() -> str:
     the URDF: equal fingerprints walk alike."""
     import hashlib
 
-    import agents
+    from biped_marl import agents
     import biped_marl
     from biped_marl.robot import urdf_path
 

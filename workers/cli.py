@@ -137,13 +137,13 @@ def _write_gif(frames: list, path: Path, fps: int) -> None:
 
 def eval_main(argv: list[str] | None = None) -> list[dict]:
     """Replay a trained policy (or the untrained expert) on N seeds; return one row each."""
-    from agents.agent_types import get_agent_type, initial_critic
-    from agents.asn import expert_genome
+    from biped_marl.agents.agent_types import get_agent_type, initial_critic
+    from biped_marl.agents.asn import expert_genome
     from biped_marl.env import BipedWalkEnv
 
     from . import artifacts
     from .config import env_config_from_dict
-    from .evaluation import rollout
+    from .evaluation import AGENTS, rollout
     from .training import held_out_seeds
 
     p = argparse.ArgumentParser(prog="gafrl-eval", description=eval_main.__doc__)
@@ -163,8 +163,8 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
         t = get_agent_type("gafrl-b")
         critic = initial_critic(t, np.random.default_rng(0)).to_dict()
         policy = {"actor_kind": "fuzzy", "agents": {a: {"genome": expert_genome()}
-                                                    for a in ("agent_x", "agent_y")},
-                  "critics": {a: critic for a in ("agent_x", "agent_y")},
+                                                    for a in AGENTS},
+                  "critics": {a: critic for a in AGENTS},
                   "env": TrainConfig(agent="gafrl-b").env_config_dict()}
         out = Path(ns.out or "results/expert_eval")
     else:
@@ -189,7 +189,7 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
         if render:
             frames = _record(env, policy, seed, min(ns.record_seconds, ns.max_walk_time_s))
             _write_gif(frames, Path(ns.record), fps=15)
-        genomes = {a: np.asarray(policy["agents"][a]["genome"]) for a in ("agent_x", "agent_y")}
+        genomes = {a: np.asarray(policy["agents"][a]["genome"]) for a in AGENTS}
         r = rollout(env, policy["actor_kind"], genomes, policy["critics"], seed,
                     ns.max_walk_time_s, index=k, record=True)
         env.close()
@@ -205,8 +205,8 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
 
 def load_policy(path: Path) -> dict:
     """Read and check a policy.json; ValueError naming the file and the problem."""
-    from agents.agent_types import actor_from_genome
-    from agents.critics import critic_from_dict
+    from biped_marl.agents.agent_types import actor_from_genome
+    from biped_marl.agents.critics import critic_from_dict
 
     from . import artifacts
     from .config import env_config_from_dict
@@ -231,10 +231,12 @@ def load_policy(path: Path) -> dict:
 
 
 def _record(env, policy: dict, seed: int, max_time_s: float, every: int = 4) -> list:
-    from agents.agent_types import actor_from_genome
+    from biped_marl.agents.agent_types import actor_from_genome
+
+    from .evaluation import AGENTS
 
     actors = {a: actor_from_genome(policy["actor_kind"], policy["agents"][a]["genome"])
-              for a in ("agent_x", "agent_y")}
+              for a in AGENTS}
     obs, _ = env.reset(seed=int(seed))
     frames, k = [env.render()], 0
     while env.agents and k < max_time_s * env.config.control_hz:

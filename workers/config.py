@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from agents.agent_types import get_agent_type
-from agents.ga import GAConfig
-from agents.paper import (CROSSOVER_PROBABILITY, MUTATION_PROBABILITY, MUTATION_RANGE,
+from biped_marl.agents.agent_types import get_agent_type
+from biped_marl.agents.ga import GAConfig
+from biped_marl.agents.paper import (CROSSOVER_PROBABILITY, MUTATION_PROBABILITY, MUTATION_RANGE,
                           POPULATION)
 
 PROTOCOL_DEFAULTS = {

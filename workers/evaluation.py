@@ -18,12 +18,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from agents.agent_types import actor_from_genome
-from agents.critics import critic_from_dict
-from agents.frl import FRLLearner
-from agents.sam import StochasticActionModifier
+from biped_marl.agents.agent_types import actor_from_genome
+from biped_marl.agents.critics import critic_from_dict
+from biped_marl.agents.frl import FRLLearner
+from biped_marl.agents.sam import StochasticActionModifier
 
-AGENTS = ("agent_x", "agent_y")
+from biped_marl.env import AGENTS  # noqa: E402  (the one definition of the two agents)
 FITNESS_EPSILON = 1e-3
 """ε of the fitness 1 / (mean|r̂| + ε): bounds the fitness of a perfect prediction (1000)."""
 FALL_PENALTY = 1.0
@@ -161,7 +161,7 @@ def frl_trial(env, actor_kind: str, learners: dict, seed: int, max_time_s: float
     "learning_rate": η}``; ``sam_seeds`` gives each agent's SAM seed for this trial. Returns
     the trial's result and the learners' new state.
     """
-    from agents.agent_types import actor_from_dict
+    from biped_marl.agents.agent_types import actor_from_dict
 
     online = {a: FRLLearner(actor_from_dict(learners[a]["actor"]),
                             critic_from_dict(learners[a]["critic"]),

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.agent_types import actor_from_genome, get_agent_type, initial_critic
-from agents.asn import expert_genome
-from agents.linear_law import REFERENCE_GAINS, local_gains
+from biped_marl.agents.agent_types import actor_from_genome, get_agent_type, initial_critic
+from biped_marl.agents.asn import expert_genome
+from biped_marl.agents.linear_law import REFERENCE_GAINS, local_gains
 from biped_marl import fixed_order
 
 from . import artifacts

@@ -33,7 +33,7 @@ class _EvaluationActor:
 
     def __init__(self, env_config_dict: dict) -> None:
         from biped_marl.env import BipedWalkEnv
-        from workers.config import env_config_from_dict
+        from biped_marl.workers.config import env_config_from_dict
 
         self.env = BipedWalkEnv(env_config_from_dict(env_config_dict))
 
@@ -41,12 +41,12 @@ class _EvaluationActor:
         return os.getpid()
 
     def platform(self) -> dict:
-        from workers.platform_info import platform_info
+        from biped_marl.workers.platform_info import platform_info
 
         return platform_info()
 
     def run(self, batch: list) -> list:
-        from workers import evaluation
+        from biped_marl.workers import evaluation
 
         out = []
         for name, kwargs in batch:

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.paper import TABLE5_ITERATIONS
+from biped_marl.agents.paper import TABLE5_ITERATIONS
 
 from .config import TrainConfig
 
@@ -186,7 +186,7 @@ def plot_figures(out: Path, types: tuple[str, ...]) -> None:
         plt.close(fig)
 
     if (out / "gafrl-c" / "export_final.npz").exists():
-        from agents.fuzzy import memberships
+        from biped_marl.agents.fuzzy import memberships
         first = np.load(out / "gafrl-c" / "export_initial.npz")
         last = np.load(out / "gafrl-c" / "export_final.npz")
         fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)

@@ -24,9 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from biped_marl import fixed_order
-from agents.agent_types import (actor_from_genome, initial_actor, initial_critic, initial_ga)
-from agents.critics import critic_from_dict
-from agents.ga import RealCodedGA
+from biped_marl.agents.agent_types import (actor_from_genome, initial_actor, initial_critic, initial_ga)
+from biped_marl.agents.critics import critic_from_dict
+from biped_marl.agents.ga import RealCodedGA
 
 from . import artifacts
 from .config import TrainConfig
