@@ -14,6 +14,7 @@ finished run (one with summary.json) is read, not retrained, and the table says 
 
     python benchmarks/learning.py                 # the targets (8 runs)
     python benchmarks/learning.py --ablate        # the ablation (6 runs)
+    python benchmarks/learning.py --report-only   # tabulate finished runs, train nothing
 """
 
 from __future__ import annotations
@@ -42,13 +43,16 @@ ABLATIONS = {
 
 
 def run(out: Path, agent: str, seed: int, extra: list[str], cache: Path,
-        workers: int | None, budget: float | None, held_out: int | None = None
-        ) -> tuple[dict, str]:
-    """Train (or resume, or read) one run; return its summary and how it was obtained."""
+        workers: int | None, budget: float | None, held_out: int | None = None,
+        train: bool = True) -> tuple[dict, str]:
+    """Train (or resume, or read) one run; return its summary and how it was obtained.
+    FileNotFoundError for an unfinished run when ``train`` is False."""
     from biped_marl.workers.cli import train_main
 
     if (out / "summary.json").exists():
         return json.loads((out / "summary.json").read_text()), "read"
+    if not train:
+        raise FileNotFoundError(out)
     argv = ["--agent", agent, "--seed", str(seed), "--out", str(out), "--quiet",
             "--reference-cache", str(cache), *extra]
     if workers:
@@ -103,8 +107,11 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
                    help="override the training budget (default: the protocol's 60,000)")
     p.add_argument("--held-out-seeds", type=int, default=None,
                    help="override the held-out seed count (default: 50); for smoke tests")
+    p.add_argument("--report-only", action="store_true",
+                   help="train nothing: tabulate the finished runs and name the missing ones")
     ns = p.parse_args(argv)
     root = Path(ns.out)
+
     cache = root / "references"
     rows = []
     if ns.ablate:
@@ -112,16 +119,25 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
             slug = label.split(" (")[0].replace(" ", "-").replace("'", "")
             # the default is the target run of gafrl-c, seed 0: trained once, used twice
             out = root / ("gafrl-c-seed0" if not extra else f"ablation/{slug}")
-            summary, how = run(out, "gafrl-c", 0, extra, cache, ns.workers, ns.max_sim_seconds,
-                               ns.held_out_seeds)
+            try:
+                summary, how = run(out, "gafrl-c", 0, extra, cache, ns.workers,
+                                   ns.max_sim_seconds, ns.held_out_seeds, not ns.report_only)
+            except FileNotFoundError:
+                print(f"not run: {label} ({out})")
+                continue
             rows += [r for r in rows_of(label, "gafrl-c", 0, summary, how, out)
                      if r["controller"] == "champion" or label == "robust (default)"]
     else:
         for seed in map(int, ns.seeds.split(",")):
             for agent in ns.agents.split(","):
                 out = root / f"{agent}-seed{seed}"
-                summary, how = run(out, agent, seed, [], cache, ns.workers,
-                                   ns.max_sim_seconds, ns.held_out_seeds)
+                try:
+                    summary, how = run(out, agent, seed, [], cache, ns.workers,
+                                       ns.max_sim_seconds, ns.held_out_seeds,
+                                       not ns.report_only)
+                except FileNotFoundError:
+                    print(f"not run: {agent} seed {seed} ({out})")
+                    continue
                 mine = rows_of("target", agent, seed, summary, how, out)
                 rows += [r for r in mine if r["controller"] == "champion"
                          or agent == ns.agents.split(",")[0]]
