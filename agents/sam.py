@@ -1,4 +1,4 @@
-"""The stochastic action modifier (SAM) of GARIC (Berenji & Khedkar 1992; NOTES.md).
+"""The stochastic action modifier (SAM) of GARIC (Berenji & Khedkar 1992, IEEE TNN 3(5)).
 
 ``F' ~ N(F, σ)`` with ``σ = sigma0_deg · exp(−r̂)``, where r̂ is the last internal
 reinforcement: the better the recent reinforcement, the less exploration. F' is clipped to

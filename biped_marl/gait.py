@@ -89,11 +89,6 @@ class GaitConfig:
         """Time at which the first foot lifts (s)."""
         return self.start_hold_s + self.start_shift_s
 
-    @property
-    def speed_m_s(self) -> float:
-        """Mean forward walking speed once under way (m/s)."""
-        return self.step_length_m / self.step_period_s
-
 
 @dataclass(frozen=True)
 class GaitPlan:
@@ -114,8 +109,6 @@ class GaitPlan:
     """(T, 2, 5) nominal joint angles (left, right) in LEG_JOINTS order."""
     leg_plane_m: np.ndarray
     """(T, 2, 2) each leg's (forward, down) hip→ankle vector in its rolled plane."""
-    support: np.ndarray
-    """(T,) 0 = double support, 1 = left foot stance, 2 = right foot stance."""
     zmp_weight_left: np.ndarray
     """(T,) share of the desired ZMP anchored on the left foot (the rest on the right)."""
     com_height_m: float
@@ -312,11 +305,11 @@ def plan_gait(cfg: GaitConfig, duration_s: float, dt_s: float,
         joints[:, side_index] = leg_ik(d, geo)
         plane[:, side_index, 0] = d[:, 0]
         plane[:, side_index, 1] = np.sqrt(d[:, 1] ** 2 + d[:, 2] ** 2)
-    arrays = [t, zmp, com, trunk, ankle, joints, plane, support, weight_left]
+    arrays = [t, zmp, com, trunk, ankle, joints, plane, weight_left]
     for arr in arrays:
         arr.setflags(write=False)
     return GaitPlan(dt_s=dt_s, time_s=t, zmp_desired_m=zmp, com_m=com, trunk_m=trunk,
-                    ankle_m=ankle, joints_rad=joints, leg_plane_m=plane, support=support,
+                    ankle_m=ankle, joints_rad=joints, leg_plane_m=plane,
                     zmp_weight_left=weight_left,
                     com_height_m=planner_height,
                     swing_lever_m=float(cfg.hip_height_m - geo.ankle_height_m))

@@ -3,7 +3,7 @@
 Each :class:`BipedRobot` owns one pybullet client (DIRECT by default) and never touches the
 global default client. Every episode starts from ``resetSimulation`` plus a fresh load, which
 the pybullet maintainers state is fully deterministic (``resetJointState`` on a used world is
-not, NOTES.md).
+not; bullet3 issue #2442).
 
 Physics constants (:class:`PhysicsConfig`): 240 Hz time step, 50 solver iterations,
 deterministic overlapping pairs, position-controlled servos limited to the URDF's effort and

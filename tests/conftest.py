@@ -76,7 +76,7 @@ def ray_leaves_nothing_behind(tmp_path_factory):
         os.environ.pop("RAY_TMPDIR", None)
     else:
         os.environ["RAY_TMPDIR"] = ORIGINAL_RAY_TMPDIR
-    deadline = time.time() + 90  # Ray's agents may take a minute to exit (NOTES.md)
+    deadline = time.time() + 90  # Ray's agents may take a minute to exit (seen with Ray 2.6x)
     while ray_processes(str(ray_tmp)) and time.time() < deadline:
         time.sleep(1.0)
     left = ray_processes(str(ray_tmp))

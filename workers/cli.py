@@ -14,63 +14,53 @@ import numpy as np
 from .config import TrainConfig
 
 
+FLAG_NAMES = {"stop_on_success": "--keep-going", "common_seeds": "--no-common-seeds",
+              "critics_learn_from_champion": "--no-critics-learn-from-champion"}
+"""Boolean fields whose option switches them off (the field defaults to True)."""
+CHOICES = {"protocol": ("robust", "paper"), "feedback": ("crisp", "fuzzy"),
+           "pairing": ("coevolution", "index"), "ranking": ("survival", "critic"),
+           "champion": ("validated", "argmax"), "disturbances": ("default", "hard", "none")}
+
+
+def field_docs(cls) -> dict[str, str]:
+    """The docstring under each field of a dataclass (read from its source)."""
+    import ast
+    import inspect
+    import textwrap
+
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    body = tree.body[0].body
+    docs = {}
+    for node, following in zip(body, body[1:]):
+        if isinstance(node, ast.AnnAssign) and isinstance(following, ast.Expr) and \
+                isinstance(following.value, ast.Constant) and isinstance(following.value.value,
+                                                                         str):
+            docs[node.target.id] = " ".join(following.value.value.split())
+    return docs
+
+
 def _train_parser() -> argparse.ArgumentParser:
-    d = TrainConfig()
+    """Every TrainConfig field becomes an option, its help text the field's docstring."""
+    import dataclasses
+
     p = argparse.ArgumentParser(prog="gafrl-train",
                                 description="Train GA+TD (or FRL) balance agents on the biped.")
-    p.add_argument("--agent", default=d.agent,
-                   help="garl, gafrl-a, gafrl-b, gafrl-c, frl-nn, frl-a, frl-b, frl-c")
-    p.add_argument("--seed", type=int, default=d.seed)
-    p.add_argument("--workers", type=int, default=None,
-                   help="Ray actors (default: 2 locally, the cluster's CPUs with --address)")
-    p.add_argument("--address", default=None,
-                   help="join this Ray cluster (host:port or auto) instead of a local Ray")
-    p.add_argument("--protocol", default=None, choices=["robust", "paper"],
-                   help="fitness protocol (default: robust; FRL types: paper)")
-    p.add_argument("--population", type=int, default=None,
-                   help="GA population per agent (default: paper 100, robust 20)")
-    p.add_argument("--window-s", type=float, default=None,
-                   help="GA evaluation window in s (default: paper 6, robust 8)")
-    p.add_argument("--max-generations", type=int, default=d.max_generations)
-    p.add_argument("--out", default=d.out)
+    docs = field_docs(TrainConfig)
+    for f in dataclasses.fields(TrainConfig):
+        default = f.default
+        help_text = docs[f.name].replace("%", "%%")
+        if f.name in FLAG_NAMES:
+            p.add_argument(FLAG_NAMES[f.name], dest=f.name, action="store_false",
+                           help=help_text)
+            continue
+        kind = str(f.type)
+        convert = int if kind.startswith("int") else float if kind.startswith("float") else str
+        p.add_argument("--" + f.name.replace("_", "-"), type=convert, default=default,
+                       choices=CHOICES.get(f.name), help=help_text)
     p.add_argument("--resume", action="store_true",
                    help="continue the run checkpointed in --out (same options)")
     p.add_argument("--overwrite", action="store_true",
                    help="replace the run that --out already holds")
-    p.add_argument("--crossover-probability", type=float, default=d.crossover_probability)
-    p.add_argument("--mutation-probability", type=float, default=None,
-                   help="chance a child mutates at one site (default: paper 0.1, robust 0.8)")
-    p.add_argument("--mutation-range", type=float, default=None,
-                   help="mutation step U(-r, r) in gene scales (default: paper 1, robust 3)")
-    p.add_argument("--init-noise", type=float, default=None,
-                   help="start spread around the expert in gene scales "
-                        "(default: paper 0.1, robust 3)")
-    p.add_argument("--scenarios", type=int, default=d.scenarios,
-                   help="robust: K common scenario seeds per generation")
-    p.add_argument("--validation-seeds", type=int, default=d.validation_seeds,
-                   help="robust: M fixed validation seeds; success = 120 s on all M")
-    p.add_argument("--validation-top-k", type=int, default=d.validation_top_k,
-                   help="robust: top genomes of each agent validated per generation")
-    p.add_argument("--pairing", default=d.pairing, choices=["coevolution", "index"])
-    p.add_argument("--no-common-seeds", dest="common_seeds", action="store_false",
-                   help="robust: each evaluation draws its own scenario seeds")
-    p.add_argument("--ranking", default=d.ranking, choices=["survival", "critic"])
-    p.add_argument("--champion", default=d.champion, choices=["validated", "argmax"])
-    p.add_argument("--critic-warmup-generations", type=int,
-                   default=d.critic_warmup_generations)
-    p.add_argument("--max-sim-seconds", type=float, default=d.max_sim_seconds,
-                   help="training budget in simulated seconds")
-    p.add_argument("--reference-cache", default=None,
-                   help="folder caching the references' held-out walks (default: --out)")
-    p.add_argument("--feedback", default=None, choices=["crisp", "fuzzy"])
-    p.add_argument("--disturbances", default=d.disturbances)
-    p.add_argument("--control-hz", type=int, default=d.control_hz)
-    p.add_argument("--max-walk-time-s", type=float, default=d.max_walk_time_s)
-    p.add_argument("--held-out-seeds", type=int, default=d.held_out_seeds)
-    p.add_argument("--success-trials", type=int, default=d.success_trials,
-                   help="champion trials per iteration that must all succeed (paper: 1)")
-    p.add_argument("--keep-going", dest="stop_on_success", action="store_false",
-                   help="run all --max-generations even after a success")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 

@@ -105,8 +105,6 @@ class TrainConfig:
     evaluated."""
     frl_learning_rate: float = 0.01
     """η of the FRL actor update."""
-    sam_sigma_deg: float = 1.0
-    """σ0 of the SAM (FRL only; GA evaluation is deterministic)."""
 
     def __post_init__(self) -> None:
         agent_type = get_agent_type(self.agent)  # raises on an unknown type

@@ -84,17 +84,16 @@ def _trace_row(trace: dict, infos: dict) -> None:
 
 
 def rollout(env, actor_kind: str, genomes: dict, critics: dict, seed: int, max_time_s: float,
-            index: int = 0, record: bool = False, fitness_window_s: float | None = None
-            ) -> RolloutResult:
+            index: int = 0, record: bool = False) -> RolloutResult:
     """Run one pair from ``reset(seed)`` for at most ``max_time_s`` (s) with frozen critics.
 
     ``genomes`` and ``critics`` are keyed by agent; critics are ``to_dict()`` forms. The
-    fitness window defaults to ``max_time_s``.
+    fitness is taken over the whole walk.
     """
     started = time.perf_counter()
     actors = {a: actor_from_genome(actor_kind, genomes[a]) for a in AGENTS}
     frozen = {a: critic_from_dict(critics[a]) for a in AGENTS}
-    window_steps = int(round((fitness_window_s or max_time_s) * env.config.control_hz))
+    window_steps = int(round(max_time_s * env.config.control_hz))
     obs, infos = env.reset(seed=int(seed))
     steps_limit = int(round(max_time_s * env.config.control_hz))
     buffers = {a: {"x": [], "r": [], "x_next": [], "failed": []} for a in AGENTS}
