@@ -61,7 +61,8 @@ def package_versions() -> dict:
     return versions
 
 
-def write_config(out: Path, config_dict: dict, worker_platforms: list | None = None) -> None:
+def write_config(out: Path, config_dict: dict, worker_platforms: list | None = None,
+                 command: list[str] | None = None) -> None:
     """config.json: the full config, package versions, git commit and platform.
 
     The platform (CPU model, numpy SIMD level of the driver and of each distinct worker) is
@@ -69,7 +70,8 @@ def write_config(out: Path, config_dict: dict, worker_platforms: list | None = N
     """
     from .platform_info import platform_info
 
-    payload = {"config": config_dict, "versions": package_versions(), "git_commit": git_commit(),
+    payload = {"config": config_dict, "command": " ".join(command or []),
+               "versions": package_versions(), "git_commit": git_commit(),
                "platform": {"driver": platform_info(), "workers": worker_platforms or []}}
     atomic_write(out / "config.json", json.dumps(payload, indent=2, sort_keys=True))
 

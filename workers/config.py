@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 
 from biped_marl.agents.agent_types import get_agent_type
 from biped_marl.agents.ga import GAConfig
@@ -181,6 +181,24 @@ class TrainConfig:
     def to_dict(self) -> dict:
         """Plain dict, for config.json."""
         return asdict(self)
+
+    def command(self) -> list[str]:
+        """The equivalent ``gafrl-train`` command line (every field that is not its default)."""
+        from .cli import FLAG_NAMES
+
+        declared = {f.name: f.default for f in fields(TrainConfig)}
+        resolved = TrainConfig(agent=self.agent, protocol=self.protocol)
+        argv = ["gafrl-train"]
+        for name, value in self.to_dict().items():
+            if name in FLAG_NAMES:
+                if value is False:
+                    argv.append(FLAG_NAMES[name])
+                continue
+            if value is None or value == declared[name] or value == getattr(resolved, name):
+                if name not in ("agent", "protocol", "seed", "out"):
+                    continue
+            argv += ["--" + name.replace("_", "-"), str(value)]
+        return argv
 
     def pool_workers(self) -> int | None:
         """Actors to start: ``workers``, else 2 locally or None (the cluster's CPUs)."""

@@ -136,6 +136,8 @@ class RunFolder:
                         f"continue it, --overwrite to replace it, or another --out")
                 for name in RUN_FILES:
                     (self.path / name).unlink(missing_ok=True)
+                for cached in self.path.glob("reference_*.csv"):
+                    cached.unlink()
             return None
         except BaseException:
             self.close()

@@ -123,7 +123,8 @@ class Trainer:
             state = RunState(**saved)
         else:
             state = self._initial_state()
-            artifacts.write_config(self.out, cfg.to_dict(), self.pool.worker_platforms())
+            artifacts.write_config(self.out, cfg.to_dict(), self.pool.worker_platforms(),
+                                   cfg.command())
             artifacts.write_exports(self.out / "export_initial.npz", self._exports(state))
         started = time.perf_counter()
         done_before = state.generation
