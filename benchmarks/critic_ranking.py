@@ -1,0 +1,102 @@
+"""How well does the robust ranking predict a long walk? An instrument for the critic.
+
+Takes a run folder's checkpointed population of one agent, pairs every genome with the other
+agent's champion, and walks it
+- on K fresh scenario windows (the GA's view): windows survived, and the agent's critic
+  score 1/(mean|r̂| + ε) under the checkpointed critic;
+- on L other seeds for T seconds (the truth to predict): the mean walk time.
+
+It prints each genome's local gains beside these, then the Spearman ρ of each ranking key
+against the long walk, and, among the genomes that survived every window (the ties that the
+critic decides), the ρ of the critic score against the genome's gains.
+
+    python benchmarks/critic_ranking.py results/learning/gafrl-c-seed0 --agent agent_y
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import fields
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from biped_marl.agents.agent_types import actor_from_genome, get_agent_type
+from biped_marl.agents.linear_law import local_gains
+from biped_marl.workers.config import TrainConfig
+from biped_marl.workers.evaluation import AGENTS, FITNESS_EPSILON
+from biped_marl.workers.pool import WorkerPool
+from biped_marl.workers.run_folder import from_data
+from biped_marl.workers.seeds import derived_seed
+
+PURPOSE = 1000
+"""Seed purpose of this instrument, apart from every training stream."""
+
+
+def spearman(a, b) -> float:
+    """Spearman's ρ (Pearson on average ranks)."""
+    ra, rb = pd.Series(a).rank().to_numpy(), pd.Series(b).rank().to_numpy()
+    if ra.std() == 0 or rb.std() == 0:
+        return float("nan")
+    return float(np.corrcoef(ra, rb)[0, 1])
+
+
+def main(argv: list[str] | None = None) -> pd.DataFrame:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("run", help="a run folder with checkpoint.json")
+    p.add_argument("--agent", default="agent_y", choices=AGENTS)
+    p.add_argument("--windows", type=int, default=6, help="K scenario windows")
+    p.add_argument("--window-s", type=float, default=8.0)
+    p.add_argument("--walks", type=int, default=6, help="L long walks")
+    p.add_argument("--walk-s", type=float, default=60.0)
+    p.add_argument("--workers", type=int, default=2)
+    ns = p.parse_args(argv)
+    run = Path(ns.run)
+    record = json.loads((run / "config.json").read_text())["config"]
+    state = from_data(json.loads((run / "checkpoint.json").read_text())["state"])
+    known = {f.name for f in fields(TrainConfig)}
+    config = TrainConfig(**{k: v for k, v in record.items() if k in known})
+    kind = get_agent_type(config.agent).actor
+    agent = ns.agent
+    other = AGENTS[1 - AGENTS.index(agent)]
+    population = state["ga"][agent]["population"]
+    window_seeds = [derived_seed(config.seed, PURPOSE, 0, k) for k in range(ns.windows)]
+    walk_seeds = [derived_seed(config.seed, PURPOSE, 1, k) for k in range(ns.walks)]
+
+    def tasks(seeds, seconds):
+        return [("rollout", {"actor_kind": kind,
+                             "genomes": {agent: g, other: np.asarray(state["champion"][other])},
+                             "critics": state["critics"], "seed": s, "max_time_s": seconds,
+                             "index": n})
+                for n, (g, s) in enumerate((g, s) for g in population for s in seeds)]
+
+    with WorkerPool(config.env_config_dict(), workers=ns.workers) as pool:
+        windows = pool.map(tasks(window_seeds, ns.window_s))
+        walks = pool.map(tasks(walk_seeds, ns.walk_s))
+    k, m = len(window_seeds), len(walk_seeds)
+    rows = []
+    for i, genome in enumerate(population):
+        w, v = windows[i * k:(i + 1) * k], walks[i * m:(i + 1) * m]
+        g1, g2 = local_gains(actor_from_genome(kind, genome))
+        rows.append({"gain1": g1, "gain2": g2, "windows_survived": sum(not r.fell for r in w),
+                     "critic": 1 / (np.mean([r.agents[agent].mean_abs_r_hat for r in w])
+                                    + FITNESS_EPSILON),
+                     "long_walk_s": np.mean([r.walk_time_s for r in v])})
+    table = pd.DataFrame(rows)
+    print(f"{run}, generation {state['generation']}, {agent} genomes with the {other} "
+          f"champion; {k} windows of {ns.window_s:g} s, {m} walks of {ns.walk_s:g} s")
+    print(table.round(2).sort_values("critic").to_string())
+    for key in ("windows_survived", "critic"):
+        print(f"rho({key}, long walk) = {spearman(table[key], table['long_walk_s']):.2f}")
+    tied = table[table["windows_survived"] == k]
+    print(f"among the {len(tied)} that survived every window: "
+          f"rho(critic, gain1) = {spearman(tied['critic'], tied['gain1']):.2f}, "
+          f"rho(critic, gain2) = {spearman(tied['critic'], tied['gain2']):.2f}, "
+          f"rho(critic, long walk) = {spearman(tied['critic'], tied['long_walk_s']):.2f}")
+    return table
+
+
+if __name__ == "__main__":
+    main()
