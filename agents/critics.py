@@ -41,8 +41,8 @@ def _sgn(v: float) -> float:
 
 
 class AHCCritic(TDCritic):
-    """Anderson's 3-layer critic, exactly per Eqs. 3–6 (paper §3.3.1; Anderson 1987, "Strategy learning with
-    multilayer connectionist representations").
+    """Anderson's 3-layer critic, exactly per Eqs. 3–6 (paper §3.3.1; Anderson 1987,
+    "Strategy learning with multilayer connectionist representations").
 
     Inputs ``x = [x1, x2, 1]`` (a bias input), 5 sigmoid hidden units ``y_i = g(Σ_j a_ij x_j)``,
     and ``v = Σ_i b_i x_i + Σ_i c_i y_i``. Double time dependence: both v terms of r̂ use the

@@ -1,4 +1,5 @@
-"""The gradient-based FRL baseline (paper Fig. 12; GARIC-style, Berenji & Khedkar 1992, IEEE TNN 3(5)).
+"""The gradient-based FRL baseline (paper Fig. 12; GARIC-style: Berenji & Khedkar 1992,
+IEEE TNN 3(5)).
 
 At every control step the SAM perturbs the recommended action, the critic learns by TD, and
 the actor's parameters move by ``Δp = η · scale_p² · s(t) · r̂ · sgn(Δv/ΔF) · ∂F/∂p``: the MF

@@ -23,7 +23,6 @@ from pathlib import Path
 
 import numpy as np
 
-from biped_marl import fixed_order
 from biped_marl.agents.agent_types import (actor_from_genome, initial_actor, initial_critic, initial_ga)
 from biped_marl.agents.critics import critic_from_dict
 from biped_marl.agents.ga import RealCodedGA
@@ -36,7 +35,7 @@ from .pool import WorkerPool
 from .run_folder import RunFolder, atomic_write
 from .protocols import GenerationContext, get_protocol
 from .seeds import ACTOR as _ACTOR, CHAMPION as _CHAMPION, CRITIC as _CRITIC, GA as _GA
-from .seeds import SAM as _SAM, agent_rng, derived_seed, held_out_seeds  # noqa: F401
+from .seeds import SAM as _SAM, agent_rng, derived_seed, held_out_seeds  # noqa: F401 (re-export)
 
 
 @dataclass
