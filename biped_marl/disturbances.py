@@ -15,6 +15,8 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
+from .geometry import GRAVITY_M_S2
+
 Range = tuple[float, float]
 
 MAX_SLOPE_DEG = 15.0
@@ -138,7 +140,7 @@ class EpisodeDisturbances:
     force_noise_n: float
     foot_friction: float
 
-    def gravity_m_s2(self, g: float = 9.81) -> tuple[float, float, float]:
+    def gravity_m_s2(self, g: float = GRAVITY_M_S2) -> tuple[float, float, float]:
         """Gravity in the ground's frame: a slope tilts it (uphill pitch pulls toward −x)."""
         p, r = math.radians(self.slope_pitch_deg), math.radians(self.slope_roll_deg)
         return (-g * math.sin(p), -g * math.cos(p) * math.sin(r),

@@ -19,7 +19,8 @@ from .disturbances import DisturbanceConfig, sample_episode
 from .feedback import crisp_feedback, fuzzy_feedback
 from .gait import GaitConfig, plan_gait, swing_joint_targets
 from .reward_tables import SWING_LIMIT_DEG
-from .geometry import DEFAULT_GEOMETRY, LEG_JOINTS
+from .geometry import (DEFAULT_GEOMETRY, GRAVITY_M_S2, JOINTS_PER_LEG, LEG_JOINTS,
+                       SENSORS_PER_FOOT, SIDES)
 from .robot import BipedRobot, PhysicsConfig
 from .tasks import DEFAULT_DISTURBANCES
 from .zmp import LOADED_THRESHOLD_N, ModelZmp
@@ -41,9 +42,22 @@ RATE_TIME_CONSTANT_S = 0.05
 MAX_WALK_TIME_LIMIT_S = 600.0
 """Longest walk an env accepts (s): the gait is planned for the whole horizon up front
 (about 6 MB per minute of walk)."""
+STATE_SIZE = 16
+"""Length of ``state()`` (see its docstring)."""
+START_CLEARANCE_M = 0.0005
+"""The robot is loaded this far above its planned pose, so the pads start just clear of the
+ground (m)."""
 SUCCESS_DISTANCE_FRACTION = 0.8
 """A walk succeeds if it lasts max_walk_time_s without a fall and covers this much of the
 planned distance."""
+
+
+def _foot_centre(points: list, foot: int) -> tuple[float, float]:
+    """Mean (x, y) of one foot's 4 sensor positions (foot 0 left, 1 right), in a fixed order."""
+    a = foot * SENSORS_PER_FOOT
+    p0, p1, p2, p3 = points[a], points[a + 1], points[a + 2], points[a + 3]
+    return ((p0[0] + p1[0] + p2[0] + p3[0]) / SENSORS_PER_FOOT,
+            (p0[1] + p1[1] + p2[1] + p3[1]) / SENSORS_PER_FOOT)
 
 
 def _feet_loaded(forces_n: np.ndarray) -> np.ndarray:
@@ -135,7 +149,7 @@ class BipedWalkEnv(ParallelEnv):
         planner = replace(config.gait, com_height_scale=config.gait.com_height_scale
                           * config.disturbances.planner_com_height_scale)
         self.plan = plan_gait(planner, horizon, config.physics.dt_s, self.geo)
-        tau = math.sqrt(self.plan.com_height_m / 9.81)
+        tau = math.sqrt(self.plan.com_height_m / GRAVITY_M_S2)
         half_length, half_width = self.geo.foot_size_m[0] / 2, self.geo.foot_size_m[1] / 2
         # §5.1: normalise so that ZMP errors lie in [-1, 1]: half the foot (x: length, y:
         # width); a rate crosses that half foot in one LIPM time constant sqrt(z_c / g).
@@ -143,7 +157,8 @@ class BipedWalkEnv(ParallelEnv):
         self.rate_scale_m_s = {a: s / tau for a, s in self.pos_scale_m.items()}
         self.rate_limit_m_s = dict(self.rate_scale_m_s)  # v_u of Eq. 12
         self._plane = {"agent_x": 0, "agent_y": 1}
-        self._joint_index = {a: [leg * 5 + LEG_JOINTS.index(j) for leg in range(2)
+        self._joint_index = {a: [leg * JOINTS_PER_LEG + LEG_JOINTS.index(j)
+                                 for leg in range(len(SIDES))
                                  for j in AGENT_JOINTS[a]] for a in AGENTS}
         self._observation_spaces = {a: self._make_obs_space(a) for a in AGENTS}
         self._action_spaces = {a: self._make_action_space(a) for a in AGENTS}
@@ -152,7 +167,7 @@ class BipedWalkEnv(ParallelEnv):
         self._weight_left = self.plan.zmp_weight_left.tolist()
         self._ankle_xy = self.plan.ankle_m[:, :, :2].tolist()
         self._zmp_desired = self.plan.zmp_desired_m.tolist()
-        self.state_space = gymnasium.spaces.Box(-np.inf, np.inf, (16,), np.float32)
+        self.state_space = gymnasium.spaces.Box(-np.inf, np.inf, (STATE_SIZE,), np.float32)
         self._seed_seq = np.random.SeedSequence()
         self.robot: BipedRobot | None = None
         self._ended = True
@@ -208,7 +223,7 @@ class BipedWalkEnv(ParallelEnv):
         if self.robot is None:
             self.robot = BipedRobot(self.geo, self.config.physics,
                                     gui=self.render_mode == "human")
-        start = self.plan.trunk_m[0] + np.array([0.0, 0.0, 0.0005])
+        start = self.plan.trunk_m[0] + np.array([0.0, 0.0, START_CLEARANCE_M])
         self.robot.load(self.episode, start, self.plan.joints_rad[0],
                         np.random.default_rng(noise_seq))
         self._model_zmp = ModelZmp(self.control_dt_s, self.episode.gravity_m_s2())
@@ -253,7 +268,7 @@ class BipedWalkEnv(ParallelEnv):
             targets = self.plan.joints_rad[next_index].copy().reshape(-1)
             for agent in AGENTS:
                 targets[self._joint_index[agent]] += np.radians(self._applied[agent])
-            targets = targets.reshape(2, 5)
+            targets = targets.reshape(len(SIDES), JOINTS_PER_LEG)
         robot = self.robot
         velocities = (targets - self._last_targets) / self.control_dt_s
         self._last_targets = targets
@@ -345,10 +360,8 @@ class BipedWalkEnv(ParallelEnv):
         w = self._weight_left[i]
         planned = self._ankle_xy[i]
         desired = self._zmp_desired[i]
-        left_x = (points[0][0] + points[1][0] + points[2][0] + points[3][0]) / 4
-        left_y = (points[0][1] + points[1][1] + points[2][1] + points[3][1]) / 4
-        right_x = (points[4][0] + points[5][0] + points[6][0] + points[7][0]) / 4
-        right_y = (points[4][1] + points[5][1] + points[6][1] + points[7][1]) / 4
+        left_x, left_y = _foot_centre(points, 0)
+        right_x, right_y = _foot_centre(points, 1)
         self.zmp_desired_m = (
             desired[0] + w * (left_x - planned[0][0]) + (1 - w) * (right_x - planned[1][0]),
             desired[1] + w * (left_y - planned[0][1]) + (1 - w) * (right_y - planned[1][1]))

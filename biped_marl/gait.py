@@ -26,11 +26,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from .geometry import DEFAULT_GEOMETRY, BipedGeometry
+from .geometry import DEFAULT_GEOMETRY, GRAVITY_M_S2, BipedGeometry
 from . import fixed_order as fo
 from .kinematics import flat_sole_com_offsets, leg_ik
 
-GRAVITY_M_S2 = 9.81
 
 
 @dataclass(frozen=True)

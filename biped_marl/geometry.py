@@ -18,6 +18,14 @@ LEG_JOINTS: tuple[str, ...] = ("hip_roll", "hip_pitch", "knee", "ankle_pitch", "
 
 SIDES: tuple[str, ...] = ("left", "right")
 SENSOR_NAMES: tuple[str, ...] = ("toe_left", "toe_right", "heel_left", "heel_right")
+JOINTS_PER_LEG = len(LEG_JOINTS)
+"""5: the joint stride of every (leg, joint) array."""
+SENSORS_PER_FOOT = len(SENSOR_NAMES)
+"""4 load cells per sole; sensor arrays run left foot first, in SENSOR_NAMES order."""
+N_SENSORS = len(SIDES) * SENSORS_PER_FOOT
+"""8 load cells in all."""
+GRAVITY_M_S2 = 9.81
+"""Standard gravity (m/s²)."""
 """The 4 force sensors of each foot, named by their place on the sole."""
 
 

@@ -25,7 +25,8 @@ import numpy as np
 import pybullet as pb
 
 from .disturbances import EpisodeDisturbances
-from .geometry import DEFAULT_GEOMETRY, LEG_JOINTS, SENSOR_NAMES, SIDES, BipedGeometry
+from .geometry import (DEFAULT_GEOMETRY, JOINTS_PER_LEG, LEG_JOINTS, N_SENSORS, SENSOR_NAMES,
+                       SIDES, BipedGeometry)
 
 FALL_TRUNK_HEIGHT_M = 0.40
 """Below this trunk-centre height (m) the robot has fallen."""
@@ -235,7 +236,7 @@ class BipedRobot:
     def read(self, with_joints: bool = False) -> RobotReading:
         """Read the sensors and the body state after the last step."""
         c, body = self.client, self.body
-        forces = np.zeros(8)
+        forces = np.zeros(N_SENSORS)
         non_foot = False
         for contact in pb.getContactPoints(bodyA=body, bodyB=self.plane, physicsClientId=c):
             slot = self._pad_slot.get(contact[3])
@@ -244,7 +245,8 @@ class BipedRobot:
             else:
                 forces[slot] += contact[9]
         if self._episode is not None and self._episode.force_noise_n > 0:
-            forces = np.maximum(forces + self._rng.normal(0.0, self._episode.force_noise_n, 8),
+            forces = np.maximum(forces + self._rng.normal(0.0, self._episode.force_noise_n,
+                                                        N_SENSORS),
                                 0.0)
         states = pb.getLinkStates(body, self.all_links, computeLinkVelocity=1,
                                   physicsClientId=c)
@@ -277,8 +279,9 @@ class BipedRobot:
             trunk_rates_rad_s=tuple(base_ang), non_foot_contact=non_foot)
         if with_joints:
             js = pb.getJointStates(body, self.leg_joints, physicsClientId=c)
-            reading.joint_angles_rad = np.array([s[0] for s in js]).reshape(2, 5)
-            reading.joint_velocities_rad_s = np.array([s[1] for s in js]).reshape(2, 5)
+            shape = (len(SIDES), JOINTS_PER_LEG)
+            reading.joint_angles_rad = np.array([s[0] for s in js]).reshape(shape)
+            reading.joint_velocities_rad_s = np.array([s[1] for s in js]).reshape(shape)
         return reading
 
     def contact_points(self) -> list:
