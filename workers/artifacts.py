@@ -82,19 +82,25 @@ def read_config(out: Path) -> dict | None:
     return json.loads(path.read_text())["config"] if path.exists() else None
 
 
-def write_table(path: Path, rows: list[dict], columns: list[str] | None = None) -> None:
+TRACE_DIGITS = 6
+"""Significant digits of a ZMP trace (µm at the foot's scale), what its figures need."""
+
+
+def write_table(path: Path, rows: list[dict], columns: list[str] | None = None,
+                digits: int = 10) -> None:
     """A CSV through pandas, with fixed float formatting so that runs compare byte for byte."""
     import pandas as pd
 
     frame = pd.DataFrame(rows, columns=columns)
-    atomic_write(path, frame.to_csv(index=False, float_format="%.10g"))
+    atomic_write(path, frame.to_csv(index=False, float_format=f"%.{digits}g"))
 
 
-def write_trace(path: Path, trace: dict | None) -> None:
-    """A champion trial's per-step ZMP trace."""
+def write_trace(path: Path, trace: dict | None, digits: int = TRACE_DIGITS) -> None:
+    """A champion walk's per-step ZMP trace, at ``digits`` significant digits (the full 17
+    when asked: ``gafrl-train --trace-digits 17``)."""
     if trace:
         write_table(path, [dict(zip(trace, values)) for values in zip(*trace.values())],
-                    list(trace))
+                    list(trace), digits)
 
 
 def write_exports(path: Path, exports: dict) -> None:

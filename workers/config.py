@@ -85,6 +85,8 @@ class TrainConfig:
     held-out walks); a run stops before a generation once it has spent it."""
     reference_cache: str | None = None
     """Folder caching the references' held-out walks; None: the run folder."""
+    trace_digits: int = 6
+    """Significant digits of the ZMP traces written (17 keeps every bit)."""
     feedback: str | None = None
     """Evaluative feedback; None takes the agent type's. A contradiction is an error."""
     disturbances: str = "default"
@@ -211,7 +213,7 @@ class TrainConfig:
         generation limit (a stopped run may be resumed to go further)."""
         return {k: v for k, v in self.to_dict().items()
                 if k not in ("workers", "address", "out", "max_generations", "max_sim_seconds",
-                             "reference_cache")}
+                             "reference_cache", "trace_digits")}
 
 
 def env_config_from_dict(data: dict):

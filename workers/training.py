@@ -208,12 +208,13 @@ class Trainer:
                            "sim_seconds_total": state.sim_seconds,
                            "episodes_total": state.episodes})
         if trace:
-            artifacts.write_trace(self.out / "zmp_last.csv", trace)
+            artifacts.write_trace(self.out / "zmp_last.csv", trace, self.config.trace_digits)
         if fields["success"] and state.first_success is None:
             state.first_success = iteration
             state.sim_seconds_to_success = state.sim_seconds
             if trace:
-                artifacts.write_trace(self.out / "zmp_first_success.csv", trace)
+                artifacts.write_trace(self.out / "zmp_first_success.csv", trace,
+                                      self.config.trace_digits)
 
     def _write_tables(self, state: RunState) -> None:
         artifacts.write_table(self.out / "generations.csv", state.rows,
@@ -238,6 +239,9 @@ class Trainer:
         cfg = self.config
         if self.progress:
             print(file=sys.stderr)
+        first, last = self.out / "zmp_first_success.csv", self.out / "zmp_last.csv"
+        if first.exists() and last.exists() and first.read_bytes() == last.read_bytes():
+            first.unlink()  # the first success was the last walk: keep no byte copy
         artifacts.write_exports(self.out / "export_final.npz", self._exports(state))
         policy = {"agent": cfg.agent, "actor_kind": self.type.actor,
                   "agents": {a: {"genome": np.asarray(state.champion[a])} for a in AGENTS},
