@@ -288,3 +288,14 @@ def test_step_before_reset_says_so():
         env.step({a: np.zeros(1, np.float32) for a in AGENTS})
     with pytest.raises(RuntimeError, match="reset"):
         env.state()
+
+
+def test_pettingzoo_render_test_in_rgb_array_mode():
+    from pettingzoo.test import render_test
+
+    def make(render_mode=None):
+        # "human" opens pybullet's GUI window, which a headless machine has not got; its
+        # branch of the kit only checks that render() returns None, as it does without a GUI
+        return biped_walk_v1.env(max_walk_time_s=0.3,
+                                 render_mode=None if render_mode == "human" else render_mode)
+    render_test(make)
