@@ -1,7 +1,9 @@
 """A linear balance law θ = −(k1·Δzmp + k2·Δżmp), clipped to ±10°: a reference, not a learner.
 
-``benchmarks/calibration.py`` picks (k1, k2) = (3, 1) degrees per normalised unit by a grid
-search on training seeds; held-out evaluations walk it beside the learned champions.
+``benchmarks/calibration.py`` picked (k1, k2) = (3, 1) degrees per normalised unit by a grid
+search on training seeds (on the first build; now (3, 1) ties on training successes with
+(4.5, 1), README "Task calibration"). It is the learning issue's reference: held-out
+evaluations walk it beside the learned champions.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from .policy import GenomePolicy
 GENOME_SIZE = 2
 """Two genes: the gains k1 and k2 (degrees per normalised unit)."""
 REFERENCE_GAINS = (3.0, 1.0)
-"""The calibrated reference law's gains (README, "Task calibration")."""
+"""The reference law's gains, degrees per normalised unit (README, "Task calibration")."""
 
 
 class LinearLaw(GenomePolicy):
