@@ -159,3 +159,14 @@ def test_checkpoint_data_round_trips_exactly_and_atomic_writes_leave_no_temporar
         from_data({"__ndarray__": [1], "dtype": "|O", "shape": [1]})
     with pytest.raises(RunFolderError):
         RunFolder.check_path(target)
+
+
+def test_gafrl_eval_never_writes_into_the_folder_it_reads(finished_run, tmp_path,
+                                                          monkeypatch):
+    run = tmp_path / "run"
+    shutil.copytree(finished_run, run)
+    before = sorted(p.name for p in run.iterdir())
+    monkeypatch.chdir(tmp_path)
+    eval_main(["--policy", str(run), "--seeds", "1", "--max-walk-time-s", "1"])
+    assert sorted(p.name for p in run.iterdir()) == before
+    assert (tmp_path / "results" / "eval" / "run" / "eval.csv").exists()
