@@ -226,14 +226,23 @@ class Trainer:
             return
         row = state.rows[-1]
         done = state.generation - done_before
-        per = (time.perf_counter() - started) / max(done, 1)
+        wall = time.perf_counter() - started
+        per = wall / max(done, 1)
         eta = per * (self.config.max_generations - state.generation)
+        budget_left = max(self.config.max_sim_seconds - state.sim_seconds, 0.0)
+        spent = state.sim_seconds - (state.rows[-1 - done]["sim_seconds_total"]
+                                     if len(state.rows) > done else 0.0)
+        if spent > 0:  # whichever ends the run first: the generations or the budget
+            eta = min(eta, budget_left * wall / spent)
         width = 20
-        filled = int(width * state.generation / self.config.max_generations)
-        print(f"\r[{'#' * filled}{'.' * (width - filled)}] gen {state.generation}/"
-              f"{self.config.max_generations}  best fit x {row['best_fitness_x']:.3g} "
-              f"y {row['best_fitness_y']:.3g}  champion {row['champion_walk_time_s']:.1f} s  "
-              f"ETA ≤ {eta:.0f} s", end="", file=sys.stderr, flush=True)
+        share = max(state.generation / self.config.max_generations,
+                    state.sim_seconds / self.config.max_sim_seconds)
+        filled = int(width * min(share, 1.0))
+        print(f"\r[{'#' * filled}{'.' * (width - filled)}] gen {state.generation}  "
+              f"{state.sim_seconds:.0f}/{self.config.max_sim_seconds:.0f} sim-s  "
+              f"best fit x {row['best_fitness_x']:.3g} y {row['best_fitness_y']:.3g}  "
+              f"champion {row['champion_walk_time_s']:.1f} s  ETA ≤ {eta:.0f} s", end="",
+              file=sys.stderr, flush=True)
 
     def _finish(self, state: RunState) -> dict:
         cfg = self.config
