@@ -52,6 +52,9 @@ SUCCESS_DISTANCE_FRACTION = 0.8
 planned distance."""
 
 
+_FLOAT_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
+
+
 def _foot_centre(points: list, foot: int) -> tuple[float, float]:
     """Mean (x, y) of one foot's 4 sensor positions (foot 0 left, 1 right), in a fixed order."""
     a = foot * SENSORS_PER_FOOT
@@ -235,6 +238,7 @@ class BipedWalkEnv(ParallelEnv):
         self._alpha_rate = self.control_dt_s / (RATE_TIME_CONSTANT_S + self.control_dt_s)
         self._primed = False
         self._last_targets = self.plan.joints_rad[0]
+        self._last_flat = self._last_targets.reshape(-1).tolist()
         self._applied = {a: [0.0] * self._action_spaces[a].shape[0] for a in AGENTS}
         tau = self.config.swing_time_constant_s
         self._alpha_swing = 1.0 if tau <= 0 else self.control_dt_s / (tau + self.control_dt_s)
@@ -270,9 +274,11 @@ class BipedWalkEnv(ParallelEnv):
                 targets[self._joint_index[agent]] += np.radians(self._applied[agent])
             targets = targets.reshape(len(SIDES), JOINTS_PER_LEG)
         robot = self.robot
-        velocities = (targets - self._last_targets) / self.control_dt_s
-        self._last_targets = targets
-        robot.set_joint_targets(targets, velocities)
+        flat = targets.reshape(-1).tolist()
+        dt = self.control_dt_s
+        velocities = [(q - last) / dt for q, last in zip(flat, self._last_flat)]
+        self._last_targets, self._last_flat = targets, flat
+        robot.send_joint_targets(flat, velocities)
         robot.step(self._substeps)
         self._index = next_index
         reading = robot.read(with_joints=self.config.obs_mode == "full")
@@ -316,6 +322,11 @@ class BipedWalkEnv(ParallelEnv):
         or inf. Nothing is applied when it raises.
         """
         space = self._action_spaces[self._check_agent(agent)]
+        low, high = self._action_bounds[agent]
+        if type(raw) is np.ndarray and raw.dtype in _FLOAT_DTYPES and raw.shape == space.shape:
+            values = raw.tolist()  # the per-step fast path: same floats as the checks below
+            if all(math.isfinite(v) for v in values):
+                return [low if v < low else (high if v > high else v) for v in values]
         expected = f"a real array of shape {space.shape} ({self.config.action_mode} mode)"
         if raw is None:
             raise ValueError(f"action of {agent} is None; expected {expected}")
@@ -329,7 +340,6 @@ class BipedWalkEnv(ParallelEnv):
         if value.shape != space.shape:
             raise ValueError(f"action of {agent} must have shape {space.shape} "
                              f"({self.config.action_mode} mode), got shape {value.shape}")
-        low, high = self._action_bounds[agent]
         out = []
         for v in value.astype(np.float64).tolist():
             if not math.isfinite(v):

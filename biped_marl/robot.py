@@ -175,6 +175,8 @@ class BipedRobot:
         self._efforts = [self.geo.limits[j].effort_nm for _ in SIDES for j in LEG_JOINTS]
         self._max_velocity = [self.geo.limits[j].velocity_rad_s for _ in SIDES
                               for j in LEG_JOINTS]
+        self._position_gains = [self.physics.position_gain] * len(self.leg_joints)
+        self._velocity_gains = [self.physics.velocity_gain] * len(self.leg_joints)
 
     def _attach_payload(self, episode: EpisodeDisturbances, trunk_m) -> None:
         c = self.client
@@ -207,6 +209,14 @@ class BipedRobot:
             targetVelocities=qd,
             forces=self._efforts, positionGains=[self.physics.position_gain] * 10,
             velocityGains=[self.physics.velocity_gain] * 10, physicsClientId=self.client)
+
+    def send_joint_targets(self, targets_rad: list[float], velocities_rad_s: list[float]) -> None:
+        """:meth:`set_joint_targets` for flat lists of 10 floats (the env's per-step path)."""
+        pb.setJointMotorControlArray(
+            self.body, self.leg_joints, pb.POSITION_CONTROL, targetPositions=targets_rad,
+            targetVelocities=velocities_rad_s, forces=self._efforts,
+            positionGains=self._position_gains, velocityGains=self._velocity_gains,
+            physicsClientId=self.client)
 
     def step(self, n_steps: int) -> None:
         """Advance the physics ``n_steps`` time steps, applying any scheduled push."""
