@@ -31,6 +31,11 @@ RUN_FILES = ("config.json", CHECKPOINT, "checkpoint.pkl", "generations.csv", "ti
 """Files a run writes; ``overwrite`` removes exactly these (and cached reference walks)."""
 
 
+REMOVED_FIELDS = frozenset({"sam_sigma_deg"})
+"""Config fields that older checkpoints carry but that never affected a result (removed as
+dead config); a resume ignores them."""
+
+
 class RunFolderError(ValueError):
     """A run folder cannot be used as asked (the CLIs exit 2 with its message)."""
 
@@ -185,6 +190,7 @@ class RunFolder:
         except (ValueError, KeyError, TypeError, UnicodeDecodeError) as exc:
             raise RunFolderError(f"--resume: {path} is corrupt or truncated ({exc}); start "
                                  f"again with --overwrite") from None
+        saved_config = {k: v for k, v in saved_config.items() if k not in REMOVED_FIELDS}
         if saved_config != json.loads(json.dumps(result_affecting)):
             changed = sorted(k for k in set(saved_config) | set(result_affecting)
                              if saved_config.get(k) != json.loads(json.dumps(
