@@ -210,7 +210,14 @@ class BipedWalkEnv(ParallelEnv):
 
     # ------------------------------------------------------------------ episode
     def reset(self, seed: int | None = None, options: dict | None = None):
-        """Start a new walk. The same ``seed`` gives the same disturbances and trajectory."""
+        """Start a new walk. The same ``seed`` gives the same disturbances and trajectory.
+
+        ``options={"disturbances": DisturbanceConfig or its dict}`` draws this episode's
+        disturbances from other ranges (a training curriculum, say); later resets return to
+        the config's. Its ``planner_com_height_scale`` must be the env's: the gait plan is
+        fixed per env.
+        """
+        disturbances = self._episode_ranges(options)
         if seed is not None:
             if not isinstance(seed, (int, np.integer)) or seed < 0:
                 raise ValueError(f"reset: seed must be a non-negative int, got {seed!r}")
@@ -220,7 +227,7 @@ class BipedWalkEnv(ParallelEnv):
         else:
             seq = self._seed_seq.spawn(1)[0]
             disturbance_seq, noise_seq = seq.spawn(2)
-        self.episode = sample_episode(self.config.disturbances,
+        self.episode = sample_episode(disturbances,
                                       np.random.default_rng(disturbance_seq),
                                       self.config.max_walk_time_s)
         if self.robot is None:
@@ -251,6 +258,26 @@ class BipedWalkEnv(ParallelEnv):
         self._measure(reading)
         return self._observations(reading), self._infos(reading, {a: 0.0 for a in AGENTS},
                                                          {a: 0.0 for a in AGENTS})
+
+    def _episode_ranges(self, options: dict | None) -> DisturbanceConfig:
+        """The disturbance ranges of the next episode (see ``reset``)."""
+        if options is None:
+            return self.config.disturbances
+        if not isinstance(options, dict) or set(options) - {"disturbances"}:
+            raise ValueError(f"reset: options must be a dict with at most the key "
+                             f"'disturbances', got {options!r}")
+        ranges = options.get("disturbances", self.config.disturbances)
+        if isinstance(ranges, dict):
+            ranges = DisturbanceConfig.from_dict(ranges)
+        if not isinstance(ranges, DisturbanceConfig):
+            raise ValueError(f"reset: options['disturbances'] must be a DisturbanceConfig or "
+                             f"its dict, got {type(ranges).__name__}")
+        if ranges.planner_com_height_scale != self.config.disturbances.planner_com_height_scale:
+            raise ValueError(
+                f"reset: options['disturbances'].planner_com_height_scale must be the env's "
+                f"({self.config.disturbances.planner_com_height_scale!r}, fixed by its gait "
+                f"plan), got {ranges.planner_com_height_scale!r}")
+        return ranges
 
     def step(self, actions: dict):
         """Apply both agents' actions for one control period (1 / control_hz s)."""

@@ -12,9 +12,10 @@ from biped_marl.agents.paper import (CROSSOVER_PROBABILITY, MUTATION_PROBABILITY
 
 PROTOCOL_DEFAULTS = {
     "paper": {"population": POPULATION, "window_s": 6.0, "init_noise": 0.1,
-              "mutation_range": MUTATION_RANGE, "mutation_probability": MUTATION_PROBABILITY},
+              "mutation_range": MUTATION_RANGE, "mutation_probability": MUTATION_PROBABILITY,
+              "window_push_interval_s": 0.0},
     "robust": {"population": 20, "window_s": 8.0, "init_noise": 3.0, "mutation_range": 3.0,
-               "mutation_probability": 0.8},
+               "mutation_probability": 0.8, "window_push_interval_s": 2.0},
 }
 """Per-protocol defaults of the options left as None. ``paper`` is §5.1 (population 100,
 mutation probability 0.1 at one site, U(−1, 1) gene-scale steps) with the near-clone start
@@ -61,6 +62,12 @@ class TrainConfig:
     init_noise: float | None = None
     """Spread of the start population around the expert, in gene scales (fuzzy actors);
     None: the protocol's (paper 0.1)."""
+    window_push_interval_s: float | None = None
+    """Pushes in the GA's windows come every U(I/2, I) s, the first one too (the task's own
+    sizes and directions); 0 keeps the task's timing; None: the protocol's (paper 0, robust
+    2 s). The validation, champion and held-out walks always meet the task itself. Why:
+    the task pushes every 4-8 s, so 8 s windows met one or two pushes and nearly every
+    genome survived them all (README, "Learning")."""
     scenarios: int = 3
     """robust: K scenario seeds per generation, the same for every evaluation."""
     validation_seeds: int = 8
@@ -145,6 +152,14 @@ class TrainConfig:
         if not (isinstance(self.window_s, (int, float)) and math.isfinite(self.window_s)
                 and self.window_s > 0):
             raise ValueError(f"window_s must be > 0, got {self.window_s!r}")
+        interval = self.window_push_interval_s
+        if not (isinstance(interval, (int, float)) and math.isfinite(interval)
+                and interval >= 0):
+            raise ValueError(f"window_push_interval_s must be a number >= 0 (s), got "
+                             f"{interval!r}")
+        if interval and self.protocol == "paper":
+            raise ValueError("window_push_interval_s is a robust-protocol option; paper "
+                             "keeps the task's push timing (0)")
         if not isinstance(self.max_generations, int) or self.max_generations < 1:
             raise ValueError(f"max_generations must be >= 1, got {self.max_generations!r}")
         if not isinstance(self.success_trials, int) or self.success_trials < 1:
@@ -179,6 +194,17 @@ class TrainConfig:
         return {"feedback": self.agent_type.feedback,
                 "disturbances": PRESETS[self.disturbances].to_dict(),
                 "control_hz": self.control_hz, "max_walk_time_s": self.max_walk_time_s}
+
+    def window_disturbances_dict(self) -> dict | None:
+        """Disturbance ranges of the GA's windows, or None for the task's own."""
+        from biped_marl.tasks import PRESETS
+        if not self.window_push_interval_s:
+            return None
+        ranges = PRESETS[self.disturbances].to_dict()
+        spacing = (self.window_push_interval_s / 2, float(self.window_push_interval_s))
+        ranges["push_first_s"] = spacing
+        ranges["push_interval_s"] = spacing
+        return ranges
 
     def to_dict(self) -> dict:
         """Plain dict, for config.json."""

@@ -84,17 +84,20 @@ def _trace_row(trace: dict, infos: dict) -> None:
 
 
 def rollout(env, actor_kind: str, genomes: dict, critics: dict, seed: int, max_time_s: float,
-            index: int = 0, record: bool = False) -> RolloutResult:
+            index: int = 0, record: bool = False,
+            disturbances: dict | None = None) -> RolloutResult:
     """Run one pair from ``reset(seed)`` for at most ``max_time_s`` (s) with frozen critics.
 
     ``genomes`` and ``critics`` are keyed by agent; critics are ``to_dict()`` forms. The
-    fitness is taken over the whole walk.
+    fitness is taken over the whole walk. ``disturbances`` (a DisturbanceConfig dict), if
+    given, replaces the env's disturbance ranges for this walk only.
     """
     started = time.perf_counter()
     actors = {a: actor_from_genome(actor_kind, genomes[a]) for a in AGENTS}
     frozen = {a: critic_from_dict(critics[a]) for a in AGENTS}
     window_steps = int(round(max_time_s * env.config.control_hz))
-    obs, infos = env.reset(seed=int(seed))
+    obs, infos = env.reset(seed=int(seed), options=None if disturbances is None
+                           else {"disturbances": disturbances})
     steps_limit = int(round(max_time_s * env.config.control_hz))
     buffers = {a: {"x": [], "r": [], "x_next": [], "failed": []} for a in AGENTS}
     abs_sum = {a: 0.0 for a in AGENTS}

@@ -16,7 +16,8 @@ Two ship:
   (or ``success_trials`` times) for 120 s; one 120 s walk is a success.
 - :class:`RobustProtocol` (``--protocol robust``, the default): the same two populations and
   the same critics, made to generalise. Every evaluation of a generation sees the same K
-  scenario seeds (common random numbers); genomes rank by windows survived, then time
+  scenario seeds (common random numbers), with the task's pushes packed closer in time
+  so that an 8 s window meets several; genomes rank by windows survived, then time
   survived, then the critic's 1/(mean|r̂| + ε); each genome walks with the other agent's
   champion (cooperative coevolution, Potter & De Jong 1994); the champion is the best
   candidate on M fixed validation seeds, and success means 120 s on all M of them.
@@ -89,10 +90,13 @@ class GenerationOutcome:
 
 
 def _rollout_task(ctx: GenerationContext, genomes: dict, critics: dict, seed: int,
-                  max_time_s: float, index: int, record: bool = False) -> tuple:
-    return ("rollout", {"actor_kind": ctx.actor_kind, "genomes": genomes, "critics": critics,
-                        "seed": seed, "max_time_s": max_time_s, "index": index,
-                        "record": record})
+                  max_time_s: float, index: int, record: bool = False,
+                  disturbances: dict | None = None) -> tuple:
+    kwargs = {"actor_kind": ctx.actor_kind, "genomes": genomes, "critics": critics,
+              "seed": seed, "max_time_s": max_time_s, "index": index, "record": record}
+    if disturbances is not None:
+        kwargs["disturbances"] = disturbances
+    return ("rollout", kwargs)
 
 
 class PaperProtocol:
@@ -213,7 +217,9 @@ class RobustProtocol:
                          else scenario_seeds(cfg.seed, g, cfg.scenarios, *key))
                 for seed in seeds:
                     jobs.append((agent, i, genomes, seed))
-        tasks = [_rollout_task(ctx, genomes, frozen, seed, cfg.window_s, n)
+        window_ranges = cfg.window_disturbances_dict()
+        tasks = [_rollout_task(ctx, genomes, frozen, seed, cfg.window_s, n,
+                               disturbances=window_ranges)
                  for n, (_, _, genomes, seed) in enumerate(jobs)]
         t0 = time.perf_counter()
         results = ctx.map(tasks)
