@@ -138,3 +138,27 @@ def test_a_trunk_thrown_upward_is_a_fall(standing_robot):
     x, y, z = reading.trunk_m
     assert standing_robot.fallen(replace(reading, trunk_m=(x, y, z + 0.31)))
     assert not standing_robot.fallen(replace(reading, trunk_m=(x, y, z + 0.2)))
+
+
+def test_reset_options_draw_one_episode_from_other_ranges():
+    from dataclasses import replace
+
+    from biped_marl.env import BipedWalkEnv
+    from biped_marl.tasks import DEFAULT_DISTURBANCES
+
+    env = BipedWalkEnv()
+    env.reset(seed=3)
+    task_pushes = env.episode.pushes
+    dense = replace(DEFAULT_DISTURBANCES, push_first_s=(0.5, 0.5), push_interval_s=(0.5, 0.5))
+    env.reset(seed=3, options={"disturbances": dense.to_dict()})
+    starts = [p.start_s for p in env.episode.pushes]
+    assert starts[:3] == [0.5, 1.0, 1.5] and len(starts) > 2 * len(task_pushes)
+    env.reset(seed=3)  # back to the config's ranges
+    assert env.episode.pushes == task_pushes
+    with pytest.raises(ValueError, match="options must be a dict with at most"):
+        env.reset(seed=3, options={"pushes": 1})
+    with pytest.raises(ValueError, match="planner_com_height_scale"):
+        env.reset(seed=3, options={"disturbances": replace(dense, planner_com_height_scale=1.1)})
+    with pytest.raises(ValueError, match="DisturbanceConfig"):
+        env.reset(seed=3, options={"disturbances": 5})
+    env.close()

@@ -172,3 +172,61 @@ def test_resume_refuses_a_changed_protocol(tmp_path):
     with WorkerPool(config.env_config_dict(), workers=1) as pool:
         with pytest.raises(ValueError, match="protocol"):
             Trainer(config, pool, progress=False).run(resume=True)
+
+
+def test_robust_windows_meet_dense_pushes_and_validation_meets_the_task(robust_generation):
+    config, _, calls, _, _ = robust_generation
+    interval = config.window_push_interval_s
+    assert interval == 2.0  # the robust default
+    for _, kwargs in calls[0]:
+        ranges = kwargs["disturbances"]
+        assert tuple(ranges["push_first_s"]) == tuple(ranges["push_interval_s"]) == (1.0, 2.0)
+        task = config.env_config_dict()["disturbances"]
+        assert {k: v for k, v in ranges.items() if not k.startswith("push_")} == \
+            {k: v for k, v in task.items() if not k.startswith("push_")}
+        assert ranges["push_impulse_ns"] == task["push_impulse_ns"]
+    assert all("disturbances" not in kwargs for _, kwargs in calls[1])  # the task itself
+
+
+def test_window_push_interval_is_validated_and_kept_out_of_paper(capsys):
+    for bad in ("-1", "nan"):
+        with pytest.raises(SystemExit) as exc:
+            parse_train_args(["--window-push-interval-s", bad])
+        assert exc.value.code == 2
+        assert "window_push_interval_s" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        parse_train_args(["--protocol", "paper", "--window-push-interval-s", "2"])
+    assert "robust-protocol option" in capsys.readouterr().err
+    config, _, _ = parse_train_args(["--window-push-interval-s", "0"])
+    assert config.window_disturbances_dict() is None
+
+
+def test_racing_ahead_on_a_stream_matches_the_round_by_round_race():
+    """The stream race walks one round ahead; its records, counted walks and their order
+    must be the round-by-round race's, with some candidates dropped on the way."""
+    config, _, _ = parse_train_args([*TINY, "--validation-seeds", "6",
+                                     "--max-walk-time-s", "3", "--out", "unused"])
+    rng = np.random.default_rng(5)
+    expert = expert_genome()
+    fresh = []
+    for n in range(4):  # two sound candidates and two that fall at once
+        spread = 0.05 if n < 2 else 25.0
+        genomes = {a: expert + rng.normal(0, spread, 17) for a in AGENTS}
+        fresh.append((genomes, f"candidate{n}"))
+    critic = initial_critic(get_agent_type(config.agent), rng).to_dict()
+    critics = {a: critic for a in AGENTS}
+    seeds = validation_seeds(config.seed, config.validation_seeds)
+    with WorkerPool(config.env_config_dict(), workers=2) as pool:
+        outcomes = []
+        for stream in (None, pool.stream):
+            ctx = GenerationContext(config=config, generation=0, actor_kind="fuzzy",
+                                    map=pool.map, incumbent={}, memory={},
+                                    learn=Trainer._learn, stream=stream)
+            incumbent = [[3.0, True, 0.0, 0.0]] * 4  # an incumbent with 4 successes
+            outcomes.append(RobustProtocol._race(ctx, fresh, seeds, critics, [incumbent]))
+    (walks_a, records_a), (walks_b, records_b) = outcomes
+    assert [(w.steps, w.walk_time_s, w.fell) for w in walks_a] == \
+        [(w.steps, w.walk_time_s, w.fell) for w in walks_b]
+    assert {k: r for k, (_, r) in records_a.items()} == {k: r for k, (_, r) in records_b.items()}
+    lengths = sorted(len(r) for _, r in records_a.values())
+    assert lengths[0] < len(seeds) == lengths[-1]  # someone was dropped, someone walked all

@@ -63,7 +63,7 @@ def evaluate_policy(pool, policy: dict, run_seed: int, count: int, max_time_s: f
     results = pool.map([("rollout", {"actor_kind": policy["actor_kind"], "genomes": genomes,
                                      "critics": policy["critics"], "seed": s,
                                      "max_time_s": max_time_s, "index": k, "record": record})
-                        for k, s in enumerate(seeds)])
+                        for k, s in enumerate(seeds)], chunk=1)
     control_hz = policy["env"]["control_hz"]
     rows = []
     for s, r in zip(seeds, results):

@@ -131,12 +131,13 @@ class WorkerPool:
                 seen.append(info)
         return seen
 
-    def map(self, tasks: list[tuple[str, dict]]) -> list:
+    def map(self, tasks: list[tuple[str, dict]], chunk: int | None = None) -> list:
         """Run every (function name, kwargs) task; return the results in task order.
 
-        Work is handed out on demand: the tasks are cut into small chunks, each actor holds
-        at most two in flight, and whichever finishes first takes the next chunk. Results are
-        placed by index, so they never depend on which actor ran what.
+        Work is handed out on demand: the tasks are cut into small chunks (``chunk`` tasks
+        each, or the pool's batch size, or about a 16th of each actor's share), each actor
+        holds at most two in flight, and whichever finishes first takes the next chunk.
+        Results are placed by index, so they never depend on which actor ran what.
         """
         import ray
 
@@ -145,7 +146,7 @@ class WorkerPool:
         n = len(tasks)
         if n == 0:
             return []
-        per_call = self.batch_size or max(1, n // (IN_FLIGHT * 4 * self.size))
+        per_call = chunk or self.batch_size or max(1, n // (IN_FLIGHT * 4 * self.size))
         chunks = [list(range(i, min(i + per_call, n))) for i in range(0, n, per_call)]
         results: list = [None] * n
         pending: dict = {}
@@ -168,6 +169,12 @@ class WorkerPool:
             submit(actor)
         return results
 
+    def stream(self) -> "TaskStream":
+        """A :class:`TaskStream` on this pool's actors (use as a context manager)."""
+        if not self.actors:
+            raise RuntimeError("WorkerPool.stream() needs start() first")
+        return TaskStream(self.actors)
+
     def close(self) -> None:
         """Kill the actors, and shut Ray down if this pool started it."""
         import ray
@@ -181,3 +188,72 @@ class WorkerPool:
         if self._owns_ray and ray.is_initialized():
             ray.shutdown()
             self._owns_ray = False
+
+
+class TaskStream:
+    """Tasks handed to idle actors one at a time, first queued first served; results are
+    taken as they arrive, each with the key it was put with.
+
+    For work whose next tasks depend on earlier results (the validation race): the caller
+    may queue tasks it might not need and :meth:`drop` them while still queued. Whatever
+    the caller decides must depend on the results, never on their arrival order. On exit
+    the stream waits for the tasks still running, so the actors are free afterwards.
+    """
+
+    def __init__(self, actors: list) -> None:
+        self.actors = list(actors)
+        self.queue: list = []  # (key, task), first in first out
+        self.running: dict = {}  # ray ref -> (key, actor)
+        self.load = {id(a): 0 for a in self.actors}
+
+    def __enter__(self) -> "TaskStream":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def put(self, key, task: tuple[str, dict]) -> None:
+        """Queue one (function name, kwargs) task under ``key``."""
+        self.queue.append((key, task))
+        self._fill()
+
+    def drop(self, unwanted) -> int:
+        """Remove the queued tasks whose key satisfies ``unwanted(key)``; return how many."""
+        before = len(self.queue)
+        self.queue = [(k, t) for k, t in self.queue if not unwanted(k)]
+        return before - len(self.queue)
+
+    @property
+    def pending(self) -> int:
+        """Tasks queued or running."""
+        return len(self.queue) + len(self.running)
+
+    def next(self) -> tuple:
+        """Wait for the next finished task; return (key, result)."""
+        import ray
+
+        if not self.running:
+            raise RuntimeError("TaskStream.next() with no task queued or running")
+        ready, _ = ray.wait(list(self.running), num_returns=1)
+        key, actor = self.running.pop(ready[0])
+        self.load[id(actor)] -= 1
+        result = ray.get(ready[0])[0]
+        self._fill()
+        return key, result
+
+    def _fill(self) -> None:
+        for _ in range(IN_FLIGHT):
+            for actor in self.actors:
+                if self.queue and self.load[id(actor)] < IN_FLIGHT:
+                    key, task = self.queue.pop(0)
+                    self.running[actor.run.remote([task])] = (key, actor)
+                    self.load[id(actor)] += 1
+
+    def close(self) -> None:
+        """Drop what is queued and wait for what is running."""
+        import ray
+
+        self.queue = []
+        if self.running:
+            ray.wait(list(self.running), num_returns=len(self.running))
+            self.running = {}

@@ -65,6 +65,9 @@ class GenerationContext:
     """Protocol state carried across generations and checkpoints (plain data)."""
     learn: object
     """``learn(critic, transitions)``: TD updates in order."""
+    stream: object = None
+    """``stream()``: a pool TaskStream (context manager) for the validation race, which then
+    walks one round ahead while the current round finishes; None: round by round on map."""
 
 
 @dataclass
@@ -151,7 +154,8 @@ class PaperProtocol:
             trace=trial.trace,
             timings={"rollout_s": rollout_s,
                      "rollout_compute_s": sum(r.compute_s for r in results),
-                     "critic_update_s": critic_s, "champion_s": champion_s})
+                     "critic_update_s": critic_s, "champion_s": champion_s,
+                     "champion_compute_s": sum(t.compute_s for t in trials)})
 
 
 def pair_key(genomes: dict) -> str:
@@ -308,7 +312,8 @@ class RobustProtocol:
             trace=traces[champion_key][0] if champion_key in traces else None,
             timings={"rollout_s": rollout_s,
                      "rollout_compute_s": sum(r.compute_s for r in results),
-                     "critic_update_s": critic_s, "champion_s": validation_s})
+                     "critic_update_s": critic_s, "champion_s": validation_s,
+                     "champion_compute_s": sum(w.compute_s for w in walks)})
 
 
     @staticmethod
@@ -319,6 +324,8 @@ class RobustProtocol:
         the successes some candidate already has. Exact (a dropped candidate could never be
         champion, now or later, as the champion's record never gets worse). Returns the walks
         and, per candidate key, (trace of its first walk, its record)."""
+        if ctx.stream is not None:
+            return RobustProtocol._race_ahead(ctx, fresh, seeds, critics, known)
         records = {k: [] for _, k in fresh}
         traces: dict = {}
         active = list(fresh)
@@ -344,6 +351,56 @@ class RobustProtocol:
                       if sum(w[1] for w in records[k]) + left >= floor]
             if not active:
                 break
+        return walks_all, {k: (traces.get(k), records[k]) for _, k in fresh}
+
+    @staticmethod
+    def _race_ahead(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
+                    known: list) -> tuple[list, dict]:
+        """``_race`` with the next round's walks queued while the current round finishes,
+        so no worker idles at a round's end. Decisions use complete rounds only, so the
+        records, the walks counted and their order are those of ``_race``; a queued walk of
+        a dropped candidate is discarded (wasted work, never counted)."""
+        rounds = [seeds[s:s + RACE_SEEDS] for s in range(0, len(seeds), RACE_SEEDS)]
+        records = {k: [] for _, k in fresh}
+        traces: dict = {}
+        walks_all: list = []
+        floor = max((sum(bool(w[1]) for w in r) for r in known), default=0)
+        active = list(range(len(fresh)))
+        done: dict = {}
+        with ctx.stream() as stream:
+            def queue_round(r: int) -> None:
+                for c in active:
+                    for m, seed in enumerate(rounds[r]):
+                        stream.put((c, r, m), _rollout_task(
+                            ctx, fresh[c][0], critics, seed, ctx.config.max_walk_time_s,
+                            len(done) + stream.pending, record=r == 0 and m == 0))
+
+            for r in range(min(2, len(rounds))):
+                queue_round(r)
+            for r, batch in enumerate(rounds):
+                if not active:
+                    break
+                need = [(c, r, m) for c in active for m in range(len(batch))]
+                while any(key not in done for key in need):
+                    key, result = stream.next()
+                    done[key] = result
+                for c in active:
+                    mine = [done[(c, r, m)] for m in range(len(batch))]
+                    walks_all += mine
+                    k = fresh[c][1]
+                    if r == 0:
+                        traces[k] = mine[0].trace
+                    records[k] += [[w.walk_time_s, bool(w.success), w.distance_m,
+                                    w.planned_distance_m] for w in mine]
+                left = len(seeds) - RACE_SEEDS * r - len(batch)
+                floor = max([floor] + [sum(w[1] for w in records[fresh[c][1]])
+                                       for c in active])
+                active = [c for c in active
+                          if sum(w[1] for w in records[fresh[c][1]]) + left >= floor]
+                kept = set(active)
+                stream.drop(lambda key: key[0] not in kept)
+                if active and r + 2 < len(rounds):
+                    queue_round(r + 2)
         return walks_all, {k: (traces.get(k), records[k]) for _, k in fresh}
 
 

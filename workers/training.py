@@ -68,6 +68,9 @@ class Trainer:
         self.progress = progress
         self.control_hz = config.control_hz
         self.protocol = get_protocol(config.protocol)
+        self.wall_split: dict = {}
+        """Wall time (s) of this process's run: generations, checkpoint and tables, final
+        held-out evaluation (for benchmarks/training_throughput.py; never written)."""
 
     # ------------------------------------------------------------------ state
     def _initial_state(self) -> RunState:
@@ -127,6 +130,7 @@ class Trainer:
             artifacts.write_exports(self.out / "export_initial.npz", self._exports(state))
         started = time.perf_counter()
         done_before = state.generation
+        split = {"generations_s": 0.0, "checkpoint_io_s": 0.0, "held_out_s": 0.0}
         while (state.generation < cfg.max_generations
                and state.sim_seconds < cfg.max_sim_seconds
                and not (cfg.stop_on_success and state.first_success is not None)):
@@ -136,12 +140,19 @@ class Trainer:
             else:
                 timing = self._frl_iteration(state)
             timing["total_s"] = time.perf_counter() - t0
+            split["generations_s"] += timing["total_s"]
             state.timings.append({"generation": state.generation, **timing})
             state.generation += 1
+            t0 = time.perf_counter()
             folder.save_checkpoint(cfg.result_affecting(), vars(state))
             self._write_tables(state)
             self._report(state, started, done_before)
-        return self._finish(state)
+            split["checkpoint_io_s"] += time.perf_counter() - t0
+        t0 = time.perf_counter()
+        summary = self._finish(state)
+        split["held_out_s"] = time.perf_counter() - t0
+        self.wall_split = split
+        return summary
 
     def _ga_iteration(self, state: RunState) -> dict:
         cfg = self.config
@@ -151,7 +162,8 @@ class Trainer:
         ctx = GenerationContext(config=cfg, generation=state.generation,
                                 actor_kind=self.type.actor, map=self._map,
                                 incumbent={a: np.asarray(state.champion[a]) for a in AGENTS},
-                                memory=state.memory, learn=self._learn)
+                                memory=state.memory, learn=self._learn,
+                                stream=self.pool.stream)
         outcome = self.protocol.generation(ctx, pops, critics)
         t0 = time.perf_counter()
         for a in AGENTS:
@@ -192,8 +204,9 @@ class Trainer:
             "champion_planned_distance_m": trial.planned_distance_m,
             "champion_fell": trial.fell, "champion_successes": int(trial.success),
             "success": bool(trial.success)}, trial.trace)
-        return {"rollout_s": time.perf_counter() - t0, "critic_update_s": 0.0,
-                "champion_s": 0.0, "ga_s": 0.0}
+        return {"rollout_s": time.perf_counter() - t0, "rollout_compute_s": trial.compute_s,
+                "critic_update_s": 0.0, "champion_s": 0.0, "champion_compute_s": 0.0,
+                "ga_s": 0.0}
 
     @staticmethod
     def _learn(critic, transitions: dict) -> None:
