@@ -68,11 +68,11 @@ class TrainConfig:
     2 s). The validation, champion and held-out walks always meet the task itself. Why:
     the task pushes every 4-8 s, so 8 s windows met one or two pushes and nearly every
     genome survived them all (README, "Learning")."""
-    scenarios: int = 3
+    scenarios: int = 6
     """robust: K scenario seeds per generation, the same for every evaluation."""
-    validation_seeds: int = 8
+    validation_seeds: int = 16
     """robust: M validation seeds, fixed for the run; success means 120 s on all M."""
-    validation_top_k: int = 2
+    validation_top_k: int = 1
     """robust: the top k genomes of each agent are validated (with the other's champion)."""
     pairing: str = "coevolution"
     """robust: "coevolution" (each genome walks with the other agent's champion) or
