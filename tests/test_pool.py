@@ -125,6 +125,28 @@ def test_early_faller_ranks_below_survivor():
             assert faller.agents[a].fitness < later.agents[a].fitness
 
 
+def test_a_rollout_takes_one_actor_kind_per_agent():
+    from biped_marl.agents.asn import expert_genome
+    from biped_marl.agents.critics import FuzzyCritic
+    from biped_marl.env import BipedWalkEnv
+    env = BipedWalkEnv(max_walk_time_s=10.0)
+    critic = FuzzyCritic.from_table4("crisp").to_dict()
+    critics = {"agent_x": critic, "agent_y": critic}
+    linear = {a: np.array([3.0, 1.0]) for a in critics}
+    walks = {}
+    for name, kinds, genomes in [
+            ("linear", "linear", linear),
+            ("linear by agent", {"agent_x": "linear", "agent_y": "linear"}, linear),
+            ("mixed", {"agent_x": "linear", "agent_y": "fuzzy"},
+             {"agent_x": linear["agent_x"], "agent_y": expert_genome()}),
+            ("expert", "fuzzy", {a: expert_genome() for a in critics})]:
+        r = rollout(env, kinds, genomes, critics, seed=2, max_time_s=3.0)
+        walks[name] = r.agents["agent_x"].transitions["x"].tobytes()
+    env.close()
+    assert walks["linear by agent"] == walks["linear"]
+    assert walks["mixed"] != walks["linear"] and walks["mixed"] != walks["expert"]
+
+
 @pytest.mark.parametrize("argv, match", [
     (["--agent", "gafrl-z"], "unknown agent type"),
     (["--population", "1"], "population"),

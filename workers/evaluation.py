@@ -83,17 +83,19 @@ def _trace_row(trace: dict, infos: dict) -> None:
         trace.setdefault(key, []).append(value)
 
 
-def rollout(env, actor_kind: str, genomes: dict, critics: dict, seed: int, max_time_s: float,
+def rollout(env, actor_kind: str | dict, genomes: dict, critics: dict, seed: int, max_time_s: float,
             index: int = 0, record: bool = False,
             disturbances: dict | None = None) -> RolloutResult:
     """Run one pair from ``reset(seed)`` for at most ``max_time_s`` (s) with frozen critics.
 
-    ``genomes`` and ``critics`` are keyed by agent; critics are ``to_dict()`` forms. The
-    fitness is taken over the whole walk. ``disturbances`` (a DisturbanceConfig dict), if
+    ``genomes`` and ``critics`` are keyed by agent; critics are ``to_dict()`` forms;
+    ``actor_kind`` is one kind for both agents or a dict of kinds by agent. The fitness is
+    taken over the whole walk. ``disturbances`` (a DisturbanceConfig dict), if
     given, replaces the env's disturbance ranges for this walk only.
     """
     started = time.perf_counter()
-    actors = {a: actor_from_genome(actor_kind, genomes[a]) for a in AGENTS}
+    kinds = actor_kind if isinstance(actor_kind, dict) else dict.fromkeys(AGENTS, actor_kind)
+    actors = {a: actor_from_genome(kinds[a], genomes[a]) for a in AGENTS}
     frozen = {a: critic_from_dict(critics[a]) for a in AGENTS}
     window_steps = int(round(max_time_s * env.config.control_hz))
     obs, infos = env.reset(seed=int(seed), options=None if disturbances is None

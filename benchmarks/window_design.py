@@ -1,0 +1,118 @@
+"""Which training window tells a good balance law from a poor one? An instrument.
+
+The robust protocol ranks genomes by the K short windows they survive. A window is useful only
+if laws that walk the 120 s task survive it more often than laws that do not. This walks a
+set of controllers on N seeds of their own (apart from every training, validation and
+held-out stream) and prints, per controller, the windows survived of N and the mean time:
+
+- ``task``: W s windows of the task itself (pushes every 4–8 s);
+- ``dense``: W s windows with the task's pushes packed every U(I/2, I) s (the robust
+  protocol's default, I = ``--push-interval``);
+- ``walk`` (with ``--walk-seeds``): 120 s walks of the task, the truth to predict.
+
+Controllers: the linear laws θ = −(k1·x1 + k2·x2) of a small grid, the untrained expert, and
+with ``--run FOLDER`` that run's champion, plus the champion's planes each paired with the
+linear law (3, 1) in the other plane, which shows which plane limits it.
+
+    python benchmarks/window_design.py --seeds 30 --walk-seeds 20 --run results/learning/gafrl-c-seed0
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from biped_marl.agents.asn import expert_genome
+from biped_marl.agents.linear_law import REFERENCE_GAINS
+from biped_marl.workers.config import TrainConfig
+from biped_marl.workers.evaluation import AGENTS
+from biped_marl.workers.held_out import reference_policy
+from biped_marl.workers.pool import WorkerPool
+from biped_marl.workers.seeds import derived_seed
+
+PURPOSE = 1001
+"""Seed purpose of this instrument, apart from every training stream."""
+GRID = [(3.0, 1.0), (1.5, 0.5), (4.5, 1.0), (6.0, 1.0), (9.0, 1.0), (3.0, 3.0), (3.0, 6.0),
+        (2.0, 5.0), (6.0, 6.0)]
+"""Linear laws (k1 on Δzmp, k2 on Δżmp; degrees per unit)."""
+
+
+def controllers(run: Path | None) -> dict:
+    """name -> (actor kinds by agent, genomes by agent)."""
+    out = {f"linear {k1:g},{k2:g}": (dict.fromkeys(AGENTS, "linear"),
+                                     dict.fromkeys(AGENTS, np.array([k1, k2])))
+           for k1, k2 in GRID}
+    out["expert"] = (dict.fromkeys(AGENTS, "fuzzy"), dict.fromkeys(AGENTS, expert_genome()))
+    if run is not None:
+        policy = json.loads((run / "policy.json").read_text())
+        kind = policy["actor_kind"]
+        champion = {a: np.asarray(policy["agents"][a]["genome"], dtype=float) for a in AGENTS}
+        linear = np.array(REFERENCE_GAINS)
+        out["champion"] = (dict.fromkeys(AGENTS, kind), champion)
+        out["champion x + linear y"] = ({"agent_x": kind, "agent_y": "linear"},
+                                        {"agent_x": champion["agent_x"], "agent_y": linear})
+        out["linear x + champion y"] = ({"agent_x": "linear", "agent_y": kind},
+                                        {"agent_x": linear, "agent_y": champion["agent_y"]})
+    return out
+
+
+def main(argv: list[str] | None = None) -> pd.DataFrame:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seeds", type=int, default=30, help="N windows per controller")
+    p.add_argument("--window-s", type=float, default=8.0)
+    p.add_argument("--push-interval", type=float, default=2.0)
+    p.add_argument("--walk-seeds", type=int, default=0, help="120 s walks per controller")
+    p.add_argument("--run", type=Path, default=None, help="a run folder with policy.json")
+    p.add_argument("--workers", type=int, default=2)
+    ns = p.parse_args(argv)
+    config = TrainConfig(window_push_interval_s=ns.push_interval)
+    dense = config.window_disturbances_dict()
+    critics = reference_policy("linear", config.env_config_dict())["critics"]
+    window_seeds = [derived_seed(PURPOSE, 0, k) for k in range(ns.seeds)]
+    walk_seeds = [derived_seed(PURPOSE, 1, k) for k in range(ns.walk_seeds)]
+    table = controllers(ns.run)
+    kinds = [("task", window_seeds, ns.window_s, None),
+             ("dense", window_seeds, ns.window_s, dense)]
+    if walk_seeds:
+        kinds.append(("walk", walk_seeds, config.max_walk_time_s, None))
+    tasks, keys = [], []
+    for name, (actor_kinds, genomes) in table.items():
+        for label, seeds, seconds, ranges in kinds:
+            for seed in seeds:
+                kwargs = {"actor_kind": actor_kinds, "genomes": genomes, "critics": critics,
+                          "seed": seed, "max_time_s": seconds, "index": len(tasks)}
+                if ranges is not None:
+                    kwargs["disturbances"] = ranges
+                tasks.append(("rollout", kwargs))
+                keys.append((name, label))
+    with WorkerPool(config.env_config_dict(), workers=ns.workers) as pool:
+        results = pool.map(tasks, chunk=1)
+    rows = {}
+    for (name, label), r in zip(keys, results):
+        row = rows.setdefault(name, {"controller": name})
+        row.setdefault(f"{label}_survived", 0)
+        row.setdefault(f"{label}_time", [])
+        row[f"{label}_survived"] += int(not r.fell)
+        row[f"{label}_time"].append(r.walk_time_s)
+    for row in rows.values():
+        for label, *_ in kinds:
+            row[f"{label}_time"] = round(float(np.mean(row[f"{label}_time"])), 1)
+    frame = pd.DataFrame(list(rows.values()))
+    print(f"{ns.seeds} windows of {ns.window_s:g} s (task timing; pushes every "
+          f"U({ns.push_interval / 2:g}, {ns.push_interval:g}) s for dense)"
+          + (f"; {ns.walk_seeds} walks of {config.max_walk_time_s:g} s" if walk_seeds else ""))
+    print(frame.to_string(index=False))
+    if walk_seeds:
+        rank = frame.rank(numeric_only=True)
+        for label in ("task", "dense"):
+            rho = float(np.corrcoef(rank[f"{label}_survived"], rank["walk_survived"])[0, 1])
+            print(f"Spearman rho({label} windows survived, walks survived) = {rho:.2f}")
+    return frame
+
+
+if __name__ == "__main__":
+    main()
