@@ -13,7 +13,7 @@ Runs go to ``--out`` (default ``results/learning``) and are resumed where they s
 finished run (one with summary.json) is read, not retrained, and the table says so.
 
     python benchmarks/learning.py                 # the targets (8 runs)
-    python benchmarks/learning.py --ablate        # the ablation (6 runs)
+    python benchmarks/learning.py --ablate        # the ablation (7 runs)
     python benchmarks/learning.py --report-only   # tabulate finished runs, train nothing
 """
 
@@ -38,6 +38,7 @@ ABLATIONS = {
                       "--mutation-probability", "0.1"],
     "argmax champion": ["--champion", "argmax"],
     "index pairing": ["--pairing", "index"],
+    "task push timing": ["--window-push-interval-s", "0"],
 }
 """Each ablation removes one component of the robust protocol (its options)."""
 
@@ -62,7 +63,7 @@ def run(out: Path, agent: str, seed: int, extra: list[str], cache: Path,
     if held_out:
         argv += ["--held-out-seeds", str(held_out)]
     how = "trained"
-    if (out / "checkpoint.pkl").exists():
+    if (out / "checkpoint.json").exists():
         argv.append("--resume")
         how = "resumed"
     print(f"--- {how[:-2]}ing {agent} seed {seed} {' '.join(extra)} -> {out}", file=sys.stderr,
