@@ -7,6 +7,9 @@
 | ``gafrl-b`` | fuzzy, Table 3 | fuzzy, Table 4 | crisp | GA + TD |
 | ``gafrl-c`` | fuzzy, Table 3 | fuzzy, Table 4 | fuzzy | GA + TD |
 | ``frl-nn``, ``frl-a``, ``frl-b``, ``frl-c`` | as the four above | as above | as above | gradient actor-critic |
+| ``cmaes-fuzzy`` | fuzzy, Table 3 | fuzzy, Table 4 | fuzzy | CMA-ES + TD (baseline) |
+
+``cmaes-fuzzy`` is robust gafrl-c with the GA replaced by a CMA-ES per agent (``cmaes.py``).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from . import asn, nn_actor
 from .asn import FuzzyActionNetwork
 from .linear_law import LinearLaw
 from .critics import AHCCritic, FuzzyCritic
+from .cmaes import CMAES
 from .ga import GAConfig, RealCodedGA
 from .nn_actor import NeuralActor
 
@@ -39,6 +43,8 @@ class AgentType:
     """"ga" (GA + TD) or "frl" (gradient actor-critic, online)."""
     paper_case: str
     """Table 5's case, or the Fig. 12 baseline it mirrors."""
+    search: str = "ga"
+    """Population search of "ga" learning: "ga" (the real-coded GA) or "cmaes"."""
 
 
 AGENT_TYPES: dict[str, AgentType] = {t.name: t for t in (
@@ -50,6 +56,7 @@ AGENT_TYPES: dict[str, AgentType] = {t.name: t for t in (
     AgentType("frl-a", "fuzzy", "nn", "crisp", "frl", "II (FRL)"),
     AgentType("frl-b", "fuzzy", "fuzzy", "crisp", "frl", "III (FRL)"),
     AgentType("frl-c", "fuzzy", "fuzzy", "fuzzy", "frl", "IV (FRL)"),
+    AgentType("cmaes-fuzzy", "fuzzy", "fuzzy", "fuzzy", "ga", "IV (CMA-ES)", search="cmaes"),
 )}
 """Every agent type by name."""
 
@@ -91,9 +98,22 @@ def initial_critic(agent_type: AgentType, rng: np.random.Generator):
     return AHCCritic.random(rng)
 
 
-def initial_ga(agent_type: AgentType, config: GAConfig, rng: np.random.Generator) -> RealCodedGA:
-    """GAFRL: the expert genome plus small perturbations; GARL: random genomes."""
+def initial_ga(agent_type: AgentType, config: GAConfig, rng: np.random.Generator
+               ) -> RealCodedGA | CMAES:
+    """GAFRL: the expert genome plus small perturbations; GARL: random genomes; CMA-ES: a
+    normal search distribution around the expert, σ0 = ``init_noise`` gene scales."""
+    if agent_type.search == "cmaes":
+        return CMAES(asn.expert_genome(), config.init_noise, asn.GENE_SCALE,
+                     config.population, rng)
     if agent_type.actor == "fuzzy":
         return RealCodedGA.around_expert(config, asn.expert_genome(), asn.GENE_SCALE, rng)
     return RealCodedGA.random(config, nn_actor.GENOME_SIZE, -nn_actor.INIT_RANGE,
                               nn_actor.INIT_RANGE, nn_actor.GENE_SCALE, rng)
+
+
+def search_from_dict(agent_type: AgentType, config: GAConfig, data: dict
+                     ) -> RealCodedGA | CMAES:
+    """Rebuild an agent's population search from its checkpointed ``to_dict()``."""
+    if agent_type.search == "cmaes":
+        return CMAES.from_dict(data)
+    return RealCodedGA.from_dict(config, data)

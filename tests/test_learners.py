@@ -307,3 +307,83 @@ def test_learners_import_neither_pybullet_nor_ray():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split()
     assert out == ["False", "False"]
+
+
+# ----------------------------------------------------------------- CMA-ES baseline
+def _ellipsoid(x):
+    x = np.atleast_2d(x)
+    return np.sum(10.0 ** (3 * np.arange(x.shape[1]) / (x.shape[1] - 1)) * x ** 2, axis=1)
+
+
+def _evaluations_to(target, make_es, tell, ask, limit=40000):
+    evaluations = 0
+    while evaluations < limit:
+        pop = ask(make_es)
+        values = _ellipsoid(pop)
+        evaluations += len(values)
+        if values.min() < target:
+            return evaluations
+        tell(make_es, pop, values)
+    return limit
+
+
+def test_jacobi_eigen_diagonalises_a_symmetric_matrix():
+    from biped_marl.agents.cmaes import jacobi_eigen
+    a = np.random.default_rng(0).normal(size=(17, 17))
+    spd = a @ a.T + 0.1 * np.eye(17)
+    values, vectors = jacobi_eigen(spd.tolist())
+    b = np.array(vectors)
+    assert np.allclose(b.T @ b, np.eye(17), atol=1e-12)
+    assert np.allclose(b @ np.diag(values) @ b.T, spd, rtol=1e-10, atol=1e-10)
+    assert np.allclose(sorted(values), np.linalg.eigvalsh(spd), rtol=1e-10)
+
+
+def test_cmaes_converges_on_the_ellipsoid_as_fast_as_pycma():
+    """Cross-check against pycma (positive weights, same λ, σ0 and start), 10-D ellipsoid
+    to 1e-8: the evaluations needed, median of three seeds, within 1.5x of pycma's."""
+    cma = pytest.importorskip("cma")
+    from biped_marl.agents.cmaes import CMAES
+    ours, theirs = [], []
+    for seed in range(3):
+        es = CMAES(np.full(10, 3.0), 2.0, np.ones(10), 10, np.random.default_rng(seed))
+        ours.append(_evaluations_to(1e-8, es, lambda e, p, v: e.tell(-v), lambda e: e.ask()))
+        ref = cma.CMAEvolutionStrategy(np.full(10, 3.0), 2.0, {
+            "popsize": 10, "CMA_active": False, "seed": seed + 1, "verbose": -9})
+        box = {}
+
+        def ask(e, box=box):
+            box["x"] = e.ask()
+            return np.array(box["x"])
+
+        theirs.append(_evaluations_to(1e-8, ref, lambda e, p, v, box=box: e.tell(box["x"], list(v)),
+                                      ask))
+    assert max(ours) < 40000 and max(theirs) < 40000
+    assert np.median(ours) <= 1.5 * np.median(theirs)
+
+
+def test_cmaes_is_seeded_resumable_and_leaves_the_global_rng_alone():
+    import json
+
+    from biped_marl.agents.cmaes import CMAES
+    from biped_marl.workers.run_folder import from_data, to_data
+    np.random.seed(123)
+    global_state = np.random.get_state()[1].copy()
+
+    def run(es, generations):
+        for _ in range(generations):
+            es.tell(-_ellipsoid(es.ask()))
+        return es
+
+    scale = np.r_[np.full(10, 0.1), np.ones(7)]
+    straight = run(CMAES(np.ones(17), 1.0, scale, 20, np.random.default_rng(7)), 6)
+    half = run(CMAES(np.ones(17), 1.0, scale, 20, np.random.default_rng(7)), 3)
+    data = from_data(json.loads(json.dumps(to_data(half.to_dict()))))  # as a checkpoint does
+    resumed = run(CMAES.from_dict(data), 3)
+    assert resumed.ask().tobytes() == straight.ask().tobytes()
+    assert np.array_equal(np.random.get_state()[1], global_state)
+    first = CMAES(np.ones(17), 1.0, scale, 20, np.random.default_rng(7)).ask()
+    assert np.array_equal(first[0], np.ones(17))  # the start is walked
+    with pytest.raises(ValueError, match="fitness must be 20 finite values"):
+        straight.tell(np.full(19, 1.0))
+    with pytest.raises(ValueError, match="sigma"):
+        CMAES(np.ones(17), 0.0, scale, 20, np.random.default_rng(7))

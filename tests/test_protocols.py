@@ -130,12 +130,14 @@ def test_a_survivor_ranks_above_a_faller_whatever_the_critic_says():
     assert fitness[0] > fitness[1]
 
 
-def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_path):
-    base = [*TINY, "--max-generations", "3", "--keep-going"]
+@pytest.mark.parametrize("extra", [[], ["--agent", "cmaes-fuzzy", "--population", "4"]],
+                         ids=["gafrl-b", "cmaes-fuzzy"])
+def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_path, extra):
+    base = [*TINY, *extra, "--max-generations", "3", "--keep-going"]
     train_main([*base, "--out", str(tmp_path / "w2"), "--workers", "2"])
     train_main([*base, "--out", str(tmp_path / "w1"), "--workers", "1"])
     resumed = tmp_path / "resumed"
-    stopped = [*TINY, "--keep-going", "--out", str(resumed), "--workers", "2"]
+    stopped = [*TINY, *extra, "--keep-going", "--out", str(resumed), "--workers", "2"]
     train_main([*stopped, "--max-generations", "1"])
     train_main([*stopped, "--max-generations", "3", "--resume"])
     reference = (tmp_path / "w2" / "generations.csv").read_bytes()
@@ -230,3 +232,21 @@ def test_racing_ahead_on_a_stream_matches_the_round_by_round_race():
     assert {k: r for k, (_, r) in records_a.items()} == {k: r for k, (_, r) in records_b.items()}
     lengths = sorted(len(r) for _, r in records_a.values())
     assert lengths[0] < len(seeds) == lengths[-1]  # someone was dropped, someone walked all
+
+
+def test_the_cmaes_baseline_is_robust_gafrl_c_with_another_search(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        parse_train_args(["--agent", "cmaes-fuzzy", "--protocol", "paper"])
+    assert exc.value.code == 2 and "accepts only --protocol robust" in capsys.readouterr().err
+    config, _, _ = parse_train_args(["--agent", "cmaes-fuzzy"])
+    reference, _, _ = parse_train_args(["--agent", "gafrl-c"])
+    assert config.protocol == "robust"
+    assert config.env_config_dict() == reference.env_config_dict()  # gafrl-c's feedback
+    assert get_agent_type("cmaes-fuzzy").critic == get_agent_type("gafrl-c").critic
+    out = tmp_path / "c"
+    train_main([*TINY, "--agent", "cmaes-fuzzy", "--population", "4", "--max-generations", "2",
+                "--keep-going", "--out", str(out), "--workers", "2"])
+    import json
+    state = json.loads((out / "checkpoint.json").read_text())["state"]
+    assert all(state["ga"][a]["kind"] == "cmaes" for a in AGENTS)
+    assert not list(out.glob("*.pkl"))

@@ -84,3 +84,21 @@ def test_training_run_has_the_same_bytes_at_any_simd_level(tmp_path, agent):
         outputs[lowered] = [(out / name).read_bytes()
                             for name in ("generations.csv", "held_out.csv")]
     assert outputs[False] == outputs[True]
+
+
+CMAES_RUN = """
+import hashlib, numpy as np
+from biped_marl.agents.cmaes import CMAES
+es = CMAES(np.linspace(-1, 1, 17), 0.7, np.r_[np.full(10, 0.1), np.ones(7)], 20,
+           np.random.default_rng(3))
+h = hashlib.sha256()
+for _ in range(15):
+    pop = es.ask()
+    h.update(pop.tobytes())
+    es.tell(-np.sum(np.arange(1, 18) * (pop / 0.5) ** 2, axis=1))
+print(h.hexdigest())
+"""
+
+
+def test_cmaes_search_is_the_same_under_lowered_dispatch():
+    assert _python(CMAES_RUN, False) == _python(CMAES_RUN, True)

@@ -134,7 +134,7 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
     from . import artifacts
     from .config import env_config_from_dict
     from .evaluation import AGENTS, rollout
-    from .training import held_out_seeds
+    from .seeds import held_out_seeds
 
     p = argparse.ArgumentParser(prog="gafrl-eval", description=eval_main.__doc__)
     p.add_argument("--policy", required=True, help="a run directory, or 'expert' (Table 3)")

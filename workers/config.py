@@ -32,7 +32,9 @@ class TrainConfig:
     """One training run (the ``gafrl-train`` CLI parses into this)."""
 
     agent: str = "gafrl-c"
-    """Agent type: garl, gafrl-a, gafrl-b, gafrl-c, frl-nn, frl-a, frl-b or frl-c."""
+    """Agent type: garl, gafrl-a, gafrl-b, gafrl-c, frl-nn, frl-a, frl-b, frl-c or
+    cmaes-fuzzy (the CMA-ES baseline: its σ0 is --init-noise, its λ --population; the GA's
+    crossover and mutation options do not apply)."""
     seed: int = 0
     """Run seed: every random stream of the run derives from it."""
     workers: int | None = None
@@ -126,6 +128,10 @@ class TrainConfig:
         if agent_type.learning == "frl" and self.protocol != "paper":
             raise ValueError(f"agent type {self.agent!r} learns online and accepts only "
                              f"--protocol paper, got {self.protocol!r}")
+        if agent_type.search == "cmaes" and self.protocol != "robust":
+            raise ValueError(f"agent type {self.agent!r} is the robust protocol's CMA-ES "
+                             f"baseline and accepts only --protocol robust, got "
+                             f"{self.protocol!r}")
         for name, value in PROTOCOL_DEFAULTS[self.protocol].items():
             if getattr(self, name) is None:
                 object.__setattr__(self, name, value)

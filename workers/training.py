@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from biped_marl.agents.agent_types import (actor_from_genome, initial_actor, initial_critic, initial_ga)
+from biped_marl.agents.agent_types import (actor_from_genome, initial_actor, initial_critic,
+                                           initial_ga, search_from_dict)
 from biped_marl.agents.critics import critic_from_dict
-from biped_marl.agents.ga import RealCodedGA
 
 from . import artifacts
 from .config import TrainConfig
@@ -35,7 +35,7 @@ from .pool import WorkerPool
 from .run_folder import RunFolder, atomic_write
 from .protocols import GenerationContext, get_protocol
 from .seeds import ACTOR as _ACTOR, CHAMPION as _CHAMPION, CRITIC as _CRITIC, GA as _GA
-from .seeds import SAM as _SAM, agent_rng, derived_seed, held_out_seeds  # noqa: F401 (re-export)
+from .seeds import SAM as _SAM, agent_rng, derived_seed
 
 
 @dataclass
@@ -156,7 +156,7 @@ class Trainer:
 
     def _ga_iteration(self, state: RunState) -> dict:
         cfg = self.config
-        gas = {a: RealCodedGA.from_dict(cfg.ga_config(), state.ga[a]) for a in AGENTS}
+        gas = {a: search_from_dict(self.type, cfg.ga_config(), state.ga[a]) for a in AGENTS}
         pops = {a: gas[a].ask() for a in AGENTS}
         critics = {a: critic_from_dict(state.critics[a]) for a in AGENTS}
         ctx = GenerationContext(config=cfg, generation=state.generation,
