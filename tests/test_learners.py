@@ -387,3 +387,36 @@ def test_cmaes_is_seeded_resumable_and_leaves_the_global_rng_alone():
         straight.tell(np.full(19, 1.0))
     with pytest.raises(ValueError, match="sigma"):
         CMAES(np.ones(17), 0.0, scale, 20, np.random.default_rng(7))
+
+
+# ----------------------------------------------------------------- Table 5 statistics
+def test_rank_test_is_the_exact_one_sided_mann_whitney():
+    import math
+
+    from biped_marl.workers.table5 import rank_test
+    assert rank_test([1, 2], [3, 4]) == pytest.approx(1 / 6)  # 1 of C(4, 2) splits
+    assert rank_test([3, 4], [1, 2]) == 1.0
+    assert rank_test([1.0, math.inf], [math.inf, math.inf]) == pytest.approx(0.5)  # ties share
+    with pytest.raises(ValueError, match="at least one run"):
+        rank_test([], [1.0])
+
+
+def test_table5_rows_pool_held_out_and_count_runs_that_never_succeeded():
+    from biped_marl.workers.reproduce import parse_seeds
+    from biped_marl.workers.table5 import RunRecord, ordering_tests, table5_rows
+
+    def record(agent, seed, iterations, sim, held):
+        return RunRecord(agent, "paper", seed, iterations, sim, held, 10, 1000.0)
+    records = [record("gafrl-c", 0, 3, 300.0, 9), record("gafrl-c", 1, None, None, 5),
+               record("gafrl-c", 2, 5, 500.0, 8), record("gafrl-b", 0, 9, 900.0, 2)]
+    rows = {r["agent"]: r for r in table5_rows(records)}
+    assert rows["gafrl-c"]["iterations_to_success"] == "4 [3–5]"
+    assert rows["gafrl-c"]["never_succeeded"] == 1
+    assert rows["gafrl-c"]["held_out"] == "22/30"
+    assert rows["gafrl-c"]["held_out_per_seed"] == "9/10 5/10 8/10"
+    assert rows["gafrl-b"]["sim_seconds_to_success"] == "900 [900–900]"
+    tests = ordering_tests(records, "paper")
+    assert [t["claim"] for t in tests] == ["gafrl-c faster than gafrl-b"]
+    assert parse_seeds("0-2,5") == [0, 1, 2, 5]
+    with pytest.raises(ValueError, match="run seeds"):
+        parse_seeds("2-1")

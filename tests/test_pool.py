@@ -257,21 +257,38 @@ def test_success_needs_every_champion_trial(tmp_path):
     assert (rows["success"] == (rows["champion_successes"] == 3)).all()
 
 
-def test_reproduction_tables_and_figures_from_real_runs(tmp_path):
-    import json
-
-    from biped_marl.workers.reproduce import plot_figures, write_table5
-    summaries = {}
-    for agent in ("gafrl-b", "gafrl-c"):
-        train_main(["--agent", agent, "--seed", "2", "--out", str(tmp_path / agent),
-                    "--workers", "2", *SMALL])
-        summaries[agent] = json.loads((tmp_path / agent / "summary.json").read_text())
-    write_table5(tmp_path, summaries)
-    plot_figures(tmp_path, ("gafrl-b", "gafrl-c"))
+def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
+    """A tiny reproduction: paper and robust runs over two and one run seeds, the CMA-ES
+    baseline, Table 5 with its statistics, the ordering tests and the figures; a second
+    call skips every finished run and names it."""
     import pandas as pd
-    table = pd.read_csv(tmp_path / "table5.csv")
-    assert list(table["agent"]) == ["gafrl-b", "gafrl-c"]
-    assert list(table["paper_iterations"]) == [50, 33]
-    for name in ("fig10_output_mfs.png", "fig11_learning_curves.png", "fig13_zmp_type_b.png",
-                 "fig14_zmp_type_c.png"):
-        assert (tmp_path / name).stat().st_size > 10_000, name
+
+    from biped_marl.workers.reproduce import ReproduceArgs, run_all
+    args = ReproduceArgs(out=str(tmp_path / "paper"), run_seeds="0-1", robust_run_seeds="0",
+                         frl=False)
+    tiny = {"population": 4, "window_s": 0.5, "max_generations": 2, "max_walk_time_s": 2.0,
+            "held_out_seeds": 2, "scenarios": 1, "validation_seeds": 1, "stop_on_success": False}
+    records = run_all(args, overrides=tiny)
+    assert len(records) == 4 * 2 + 5
+    out = tmp_path / "paper"
+    assert (out / "paper" / "gafrl-c-seed1" / "summary.json").exists()
+    assert (out / "robust" / "cmaes-fuzzy-seed0" / "summary.json").exists()
+    table = pd.read_csv(out / "table5.csv")
+    assert len(table) == 4 + 5
+    paper_c = table[(table["agent"] == "gafrl-c") & (table["protocol"] == "paper")].iloc[0]
+    assert paper_c["paper_case_iterations"] == 33 and paper_c["run_seeds"] == "0,1"
+    assert paper_c["held_out"].endswith("/4")  # pooled over the two seeds
+    ordering = pd.read_csv(out / "ordering.csv")
+    assert list(ordering["claim"])[:3] == ["gafrl-c faster than gafrl-b",
+                                           "gafrl-b faster than gafrl-a",
+                                           "gafrl-a faster than garl"]
+    assert ordering["p_value"].between(0, 1).all()
+    for name in ("fig10_output_mfs.png", "fig11_learning_curves.png",
+                 "fig12_ga_vs_frl_vs_cmaes.png", "fig13_zmp_type_b.png", "fig14_zmp_type_c.png"):
+        assert (out / name).stat().st_size > 10_000, name
+    assert "Table 5 over run seeds" in (out / "README.md").read_text()
+    capsys.readouterr()
+    again = run_all(args, overrides=tiny)
+    printed = capsys.readouterr().out
+    assert printed.count("finished before, skipped") == len(records)
+    assert again == records

@@ -1,62 +1,135 @@
-"""Reproduce the paper's Table 5 and Figs. 10–14 into ``results/`` (``gafrl-reproduce``).
+"""Reproduce the paper's Table 5 and Figs. 10–14 over run seeds (``gafrl-reproduce``).
 
 ``gafrl-reproduce --quick`` is the main job of a fresh clone: one robust gafrl-c run (run seed
-0, population 12, a budget of 12,000 simulated seconds, about 10 minutes on 2 cores), whose
+0, population 12, a budget of 12,000 simulated seconds, under 10 minutes on 2 cores), whose
 champion walks 10 held-out seeds beside the expert and the linear law. It writes
 ``results/quick/`` (not committed) and promises no success.
 
-Without ``--quick``, for each agent type it runs ``gafrl-train`` with the ``paper`` protocol
-(local Ray, 2 workers by default), then:
+Without ``--quick`` it runs, into ``--out`` (``results/paper``), one folder per run,
+``<protocol>/<agent>-seed<k>``:
 
-- ``table5.csv`` / ``table5.md``: iterations to a 120 s walk per type, beside the paper's
-  88, 59, 50, 33 (Table 5), plus held-out success rates and experience used;
-- ``fig10_output_mfs.png``: gafrl-c agent_x's output MFs, initial and learned (Fig. 10);
-- ``fig11_learning_curves.png``: champion walk time per iteration, GA types (Fig. 11);
-- ``fig12_ga_vs_frl.png``: GA against FRL per case, per iteration and per simulated
-  second (Fig. 12), when the FRL types were run;
-- ``fig13_zmp_type_b.png``, ``fig14_zmp_type_c.png``: ZMP tracking of the final champions of
-  types B and C (Figs. 13–14).
+- garl and gafrl-a/b/c under the ``paper`` protocol and the FRL baselines, on ``--run-seeds``
+  (0–4: they stop at their first 120 s walk, so they are cheap);
+- garl and gafrl-a/b/c under ``robust`` and the CMA-ES baseline, on ``--robust-run-seeds``
+  (0–2), each capped by ``--max-sim-seconds``.
+
+A finished run is skipped and named, a checkpointed one resumed, an absent one started; one
+line per run reports it with an ETA from the throughput measured so far. Then it writes
+``table5.csv`` / ``table5.md`` and ``ordering.csv`` (``workers/table5.py``), the figures
+(``workers/figures.py``) and a short ``README.md`` with both tables.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import time
 from dataclasses import dataclass, replace
 from pathlib import Path
-
-import numpy as np
-
-from biped_marl.agents.paper import TABLE5_ITERATIONS
 
 from .config import TrainConfig
 
 GA_TYPES = ("garl", "gafrl-a", "gafrl-b", "gafrl-c")
 FRL_TYPES = ("frl-nn", "frl-a", "frl-b", "frl-c")
+CMAES_TYPE = "cmaes-fuzzy"
+ASSUMED_SIM_S_PER_WALL_S = 36.0
+"""Throughput assumed for the first ETA, before any run has been measured (2 workers)."""
 
 
 @dataclass(frozen=True)
 class ReproduceArgs:
     """Options of the reproduction."""
 
-    out: str = "results"
-    """Directory for the runs (one sub-directory per type), tables and figures."""
-    seed: int = 0
-    """Run seed shared by all types."""
+    out: str = "results/paper"
+    """Directory for the runs (``<protocol>/<agent>-seed<k>``), tables and figures."""
+    run_seeds: str = "0-4"
+    """Run seeds of the paper-protocol and FRL runs ("0-4" or "0,2,5")."""
+    robust_run_seeds: str = "0-2"
+    """Run seeds of the robust-protocol and CMA-ES runs."""
     workers: int = 2
     """Ray actors per run."""
-    max_generations: int = 50
-    """Iteration limit per run (50 keeps the whole reproduction near an hour on 2 cores)."""
+    max_generations: int = 20
+    """Iteration limit of a paper-protocol or FRL run (20, with 10 held-out seeds for these
+    runs, keeps the worst case of the whole reproduction under 12 h at 36 simulated s per
+    wall s, the robust runs' measured rate; they mostly stop within a few iterations)."""
+    max_sim_seconds: float = 60000.0
+    """Training budget of a robust or CMA-ES run (simulated s)."""
     population: int = 100
-    """GA population (paper: 100)."""
+    """GA population of the paper protocol (paper: 100)."""
+    paper_held_out_seeds: int = 10
+    """Held-out seeds of each paper-protocol and FRL run."""
+    robust_held_out_seeds: int = 50
+    """Held-out seeds of each robust and CMA-ES run."""
     frl: bool = True
     """Also run the four FRL baselines (Fig. 12)."""
-    resume: bool = False
-    """Resume runs that were stopped."""
+    cmaes: bool = True
+    """Also run the CMA-ES baseline."""
     success_trials: int = 1
-    """Champion trials that must all succeed for an iteration to count (paper: 1)."""
+    """Champion trials that must all succeed for a paper iteration to count (paper: 1)."""
     quick: bool = False
     """Run the quick main job instead (module docstring)."""
+
+
+def parse_seeds(text: str) -> list[int]:
+    """ "0-4" -> [0, 1, 2, 3, 4]; "0,2" -> [0, 2]. ValueError naming the text otherwise."""
+    seeds: list[int] = []
+    try:
+        for part in str(text).split(","):
+            low, _, high = part.strip().partition("-")
+            first, last = int(low), int(high) if high else int(low)
+            if first < 0 or last < first:
+                raise ValueError
+            seeds += range(first, last + 1)
+    except ValueError:
+        raise ValueError(f"run seeds must look like '0-4' or '0,2,5' (non-negative, "
+                         f"ascending ranges), got {text!r}") from None
+    return sorted(set(seeds))
+
+
+def plan(args: ReproduceArgs) -> list[TrainConfig]:
+    """Every run of the reproduction, in the order it runs (cheap protocols first)."""
+    out = Path(args.out)
+    runs = []
+    paper_types = GA_TYPES + (FRL_TYPES if args.frl else ())
+    robust_types = GA_TYPES + ((CMAES_TYPE,) if args.cmaes else ())
+    for seed in parse_seeds(args.run_seeds):
+        for agent in paper_types:
+            runs.append(TrainConfig(
+                agent=agent, protocol="paper", seed=seed, workers=args.workers,
+                population=args.population, max_generations=args.max_generations,
+                success_trials=args.success_trials, held_out_seeds=args.paper_held_out_seeds,
+                out=str(out / "paper" / f"{agent}-seed{seed}"),
+                reference_cache=str(out / "references")))
+    for seed in parse_seeds(args.robust_run_seeds):
+        for agent in robust_types:
+            runs.append(TrainConfig(
+                agent=agent, protocol="robust", seed=seed, workers=args.workers,
+                max_sim_seconds=args.max_sim_seconds, max_generations=1000,
+                held_out_seeds=args.robust_held_out_seeds,
+                out=str(out / "robust" / f"{agent}-seed{seed}"),
+                reference_cache=str(out / "references")))
+    return runs
+
+
+def worst_case_sim_seconds(config: TrainConfig) -> float:
+    """An upper estimate of a run's simulated seconds, its held-out walks included (a
+    robust run may overshoot its budget by one generation, about 5,000 s)."""
+    held_out = config.held_out_seeds * config.max_walk_time_s
+    if config.protocol == "robust":
+        return config.max_sim_seconds + 5000.0 + held_out
+    if config.agent_type.learning == "frl":
+        return config.max_generations * config.max_walk_time_s + held_out
+    per_generation = config.population * config.window_s \
+        + config.success_trials * config.max_walk_time_s
+    return config.max_generations * per_generation + held_out
+
+
+def plan_worst_case(runs: list[TrainConfig]) -> float:
+    """Worst-case simulated seconds of a plan: every run's, plus the two references, walked
+    once per (run seed, held-out count) and cached."""
+    reference_sets = {(c.seed, c.held_out_seeds, c.max_walk_time_s) for c in runs}
+    return sum(worst_case_sim_seconds(c) for c in runs) + sum(
+        2 * count * walk for _, count, walk in reference_sets)
 
 
 QUICK = {"agent": "gafrl-c", "seed": 0, "population": 12, "max_sim_seconds": 12000.0,
@@ -90,155 +163,118 @@ def run_quick(out: Path, workers: int) -> dict:
     return summary
 
 
-def run_all(args: ReproduceArgs) -> dict:
-    """Train every type (skipping finished runs unless resuming) and write tables and figures."""
+def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
+    """Run (or skip, or resume) every planned run, then write the tables and figures.
+    ``overrides`` replaces TrainConfig fields of every run (small smoke runs in the tests).
+    Returns the RunRecords."""
     from .pool import WorkerPool
+    from .run_folder import RunFolder
+    from .table5 import RunRecord
     from .training import Trainer
 
+    runs = [replace(c, **overrides) if overrides else c for c in plan(args)]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    types = GA_TYPES + (FRL_TYPES if args.frl else ())
-    from .run_folder import RunFolder
+    remaining = plan_worst_case(runs)
+    print(f"{len(runs)} runs, at most {remaining:,.0f} simulated s in all, about "
+          f"{remaining / ASSUMED_SIM_S_PER_WALL_S / 3600:.1f} h at "
+          f"{ASSUMED_SIM_S_PER_WALL_S:g} simulated s per wall s", flush=True)
+    records, simulated, wall = [], 0.0, 0.0
+    for k, config in enumerate(runs, 1):
+        run_dir = Path(config.out)
+        name = f"{config.protocol} {config.agent} seed {config.seed}"
+        remaining -= worst_case_sim_seconds(config)
+        if (run_dir / "summary.json").exists():
+            summary = json.loads((run_dir / "summary.json").read_text())
+            print(f"[{k}/{len(runs)}] {name}: finished before, skipped ({run_dir})", flush=True)
+        else:
+            resume = (run_dir / "checkpoint.json").exists()
+            folder = RunFolder(run_dir)
+            saved = folder.open(config.result_affecting(), resume=resume, overwrite=not resume)
+            started = time.perf_counter()
+            with WorkerPool(config.env_config_dict(), workers=config.workers) as pool:
+                trainer = Trainer(config, pool, progress=False)
+                summary = trainer.run(folder=folder, saved=saved)
+            took = time.perf_counter() - started
+            spent = summary["sim_seconds_total"] + _held_out_sim_seconds(run_dir)
+            simulated, wall = simulated + spent, wall + took
+            rate = simulated / wall if wall > 0 else ASSUMED_SIM_S_PER_WALL_S
+            print(f"[{k}/{len(runs)}] {name}: {'resumed' if resume else 'trained'}, "
+                  f"{summary['sim_seconds_total']:,.0f} simulated s in {took / 60:.1f} min, "
+                  f"held-out {summary['held_out_successes']}/{summary['held_out_seeds']}; "
+                  f"ETA at most {remaining / rate / 3600:.1f} h ({rate:.0f} simulated s per "
+                  f"wall s so far)", flush=True)
+        records.append(RunRecord.from_summary(summary))
+    write_tables(out, records)
+    from .figures import plot_figures
+    plot_figures(out)
+    return records
 
-    summaries = {}
-    for name in types:
-        run_dir = out / name
-        summary_path = run_dir / "summary.json"
-        if summary_path.exists():
-            print(f"skipping {name}: {run_dir} holds a finished run", flush=True)
-            summaries[name] = json.loads(summary_path.read_text())
-            continue
-        config = TrainConfig(agent=name, protocol="paper", seed=args.seed,
-                             workers=args.workers, population=args.population,
-                             max_generations=args.max_generations,
-                             success_trials=args.success_trials, out=str(run_dir),
-                             held_out_seeds=10)
-        resume = (run_dir / "checkpoint.json").exists()
-        folder = RunFolder(run_dir)
-        saved = folder.open(config.result_affecting(), resume=resume, overwrite=not resume)
-        with WorkerPool(config.env_config_dict(), workers=args.workers) as pool:
-            print(f"{'resuming' if resume else 'training'} {name} -> {run_dir}", flush=True)
-            summaries[name] = Trainer(config, pool).run(folder=folder, saved=saved)
-    write_table5(out, summaries)
-    plot_figures(out, types)
-    return summaries
 
-
-def write_table5(out: Path, summaries: dict) -> None:
-    """Table 5 against the paper, as CSV and Markdown."""
+def _held_out_sim_seconds(run_dir: Path) -> float:
     import pandas as pd
 
-    rows = []
-    for name, s in summaries.items():
-        rows.append({"agent": name, "iterations_to_120s": s["iterations_to_success"],
-                     "paper_iterations": TABLE5_ITERATIONS.get(name),
-                     "held_out_success_rate": s["held_out_success_rate"],
-                     "iterations_run": s["iterations"],
-                     "sim_seconds_total": round(s["sim_seconds_total"], 1),
-                     "episodes_total": s["episodes_total"]})
-    table = pd.DataFrame(rows)
-    table.to_csv(out / "table5.csv", index=False)
-    try:
-        text = table.to_markdown(index=False)
-    except ImportError:  # pandas needs the optional 'tabulate' for Markdown
-        text = table.to_string(index=False)
-    (out / "table5.md").write_text(text + "\n")
-    print(table.to_string(index=False))
+    path = run_dir / "held_out.csv"
+    if not path.exists():
+        return 0.0
+    frame = pd.read_csv(path)
+    return float(frame["steps"].sum() / frame["control_hz"].iloc[0])
 
 
-def plot_figures(out: Path, types: tuple[str, ...]) -> None:
-    """Figs. 10–14 from the runs' files."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def write_tables(out: Path, records: list) -> tuple[list, list]:
+    """table5.csv/.md, ordering.csv and README.md from the runs' records."""
     import pandas as pd
 
-    curves = {n: pd.read_csv(out / n / "generations.csv") for n in types
-              if (out / n / "generations.csv").exists()}
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for n in GA_TYPES:
-        if n in curves:
-            ax.plot(curves[n]["generation"], curves[n]["champion_walk_time_s"], marker=".",
-                    label=n)
-    ax.set(xlabel="iteration", ylabel="champion walk time (s)",
-           title="Learning curves (cf. paper Fig. 11)")
-    ax.axhline(120, color="grey", lw=0.8, ls="--")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "fig11_learning_curves.png", dpi=120)
-    plt.close(fig)
+    from .table5 import markdown, ordering_tests, table5_rows
 
-    if any(n in curves for n in FRL_TYPES):
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-        for ga, frl in zip(GA_TYPES, FRL_TYPES):
-            for n, style in ((ga, "-"), (frl, "--")):
-                if n in curves:
-                    c = curves[n]
-                    axes[0].plot(c["generation"], c["champion_walk_time_s"], style, label=n)
-                    axes[1].plot(c["sim_seconds_total"], c["champion_walk_time_s"], style,
-                                 label=n)
-        axes[0].set(xlabel="iteration", ylabel="walk time (s)", title="GA vs FRL (Fig. 12)")
-        axes[1].set(xlabel="simulated experience (s)", ylabel="walk time (s)", xscale="log",
-                    title="per unit of experience")
-        axes[0].legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(out / "fig12_ga_vs_frl.png", dpi=120)
-        plt.close(fig)
+    rows = table5_rows(records)
+    tests = [t for protocol in ("paper", "robust") for t in ordering_tests(records, protocol)]
+    pd.DataFrame(rows).to_csv(out / "table5.csv", index=False)
+    (out / "table5.md").write_text(markdown(rows))
+    pd.DataFrame(tests, columns=["protocol", "claim", "runs", "p_value"]).to_csv(
+        out / "ordering.csv", index=False)
+    print(pd.DataFrame(rows).to_string(index=False))
+    for t in tests:
+        print(f"{t['protocol']}: {t['claim']}? one-sided exact rank test on simulated seconds "
+              f"to success ({t['runs']} runs): p = {t['p_value']}")
+    (out / "README.md").write_text(
+        "# Table 5 over run seeds\n\nWritten by `gafrl-reproduce`; the reading of it is in "
+        "the main README (\"Results\").\n\n" + markdown(rows)
+        + "\n## The paper's ordering, pair by pair\n\nOne-sided exact Mann–Whitney test on "
+        "simulated seconds to success; a run that never succeeded ranks last. No claim beyond "
+        "the p-values.\n\n" + markdown(tests))
+    return rows, tests
 
-    if (out / "gafrl-c" / "export_final.npz").exists():
-        from biped_marl.agents.fuzzy import memberships
-        first = np.load(out / "gafrl-c" / "export_initial.npz")
-        last = np.load(out / "gafrl-c" / "export_final.npz")
-        fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-        grid = np.linspace(-11, 11, 441)
-        for ax, data, title in ((axes[0], first, "(a) initial"), (axes[1], last, "(b) learned")):
-            centres = data["agent_x/actor/output_centres_deg"]
-            ax.plot(grid, memberships(grid, centres))
-            ax.set(ylabel="membership", title=f"{title}: {np.round(centres, 2).tolist()}")
-        axes[1].set(xlabel="θx (degrees)")
-        fig.suptitle("gafrl-c agent_x output MFs (cf. paper Fig. 10)")
-        fig.tight_layout()
-        fig.savefig(out / "fig10_output_mfs.png", dpi=120)
-        plt.close(fig)
 
-    for n, fig_name, label in (("gafrl-b", "fig13_zmp_type_b.png", "type B, crisp feedback"),
-                               ("gafrl-c", "fig14_zmp_type_c.png", "type C, fuzzy feedback")):
-        path = out / n / "zmp_last.csv"
-        if not path.exists():
-            continue
-        trace = pd.read_csv(path)
-        window = trace[(trace["time_s"] >= 10) & (trace["time_s"] <= 16)]
-        if window.empty:
-            window = trace
-        fig, ax = plt.subplots(figsize=(8, 3.5))
-        ax.plot(window["time_s"], window["zmp_x_m"], label="measured ZMP")
-        ax.plot(window["time_s"], window["desired_x_m"], label="desired ZMP")
-        ax.fill_between(window["time_s"], window["support_x_min_m"], window["support_x_max_m"],
-                        color="grey", alpha=0.2, label="support area S_x")
-        ax.set(xlabel="time (s)", ylabel="x (m)", title=f"Sagittal ZMP tracking, {label}")
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(out / fig_name, dpi=120)
-        plt.close(fig)
+FLAGS = {"frl": "--no-frl", "cmaes": "--no-cmaes", "quick": "--quick"}
+"""Boolean options: the first two switch a default-on part off, --quick switches on."""
 
 
 def main(argv: list[str] | None = None) -> int:
     """Console entry point of ``gafrl-reproduce``."""
+    from dataclasses import fields
+
+    from .cli import field_docs
+
     d = ReproduceArgs()
     p = argparse.ArgumentParser(prog="gafrl-reproduce", description=__doc__.splitlines()[0])
-    p.add_argument("--out", default=d.out)
-    p.add_argument("--seed", type=int, default=d.seed)
-    p.add_argument("--workers", type=int, default=d.workers)
-    p.add_argument("--max-generations", type=int, default=d.max_generations)
-    p.add_argument("--population", type=int, default=d.population)
-    p.add_argument("--no-frl", dest="frl", action="store_false")
+    docs = field_docs(ReproduceArgs)
+    for f in fields(ReproduceArgs):
+        help_text = docs[f.name].replace("%", "%%")
+        if f.name in FLAGS:
+            p.add_argument(FLAGS[f.name], dest=f.name,
+                           action="store_true" if f.name == "quick" else "store_false",
+                           help=help_text)
+            continue
+        kind = str(f.type)
+        convert = int if kind.startswith("int") else float if kind.startswith("float") else str
+        p.add_argument("--" + f.name.replace("_", "-"), type=convert, default=f.default,
+                       help=help_text)
     p.add_argument("--resume", action="store_true",
                    help="(kept for old scripts) checkpointed runs are always resumed")
-    p.add_argument("--success-trials", type=int, default=d.success_trials)
-    p.add_argument("--quick", action="store_true",
-                   help="the quick main job: one robust gafrl-c run, about 10 minutes")
     ns = p.parse_args(argv)
-    args = replace(d, **vars(ns))
+    values = {k: v for k, v in vars(ns).items() if k != "resume"}
+    args = replace(d, **values)
     if args.quick:
         out = Path(args.out if args.out != d.out else "results/quick")
         from .run_folder import RunFolderError
@@ -248,10 +284,8 @@ def main(argv: list[str] | None = None) -> int:
         except (ValueError, RunFolderError) as exc:
             p.error(str(exc))
         return 0
-    try:  # validate before any Ray start
-        TrainConfig(agent="garl", protocol="paper", seed=args.seed, workers=args.workers,
-                    population=args.population, max_generations=args.max_generations,
-                    success_trials=args.success_trials)
+    try:  # validate every run before any Ray start
+        plan(args)
     except ValueError as exc:
         p.error(str(exc))
     run_all(args)

@@ -1,0 +1,151 @@
+"""Table 5 over run seeds, with the statistics a claim needs (no plotting, no Ray).
+
+Each finished run gives one record: its agent type, protocol and run seed, the iteration and
+the simulated seconds of its first success (None if it never succeeded within its budget),
+and its held-out successes. Per (type, protocol) the table gives the median and min–max of
+both costs over the runs that succeeded, the count of runs that never did, and the held-out
+successes pooled over the run seeds with a Wilson 95 % interval, and per seed.
+
+The paper's ordering (Table 5: IV faster than III, III than II, II than I) is tested pair by
+pair with a one-sided exact rank test (Mann–Whitney, by enumerating every split of the pooled
+runs) on simulated seconds to success; a run that never succeeded ranks last.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from itertools import combinations
+
+from biped_marl.agents.paper import TABLE5_ITERATIONS
+
+from .held_out import wilson_interval
+
+PAPER_ORDER = ("gafrl-c", "gafrl-b", "gafrl-a", "garl")
+"""Table 5's claimed order, fastest first: cases IV, III, II, I (33, 50, 59, 88 iterations)."""
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """What Table 5 needs of one finished run."""
+
+    agent: str
+    protocol: str
+    seed: int
+    iterations_to_success: int | None
+    sim_seconds_to_success: float | None
+    held_out_successes: int
+    held_out_seeds: int
+    sim_seconds_total: float
+
+    @classmethod
+    def from_summary(cls, summary: dict) -> "RunRecord":
+        """The record of a run's summary.json."""
+        return cls(agent=summary["agent"], protocol=summary["protocol"], seed=summary["seed"],
+                   iterations_to_success=summary["iterations_to_success"],
+                   sim_seconds_to_success=summary["sim_seconds_to_success"],
+                   held_out_successes=summary["held_out_successes"],
+                   held_out_seeds=summary["held_out_seeds"],
+                   sim_seconds_total=summary["sim_seconds_total"])
+
+
+def _median(values: list[float]) -> float | None:
+    if not values:
+        return None
+    v = sorted(values)
+    mid = len(v) // 2
+    return float(v[mid]) if len(v) % 2 else (v[mid - 1] + v[mid]) / 2
+
+
+def _span(values: list[float], digits: int = 0) -> str:
+    if not values:
+        return "none succeeded"
+    low, high, med = min(values), max(values), _median(values)
+    return f"{med:.{digits}f} [{low:.{digits}f}–{high:.{digits}f}]"
+
+
+def table5_rows(records: list[RunRecord]) -> list[dict]:
+    """One row per (type, protocol), in first-seen order."""
+    groups: dict = {}
+    for r in records:
+        groups.setdefault((r.agent, r.protocol), []).append(r)
+    rows = []
+    for (agent, protocol), runs in groups.items():
+        runs = sorted(runs, key=lambda r: r.seed)
+        done = [r for r in runs if r.iterations_to_success is not None]
+        successes = sum(r.held_out_successes for r in runs)
+        trials = sum(r.held_out_seeds for r in runs)
+        low, high = wilson_interval(successes, trials)
+        rows.append({
+            "agent": agent, "protocol": protocol,
+            "paper_case_iterations": TABLE5_ITERATIONS.get(agent),
+            "run_seeds": ",".join(str(r.seed) for r in runs),
+            "iterations_to_success": _span([r.iterations_to_success for r in done]),
+            "sim_seconds_to_success": _span([r.sim_seconds_to_success for r in done]),
+            "never_succeeded": len(runs) - len(done),
+            "held_out": f"{successes}/{trials}",
+            "held_out_wilson_95": f"[{low:.2f}, {high:.2f}]",
+            "held_out_per_seed": " ".join(f"{r.held_out_successes}/{r.held_out_seeds}"
+                                          for r in runs),
+            "sim_seconds_total": round(sum(r.sim_seconds_total for r in runs)),
+        })
+    return rows
+
+
+def _midranks(values: list[float]) -> list[float]:
+    order = sorted(range(len(values)), key=lambda i: values[i])
+    ranks = [0.0] * len(values)
+    i = 0
+    while i < len(order):
+        j = i
+        while j + 1 < len(order) and values[order[j + 1]] == values[order[i]]:
+            j += 1
+        for k in range(i, j + 1):
+            ranks[order[k]] = (i + j) / 2 + 1
+        i = j + 1
+    return ranks
+
+
+def rank_test(faster: list[float], slower: list[float]) -> float:
+    """One-sided exact Mann–Whitney test that ``faster`` tends to smaller values than
+    ``slower`` (math.inf for a run that never succeeded): the share of all splits of the
+    pooled values whose ``faster`` rank sum is at most the observed one (midranks for ties).
+    ValueError for an empty group."""
+    if not faster or not slower:
+        raise ValueError("rank_test needs at least one run in each group")
+    pooled = list(faster) + list(slower)
+    ranks = _midranks(pooled)
+    observed = math.fsum(ranks[:len(faster)])
+    total = at_most = 0
+    for chosen in combinations(range(len(pooled)), len(faster)):
+        total += 1
+        at_most += math.fsum(ranks[i] for i in chosen) <= observed + 1e-9
+    return at_most / total
+
+
+def ordering_tests(records: list[RunRecord], protocol: str) -> list[dict]:
+    """The paper's ordering, adjacent pair by adjacent pair, under one protocol."""
+    cost = {}
+    for r in records:
+        if r.protocol == protocol:
+            value = math.inf if r.sim_seconds_to_success is None else r.sim_seconds_to_success
+            cost.setdefault(r.agent, []).append(value)
+    out = []
+    for faster, slower in zip(PAPER_ORDER, PAPER_ORDER[1:]):
+        if faster not in cost or slower not in cost:
+            continue
+        out.append({"protocol": protocol, "claim": f"{faster} faster than {slower}",
+                    "runs": f"{len(cost[faster])} vs {len(cost[slower])}",
+                    "p_value": round(rank_test(cost[faster], cost[slower]), 4)})
+    return out
+
+
+def markdown(rows: list[dict]) -> str:
+    """A Markdown table of ``rows`` (no optional dependency)."""
+    if not rows:
+        return ""
+    keys = list(rows[0])
+    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    lines += ["| " + " | ".join("" if r[k] is None else str(r[k]) for k in keys) + " |"
+              for r in rows]
+    return "\n".join(lines) + "\n"
