@@ -215,7 +215,8 @@ class BipedWalkEnv(ParallelEnv):
         ``options={"disturbances": DisturbanceConfig or its dict}`` draws this episode's
         disturbances from other ranges (a training curriculum, say); later resets return to
         the config's. Its ``planner_com_height_scale`` must be the env's: the gait plan is
-        fixed per env.
+        fixed per env. Other keys of ``options`` are ignored, as Gymnasium and PettingZoo
+        expect of an env that does not know them.
         """
         disturbances = self._episode_ranges(options)
         if seed is not None:
@@ -263,9 +264,8 @@ class BipedWalkEnv(ParallelEnv):
         """The disturbance ranges of the next episode (see ``reset``)."""
         if options is None:
             return self.config.disturbances
-        if not isinstance(options, dict) or set(options) - {"disturbances"}:
-            raise ValueError(f"reset: options must be a dict with at most the key "
-                             f"'disturbances', got {options!r}")
+        if not isinstance(options, dict):
+            raise ValueError(f"reset: options must be a dict (or None), got {options!r}")
         ranges = options.get("disturbances", self.config.disturbances)
         if isinstance(ranges, dict):
             ranges = DisturbanceConfig.from_dict(ranges)

@@ -155,8 +155,10 @@ def test_reset_options_draw_one_episode_from_other_ranges():
     assert starts[:3] == [0.5, 1.0, 1.5] and len(starts) > 2 * len(task_pushes)
     env.reset(seed=3)  # back to the config's ranges
     assert env.episode.pushes == task_pushes
-    with pytest.raises(ValueError, match="options must be a dict with at most"):
-        env.reset(seed=3, options={"pushes": 1})
+    env.reset(seed=3, options={"other": 1})  # unknown keys are ignored (PettingZoo's test)
+    assert env.episode.pushes == task_pushes
+    with pytest.raises(ValueError, match="options must be a dict"):
+        env.reset(seed=3, options=[1])
     with pytest.raises(ValueError, match="planner_com_height_scale"):
         env.reset(seed=3, options={"disturbances": replace(dense, planner_com_height_scale=1.1)})
     with pytest.raises(ValueError, match="DisturbanceConfig"):
