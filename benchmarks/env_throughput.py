@@ -25,7 +25,7 @@ from biped_marl.robot import PhysicsConfig
 
 def env_walk(sim_seconds: float, control_hz: int, seed: int = 0) -> tuple[float, list]:
     """Simulated s per wall s of env.step with a linear law on one seed; and the joint
-    targets (2, 5) of every control step."""
+    targets (10 plain floats) of every control step."""
     env = BipedWalkEnv(control_hz=control_hz, max_walk_time_s=sim_seconds)
     obs, _ = env.reset(seed=seed)
     targets = []
@@ -35,7 +35,7 @@ def env_walk(sim_seconds: float, control_hz: int, seed: int = 0) -> tuple[float,
         actions = {a: np.array([-3.0 * obs[a][0] - 1.0 * obs[a][1]], np.float32)
                    for a in env.agents}
         obs, *_ = env.step(actions)
-        targets.append(env._last_targets)
+        targets.append(env._last_flat)
         steps += 1
     wall = time.perf_counter() - start
     env.close()
@@ -54,6 +54,7 @@ def replay_floor(targets: list, control_hz: int, seed: int = 0) -> float:
     efforts = robot._efforts
     last = plan.joints_rad[0]
     dt = 1.0 / control_hz
+    targets = [np.array(q).reshape(last.shape) for q in targets]
     start = time.perf_counter()
     for q in targets:
         velocities = ((q - last) / dt).reshape(-1).tolist()

@@ -17,7 +17,7 @@ from pettingzoo import ParallelEnv
 
 from .disturbances import DisturbanceConfig, sample_episode
 from .feedback import crisp_feedback, fuzzy_feedback
-from .gait import GaitConfig, plan_gait, swing_joint_targets
+from .gait import GaitConfig, plan_gait, swing_targets_flat
 from .reward_tables import SWING_LIMIT_DEG
 from .geometry import (DEFAULT_GEOMETRY, GRAVITY_M_S2, JOINTS_PER_LEG, LEG_JOINTS,
                        SENSORS_PER_FOOT, SIDES)
@@ -170,6 +170,9 @@ class BipedWalkEnv(ParallelEnv):
         self._weight_left = self.plan.zmp_weight_left.tolist()
         self._ankle_xy = self.plan.ankle_m[:, :, :2].tolist()
         self._zmp_desired = self.plan.zmp_desired_m.tolist()
+        # plain-float joint targets and leg-plane coordinates at the control samples
+        self._control_joints = self.plan.joints_rad[::self._substeps].reshape(-1, 10).tolist()
+        self._control_leg_plane = self.plan.leg_plane_m[::self._substeps].tolist()
         self.state_space = gymnasium.spaces.Box(-np.inf, np.inf, (STATE_SIZE,), np.float32)
         self._seed_seq = np.random.SeedSequence()
         self.robot: BipedRobot | None = None
@@ -245,8 +248,7 @@ class BipedWalkEnv(ParallelEnv):
         self._alpha_signal = self.control_dt_s / (SIGNAL_TIME_CONSTANT_S + self.control_dt_s)
         self._alpha_rate = self.control_dt_s / (RATE_TIME_CONSTANT_S + self.control_dt_s)
         self._primed = False
-        self._last_targets = self.plan.joints_rad[0]
-        self._last_flat = self._last_targets.reshape(-1).tolist()
+        self._last_flat = self.plan.joints_rad[0].reshape(-1).tolist()
         self._applied = {a: [0.0] * self._action_spaces[a].shape[0] for a in AGENTS}
         tau = self.config.swing_time_constant_s
         self._alpha_swing = 1.0 if tau <= 0 else self.control_dt_s / (tau + self.control_dt_s)
@@ -293,18 +295,20 @@ class BipedWalkEnv(ParallelEnv):
             applied = self._applied[agent]
             self._applied[agent] = [u + lag * (c - u) for u, c in zip(applied, commands[agent])]
         if self.config.action_mode == "swing":
-            targets = swing_joint_targets(self.plan, next_index, self._applied["agent_x"][0],
-                                          self._applied["agent_y"][0], self.geo)
+            sample = next_index // self._substeps
+            flat = swing_targets_flat(self._control_joints[sample],
+                                      self._control_leg_plane[sample], self.plan.swing_lever_m,
+                                      self._applied["agent_x"][0], self._applied["agent_y"][0],
+                                      self.geo)
         else:
             targets = self.plan.joints_rad[next_index].copy().reshape(-1)
             for agent in AGENTS:
                 targets[self._joint_index[agent]] += np.radians(self._applied[agent])
-            targets = targets.reshape(len(SIDES), JOINTS_PER_LEG)
+            flat = targets.tolist()
         robot = self.robot
-        flat = targets.reshape(-1).tolist()
         dt = self.control_dt_s
         velocities = [(q - last) / dt for q, last in zip(flat, self._last_flat)]
-        self._last_targets, self._last_flat = targets, flat
+        self._last_flat = flat
         robot.send_joint_targets(flat, velocities)
         robot.step(self._substeps)
         self._index = next_index
@@ -478,6 +482,11 @@ class BipedWalkEnv(ParallelEnv):
     def _success(self, distance: float, planned: float) -> bool:
         return (not self._fell and self.walk_time_s >= self.config.max_walk_time_s - 1e-9
                 and distance >= SUCCESS_DISTANCE_FRACTION * planned)
+
+    @property
+    def last_joint_targets_rad(self) -> np.ndarray:
+        """The joint targets (2, 5) sent at the last step (rad)."""
+        return np.array(self._last_flat).reshape(len(SIDES), JOINTS_PER_LEG)
 
     @property
     def walk_time_s(self) -> float:

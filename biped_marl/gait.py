@@ -327,20 +327,34 @@ def swing_joint_targets(plan: GaitPlan, index: int, theta_x_deg: float, theta_y_
     (hip_roll +θy, ankle_roll −θy: a right-hand roll of the legs about +x).
     Only the sagittal joints depend on θx and only the frontal joints on θy.
     """
-    q = plan.joints_rad[index].copy()
+    flat = swing_targets_flat(plan.joints_rad[index].reshape(-1).tolist(),
+                              plan.leg_plane_m[index].tolist(), plan.swing_lever_m,
+                              theta_x_deg, theta_y_deg, geo)
+    return np.array(flat).reshape(2, 5)
+
+
+def swing_targets_flat(joints: list, leg_plane: list, swing_lever_m: float,
+                       theta_x_deg: float, theta_y_deg: float,
+                       geo: BipedGeometry = DEFAULT_GEOMETRY) -> list[float]:
+    """:func:`swing_joint_targets` on plain floats: ``joints`` is one sample's 10 targets
+    (left leg's 5, then the right's, in rad), ``leg_plane`` its (2, 2) leg-plane
+    coordinates (m); returns the 10 corrected targets (rad). The env's per-step path."""
+    q = list(joints)
     l1, l2 = geo.thigh_length_m, geo.shank_length_m
-    shift = -plan.swing_lever_m * math.sin(math.radians(theta_x_deg))
+    shift = -swing_lever_m * math.sin(math.radians(theta_x_deg))
     if shift != 0.0:
         for leg in range(2):
-            forward = plan.leg_plane_m[index, leg, 0] - shift
-            down = plan.leg_plane_m[index, leg, 1]
+            forward = leg_plane[leg][0] - shift
+            down = leg_plane[leg][1]
             cos_knee = (forward * forward + down * down - l1 * l1 - l2 * l2) / (2 * l1 * l2)
             knee = math.acos(min(1.0, max(-1.0, cos_knee)))
             pitch = math.atan2(-forward, down) - math.atan2(l2 * math.sin(knee),
                                                              l1 + l2 * math.cos(knee))
-            q[leg, 1], q[leg, 2], q[leg, 3] = pitch, knee, -(pitch + knee)
+            base = 5 * leg
+            q[base + 1], q[base + 2], q[base + 3] = pitch, knee, -(pitch + knee)
     if theta_y_deg != 0.0:
         roll = math.radians(theta_y_deg)
-        q[:, 0] += roll
-        q[:, 4] -= roll
+        for base in (0, 5):
+            q[base] += roll
+            q[base + 4] -= roll
     return q

@@ -246,7 +246,7 @@ class BipedRobot:
     def read(self, with_joints: bool = False) -> RobotReading:
         """Read the sensors and the body state after the last step."""
         c, body = self.client, self.body
-        forces = np.zeros(N_SENSORS)
+        forces = [0.0] * N_SENSORS
         non_foot = False
         for contact in pb.getContactPoints(bodyA=body, bodyB=self.plane, physicsClientId=c):
             slot = self._pad_slot.get(contact[3])
@@ -255,9 +255,8 @@ class BipedRobot:
             else:
                 forces[slot] += contact[9]
         if self._episode is not None and self._episode.force_noise_n > 0:
-            forces = np.maximum(forces + self._rng.normal(0.0, self._episode.force_noise_n,
-                                                        N_SENSORS),
-                                0.0)
+            noise = self._rng.normal(0.0, self._episode.force_noise_n, N_SENSORS).tolist()
+            forces = [max(f + n, 0.0) for f, n in zip(forces, noise)]  # as np.maximum
         states = pb.getLinkStates(body, self.all_links, computeLinkVelocity=1,
                                   physicsClientId=c)
         base_pos, base_orn = pb.getBasePositionAndOrientation(body, physicsClientId=c)
@@ -282,7 +281,7 @@ class BipedRobot:
         total = self.total_mass_kg
         sensor_xy = np.array([states[i][0][:2] for i in self.pad_links])
         reading = RobotReading(
-            foot_forces_n=forces, sensor_xy_m=sensor_xy,
+            foot_forces_n=np.array(forces), sensor_xy_m=sensor_xy,
             com_m=(cx / total, cy / total, cz / total),
             com_velocity_m_s=(vx / total, vy / total, vz / total),
             trunk_m=tuple(base_pos), trunk_rpy_rad=pb.getEulerFromQuaternion(base_orn),
