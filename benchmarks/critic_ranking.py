@@ -2,8 +2,8 @@
 
 Takes a run folder's checkpointed population of one agent, pairs every genome with the other
 agent's champion, and walks it
-- on K fresh scenario windows (the GA's view): windows survived, and the agent's critic
-  score 1/(mean|r̂| + ε) under the checkpointed critic;
+- on K fresh scenario windows (the GA's view, with the run's push timing): windows
+  survived, and the agent's critic score 1/(mean|r̂| + ε) under the checkpointed critic;
 - on L other seeds for T seconds (the truth to predict): the mean walk time.
 
 It prints each genome's local gains beside these, then the Spearman ρ of each ranking key
@@ -65,15 +65,21 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     window_seeds = [derived_seed(config.seed, PURPOSE, 0, k) for k in range(ns.windows)]
     walk_seeds = [derived_seed(config.seed, PURPOSE, 1, k) for k in range(ns.walks)]
 
-    def tasks(seeds, seconds):
-        return [("rollout", {"actor_kind": kind,
-                             "genomes": {agent: g, other: np.asarray(state["champion"][other])},
-                             "critics": state["critics"], "seed": s, "max_time_s": seconds,
-                             "index": n})
-                for n, (g, s) in enumerate((g, s) for g in population for s in seeds)]
+    def tasks(seeds, seconds, disturbances=None):
+        out = []
+        for n, (g, s) in enumerate((g, s) for g in population for s in seeds):
+            kwargs = {"actor_kind": kind,
+                      "genomes": {agent: g, other: np.asarray(state["champion"][other])},
+                      "critics": state["critics"], "seed": s, "max_time_s": seconds,
+                      "index": n}
+            if disturbances is not None:
+                kwargs["disturbances"] = disturbances
+            out.append(("rollout", kwargs))
+        return out
 
     with WorkerPool(config.env_config_dict(), workers=ns.workers) as pool:
-        windows = pool.map(tasks(window_seeds, ns.window_s))
+        # the windows the run's GA saw (its push timing), the walks of the task itself
+        windows = pool.map(tasks(window_seeds, ns.window_s, config.window_disturbances_dict()))
         walks = pool.map(tasks(walk_seeds, ns.walk_s))
     k, m = len(window_seeds), len(walk_seeds)
     rows = []
