@@ -85,13 +85,14 @@ def _trace_row(trace: dict, infos: dict) -> None:
 
 def rollout(env, actor_kind: str | dict, genomes: dict, critics: dict, seed: int, max_time_s: float,
             index: int = 0, record: bool = False,
-            disturbances: dict | None = None) -> RolloutResult:
+            disturbances: dict | None = None, keep_transitions: bool = True) -> RolloutResult:
     """Run one pair from ``reset(seed)`` for at most ``max_time_s`` (s) with frozen critics.
 
     ``genomes`` and ``critics`` are keyed by agent; critics are ``to_dict()`` forms;
     ``actor_kind`` is one kind for both agents or a dict of kinds by agent. The fitness is
     taken over the whole walk. ``disturbances`` (a DisturbanceConfig dict), if
-    given, replaces the env's disturbance ranges for this walk only.
+    given, replaces the env's disturbance ranges for this walk only. Without
+    ``keep_transitions`` the transitions come back empty (walks no critic learns from).
     """
     started = time.perf_counter()
     kinds = actor_kind if isinstance(actor_kind, dict) else dict.fromkeys(AGENTS, actor_kind)
@@ -124,11 +125,12 @@ def rollout(env, actor_kind: str | dict, genomes: dict, critics: dict, seed: int
             r_hat = frozen[a].td_error(x, rewards[a], x_next, start=False, failed=fell)
             if steps < window_steps:
                 abs_sum[a] += min(abs(r_hat), FALL_PENALTY)
-            b = buffers[a]
-            b["x"].append(x)
-            b["r"].append(rewards[a])
-            b["x_next"].append(x_next)
-            b["failed"].append(fell)
+            if keep_transitions:
+                b = buffers[a]
+                b["x"].append(x)
+                b["r"].append(rewards[a])
+                b["x_next"].append(x_next)
+                b["failed"].append(fell)
         if trace is not None:
             _trace_row(trace, infos)
         obs = next_obs

@@ -62,7 +62,8 @@ def evaluate_policy(pool, policy: dict, run_seed: int, count: int, max_time_s: f
     genomes = {a: np.asarray(policy["agents"][a]["genome"]) for a in AGENTS}
     results = pool.map([("rollout", {"actor_kind": policy["actor_kind"], "genomes": genomes,
                                      "critics": policy["critics"], "seed": s,
-                                     "max_time_s": max_time_s, "index": k, "record": record})
+                                     "max_time_s": max_time_s, "index": k, "record": record,
+                                     "keep_transitions": False})
                         for k, s in enumerate(seeds)], chunk=1)
     control_hz = policy["env"]["control_hz"]
     rows = []

@@ -94,11 +94,13 @@ class GenerationOutcome:
 
 def _rollout_task(ctx: GenerationContext, genomes: dict, critics: dict, seed: int,
                   max_time_s: float, index: int, record: bool = False,
-                  disturbances: dict | None = None) -> tuple:
+                  disturbances: dict | None = None, keep_transitions: bool = True) -> tuple:
     kwargs = {"actor_kind": ctx.actor_kind, "genomes": genomes, "critics": critics,
               "seed": seed, "max_time_s": max_time_s, "index": index, "record": record}
     if disturbances is not None:
         kwargs["disturbances"] = disturbances
+    if not keep_transitions:  # a walk no critic learns from: do not ship its transitions
+        kwargs["keep_transitions"] = False
     return ("rollout", kwargs)
 
 
@@ -334,7 +336,7 @@ class RobustProtocol:
         for start in range(0, len(seeds), RACE_SEEDS):
             batch = seeds[start:start + RACE_SEEDS]
             tasks = [_rollout_task(ctx, genomes, critics, seed, ctx.config.max_walk_time_s,
-                                   n, record=start == 0 and m == 0)
+                                   n, record=start == 0 and m == 0, keep_transitions=False)
                      for n, ((genomes, _), (m, seed)) in enumerate(
                          (c, s) for c in active for s in enumerate(batch))]
             walks = ctx.map(tasks)
@@ -373,7 +375,8 @@ class RobustProtocol:
                     for m, seed in enumerate(rounds[r]):
                         stream.put((c, r, m), _rollout_task(
                             ctx, fresh[c][0], critics, seed, ctx.config.max_walk_time_s,
-                            len(done) + stream.pending, record=r == 0 and m == 0))
+                            len(done) + stream.pending, record=r == 0 and m == 0,
+                            keep_transitions=False))
 
             for r in range(min(2, len(rounds))):
                 queue_round(r)
