@@ -196,8 +196,9 @@ class TaskStream:
 
     For work whose next tasks depend on earlier results (the validation race): the caller
     may queue tasks it might not need and :meth:`drop` them while still queued. Whatever
-    the caller decides must depend on the results, never on their arrival order. On exit
-    the stream waits for the tasks still running, so the actors are free afterwards.
+    the caller decides must depend on the results, never on their arrival order. On a
+    normal exit the stream waits for the tasks still running, so the actors are free
+    afterwards; on an exception (Ctrl-C included) it waits for nothing.
     """
 
     def __init__(self, actors: list) -> None:
@@ -209,8 +210,11 @@ class TaskStream:
     def __enter__(self) -> "TaskStream":
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, exc_type, *exc) -> None:
+        if exc_type is None:
+            self.close()
+        else:  # an error or Ctrl-C: wait for nothing; the pool's close kills the actors
+            self.queue, self.running = [], {}
 
     def put(self, key, task: tuple[str, dict]) -> None:
         """Queue one (function name, kwargs) task under ``key``."""
