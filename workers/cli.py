@@ -243,6 +243,9 @@ def train_cli() -> int:
     Ctrl-C (after Ray has been shut down; the last checkpoint resumes with --resume)."""
     import sys
 
+    from .pool import defer_interrupts
+
+    defer_interrupts()
     try:
         train_main()
     except KeyboardInterrupt:

@@ -26,6 +26,38 @@ TASK_RETRIES = 5
 """How often an interrupted actor call is retried."""
 IN_FLIGHT = 2
 """Chunks queued on each actor at once: one running, one ready to start."""
+POLL_S = 0.5
+"""How often a wait for results wakes to check for a deferred Ctrl-C (s)."""
+_interrupt = {"requested": False}
+
+
+def defer_interrupts() -> None:
+    """Make Ctrl-C (SIGINT) raise KeyboardInterrupt only between Ray calls of the pool, never
+    inside one: a KeyboardInterrupt raised inside a Ray call could leave Ray unable to shut
+    down. A second Ctrl-C interrupts at once. For the CLIs' main thread."""
+    import signal
+
+    def handler(signum, frame):
+        _interrupt["requested"] = True
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # a second one: at once
+
+    signal.signal(signal.SIGINT, handler)
+
+
+def _check_interrupt() -> None:
+    if _interrupt["requested"]:
+        _interrupt["requested"] = False
+        raise KeyboardInterrupt
+
+
+def _wait_one(refs: list) -> list:
+    import ray
+
+    while True:
+        _check_interrupt()
+        ready, _ = ray.wait(refs, num_returns=1, timeout=POLL_S)
+        if ready:
+            return ready
 
 
 class _EvaluationActor:
@@ -162,7 +194,7 @@ class WorkerPool:
             for actor in self.actors:
                 submit(actor)
         while pending:
-            ready, _ = ray.wait(list(pending), num_returns=1)
+            ready = _wait_one(list(pending))
             k, actor = pending.pop(ready[0])
             for i, value in zip(chunks[k], ray.get(ready[0])):
                 results[i] = value
@@ -238,7 +270,7 @@ class TaskStream:
 
         if not self.running:
             raise RuntimeError("TaskStream.next() with no task queued or running")
-        ready, _ = ray.wait(list(self.running), num_returns=1)
+        ready = _wait_one(list(self.running))
         key, actor = self.running.pop(ready[0])
         self.load[id(actor)] -= 1
         result = ray.get(ready[0])[0]
