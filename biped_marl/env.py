@@ -171,7 +171,8 @@ class BipedWalkEnv(ParallelEnv):
         self._ankle_xy = self.plan.ankle_m[:, :, :2].tolist()
         self._zmp_desired = self.plan.zmp_desired_m.tolist()
         # plain-float joint targets and leg-plane coordinates at the control samples
-        self._control_joints = self.plan.joints_rad[::self._substeps].reshape(-1, 10).tolist()
+        self._control_joints = self.plan.joints_rad[::self._substeps].reshape(
+            -1, len(SIDES) * JOINTS_PER_LEG).tolist()
         self._control_leg_plane = self.plan.leg_plane_m[::self._substeps].tolist()
         self.state_space = gymnasium.spaces.Box(-np.inf, np.inf, (STATE_SIZE,), np.float32)
         self._seed_seq = np.random.SeedSequence()
