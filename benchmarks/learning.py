@@ -9,8 +9,11 @@ of control steps whose measured ZMP in x jumps more than 4 cm) and the RMS ZMP t
 
 ``--ablate`` trains gafrl-c on run seed 0 with one robust component removed at a time.
 
-Runs go to ``--out`` (default ``results/learning``) and are resumed where they stopped: a
-finished run (one with summary.json) is read, not retrained, and the table says so.
+The target runs are the reproduction's robust runs (``gafrl-reproduce`` trains the same
+configs into the same folders): they go to ``--runs`` (default ``results/paper/robust``), their
+references to ``<runs>/../references``. Ablation runs and the tables go to ``--out`` (default
+``results/learning``). A finished run (one with summary.json) is read, not retrained, and the
+table says so; a checkpointed one is resumed.
 
     python benchmarks/learning.py                 # the targets (8 runs)
     python benchmarks/learning.py --ablate        # the ablation (7 runs)
@@ -99,7 +102,10 @@ def rows_of(label: str, agent: str, seed: int, summary: dict, how: str, out: Pat
 
 def main(argv: list[str] | None = None) -> pd.DataFrame:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", default="results/learning")
+    p.add_argument("--out", default="results/learning",
+                   help="ablation runs and the printed tables (learning.csv, ablation.csv)")
+    p.add_argument("--runs", default="results/paper/robust",
+                   help="the target runs: the reproduction's robust runs")
     p.add_argument("--ablate", action="store_true", help="the ablation table instead")
     p.add_argument("--agents", default=",".join(AGENTS))
     p.add_argument("--seeds", default=",".join(map(str, RUN_SEEDS)))
@@ -111,15 +117,14 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     p.add_argument("--report-only", action="store_true",
                    help="train nothing: tabulate the finished runs and name the missing ones")
     ns = p.parse_args(argv)
-    root = Path(ns.out)
-
-    cache = root / "references"
+    root, runs = Path(ns.out), Path(ns.runs)
+    cache = runs.parent / "references"  # the reproduction's: one cache for both
     rows = []
     if ns.ablate:
         for label, extra in ABLATIONS.items():
             slug = label.split(" (")[0].replace(" ", "-").replace("'", "")
             # the default is the target run of gafrl-c, seed 0: trained once, used twice
-            out = root / ("gafrl-c-seed0" if not extra else f"ablation/{slug}")
+            out = runs / "gafrl-c-seed0" if not extra else root / "ablation" / slug
             try:
                 summary, how = run(out, "gafrl-c", 0, extra, cache, ns.workers,
                                    ns.max_sim_seconds, ns.held_out_seeds, not ns.report_only)
@@ -131,7 +136,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     else:
         for seed in map(int, ns.seeds.split(",")):
             for agent in ns.agents.split(","):
-                out = root / f"{agent}-seed{seed}"
+                out = runs / f"{agent}-seed{seed}"
                 try:
                     summary, how = run(out, agent, seed, [], cache, ns.workers,
                                        ns.max_sim_seconds, ns.held_out_seeds,
