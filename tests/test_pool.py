@@ -1,5 +1,6 @@
 """The Ray pool and the training loop: small real runs on a local Ray and on a joined cluster."""
 
+import json
 import os
 import shutil
 import signal
@@ -292,3 +293,18 @@ def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert printed.count("finished before, skipped") == len(records)
     assert again == records
+    # a finished run of another config is refused before anything trains, naming the field
+    from biped_marl.workers.reproduce import main
+    from biped_marl.workers.run_folder import RunFolderError
+    config_path = out / "robust" / "gafrl-a-seed0" / "config.json"
+    recorded = json.loads(config_path.read_text())
+    recorded["config"]["mutation_range"] = 0.5  # as if finished with another --mutation-range
+    config_path.write_text(json.dumps(recorded))
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    with pytest.raises(RunFolderError, match=r"robust/gafrl-a-seed0.*\['mutation_range'\]"):
+        run_all(args, overrides=tiny)
+    with pytest.raises(SystemExit) as exit_info:  # the CLI's plan is not the tiny one
+        main(["--out", str(out), "--run-seeds", "0-1", "--robust-run-seeds", "0", "--no-frl"])
+    assert exit_info.value.code == 2
+    assert "holds a finished run of another config" in capsys.readouterr().err
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before

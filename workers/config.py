@@ -243,9 +243,9 @@ class TrainConfig:
     def result_affecting(self) -> dict:
         """The fields a resume must keep: all but where and how the run executes, and the
         generation limit (a stopped run may be resumed to go further)."""
-        return {k: v for k, v in self.to_dict().items()
-                if k not in ("workers", "address", "out", "max_generations", "max_sim_seconds",
-                             "reference_cache", "trace_digits")}
+        from .run_folder import NON_RESULT_FIELDS
+
+        return {k: v for k, v in self.to_dict().items() if k not in NON_RESULT_FIELDS}
 
 
 def env_config_from_dict(data: dict):

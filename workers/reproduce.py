@@ -168,13 +168,21 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
     ``overrides`` replaces TrainConfig fields of every run (small smoke runs in the tests).
     Returns the RunRecords."""
     from .pool import WorkerPool
-    from .run_folder import RunFolder
+    from .run_folder import RunFolder, RunFolderError
     from .table5 import RunRecord
     from .training import Trainer
 
     runs = [replace(c, **overrides) if overrides else c for c in plan(args)]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    for config in runs:  # before any training: a finished run must be this plan's
+        run_dir = Path(config.out)
+        if (run_dir / "summary.json").exists():
+            changed = RunFolder(run_dir).finished_config_differs(config.result_affecting())
+            if changed:
+                raise RunFolderError(
+                    f"{run_dir} holds a finished run of another config (it differs in "
+                    f"{changed}); move it away or use another --out")
     remaining = plan_worst_case(runs)
     print(f"{len(runs)} runs, at most {remaining:,.0f} simulated s in all, about "
           f"{remaining / ASSUMED_SIM_S_PER_WALL_S / 3600:.1f} h at "
@@ -288,7 +296,11 @@ def main(argv: list[str] | None = None) -> int:
         plan(args)
     except ValueError as exc:
         p.error(str(exc))
-    run_all(args)
+    from .run_folder import RunFolderError
+    try:
+        run_all(args)
+    except RunFolderError as exc:
+        p.error(str(exc))
     return 0
 
 

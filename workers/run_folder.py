@@ -36,6 +36,19 @@ REMOVED_FIELDS = frozenset({"sam_sigma_deg"})
 dead config); a resume ignores them."""
 
 
+NON_RESULT_FIELDS = frozenset({"workers", "address", "out", "max_generations",
+                               "max_sim_seconds", "reference_cache", "trace_digits"})
+"""TrainConfig fields that say where and how long a run executes, not what it computes."""
+
+
+def changed_fields(saved: dict, result_affecting: dict) -> list[str]:
+    """Sorted names of the fields in which a saved config differs from ``result_affecting``
+    (fields in REMOVED_FIELDS are ignored)."""
+    saved = {k: v for k, v in saved.items() if k not in REMOVED_FIELDS}
+    wanted = json.loads(json.dumps(result_affecting))
+    return sorted(k for k in set(saved) | set(wanted) if saved.get(k) != wanted.get(k))
+
+
 class RunFolderError(ValueError):
     """A run folder cannot be used as asked (the CLIs exit 2 with its message)."""
 
@@ -190,14 +203,21 @@ class RunFolder:
         except (ValueError, KeyError, TypeError, UnicodeDecodeError) as exc:
             raise RunFolderError(f"--resume: {path} is corrupt or truncated ({exc}); start "
                                  f"again with --overwrite") from None
-        saved_config = {k: v for k, v in saved_config.items() if k not in REMOVED_FIELDS}
-        if saved_config != json.loads(json.dumps(result_affecting)):
-            changed = sorted(k for k in set(saved_config) | set(result_affecting)
-                             if saved_config.get(k) != json.loads(json.dumps(
-                                 result_affecting)).get(k))
+        changed = changed_fields(saved_config, result_affecting)
+        if changed:
             raise RunFolderError(f"--resume refused: the config differs from the stopped run "
                                  f"in {changed}; use the same options or a new --out")
         return state
+
+    def finished_config_differs(self, result_affecting: dict) -> list[str]:
+        """The result-affecting fields in which the finished run of this folder (its
+        config.json) differs from ``result_affecting``; [] when it is the same run."""
+        try:
+            saved = json.loads((self.path / "config.json").read_text())["config"]
+        except (OSError, ValueError, KeyError, TypeError):
+            return ["config.json (missing or unreadable)"]
+        return changed_fields({k: v for k, v in saved.items() if k in result_affecting
+                               or k not in NON_RESULT_FIELDS}, result_affecting)
 
     def save_checkpoint(self, result_affecting: dict, state: dict) -> None:
         """Atomically write the checkpoint, with the config it belongs to."""
