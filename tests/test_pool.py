@@ -44,7 +44,7 @@ def test_small_run_writes_its_outputs(two_worker_run):
     out = two_worker_run
     for name in ("config.json", "generations.csv", "timings.csv", "zmp_last.csv",
                  "export_initial.npz", "export_final.npz", "policy.json", "checkpoint.json",
-                 "held_out.csv", "held_out_summary.csv", "summary.json"):
+                 "held_out.csv", "held_out_summary.csv", "summary.json", "held_out_timing.json"):
         assert (out / name).exists(), name
     import pandas as pd
     rows = pd.read_csv(out / "generations.csv")
@@ -288,6 +288,13 @@ def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
                  "fig12_ga_vs_frl_vs_cmaes.png", "fig13_zmp_type_b.png", "fig14_zmp_type_c.png"):
         assert (out / name).stat().st_size > 10_000, name
     assert "Table 5 over run seeds" in (out / "README.md").read_text()
+    cost = pd.read_csv(out / "cost.csv")  # where the time went, per run and per type
+    assert len(cost) == len(records) and (cost["held_out_wall_s"] > 0).all()
+    assert (cost["training_wall_s"] > 0).all() and (cost["held_out_sim_s"] > 0).all()
+    by_type = pd.read_csv(out / "cost_by_type.csv")
+    assert by_type["runs"].sum() == len(records)
+    assert abs(by_type["training_sim_s"].sum() - cost["training_sim_s"].sum()) < 1.0
+    assert "Where the time went" in (out / "README.md").read_text()
     capsys.readouterr()
     again = run_all(args, overrides=tiny)
     printed = capsys.readouterr().out

@@ -187,7 +187,7 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
     print(f"{len(runs)} runs, at most {remaining:,.0f} simulated s in all, about "
           f"{remaining / ASSUMED_SIM_S_PER_WALL_S / 3600:.1f} h at "
           f"{ASSUMED_SIM_S_PER_WALL_S:g} simulated s per wall s", flush=True)
-    records, simulated, wall = [], 0.0, 0.0
+    records, costs, simulated, wall = [], [], 0.0, 0.0
     for k, config in enumerate(runs, 1):
         run_dir = Path(config.out)
         name = f"{config.protocol} {config.agent} seed {config.seed}"
@@ -213,10 +213,51 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
                   f"ETA at most {remaining / rate / 3600:.1f} h ({rate:.0f} simulated s per "
                   f"wall s so far)", flush=True)
         records.append(RunRecord.from_summary(summary))
-    write_tables(out, records)
+        costs.append(run_cost(config))
+    write_tables(out, records, write_costs(out, costs))
     from .figures import plot_figures
     plot_figures(out)
     return records
+
+
+def run_cost(config: TrainConfig) -> dict:
+    """Where a finished run's time went: simulated and wall seconds of its training and of
+    its held-out walks (wall None where the run predates held_out_timing.json)."""
+    import pandas as pd
+
+    from .run_folder import HELD_OUT_TIMING
+
+    run_dir = Path(config.out)
+    summary = json.loads((run_dir / "summary.json").read_text())
+    timing = run_dir / HELD_OUT_TIMING
+    held_out_wall = (json.loads(timing.read_text())["held_out_wall_s"]
+                     if timing.exists() else None)
+    return {"agent": config.agent, "protocol": config.protocol, "seed": config.seed,
+            "training_sim_s": summary["sim_seconds_total"],
+            "training_wall_s": float(pd.read_csv(run_dir / "timings.csv")["total_s"].sum()),
+            "held_out_sim_s": _held_out_sim_seconds(run_dir),
+            "held_out_wall_s": held_out_wall}
+
+
+def write_costs(out: Path, costs: list[dict]) -> "pd.DataFrame":
+    """cost.csv (one row per run) and cost_by_type.csv (sums per type and protocol): the
+    measured wall time of the reproduction and where it went. Prints the second."""
+    import pandas as pd
+
+    frame = pd.DataFrame(costs)
+    frame.to_csv(out / "cost.csv", index=False)
+    by_type = frame.groupby(["protocol", "agent"], sort=False).agg(
+        runs=("seed", "size"), training_sim_s=("training_sim_s", "sum"),
+        training_wall_s=("training_wall_s", "sum"), held_out_sim_s=("held_out_sim_s", "sum"),
+        held_out_wall_s=("held_out_wall_s", lambda w: w.sum(min_count=len(w)))).reset_index()
+    by_type["sim_s_per_wall_s"] = by_type["training_sim_s"] / by_type["training_wall_s"]
+    by_type = by_type.round(1)
+    by_type.to_csv(out / "cost_by_type.csv", index=False)
+    total = frame["training_wall_s"].sum() + frame["held_out_wall_s"].fillna(0).sum()
+    print(by_type.to_string(index=False))
+    print(f"measured wall time of the {len(frame)} runs: {total / 3600:.2f} h (held-out "
+          f"walks of runs that predate held_out_timing.json not counted)")
+    return by_type
 
 
 def _held_out_sim_seconds(run_dir: Path) -> float:
@@ -229,8 +270,9 @@ def _held_out_sim_seconds(run_dir: Path) -> float:
     return float(frame["steps"].sum() / frame["control_hz"].iloc[0])
 
 
-def write_tables(out: Path, records: list) -> tuple[list, list]:
-    """table5.csv/.md, ordering.csv and README.md from the runs' records."""
+def write_tables(out: Path, records: list, by_type=None) -> tuple[list, list]:
+    """table5.csv/.md, ordering.csv and README.md from the runs' records (and, in the
+    README, the cost per type of :func:`write_costs` when given)."""
     import pandas as pd
 
     from .table5 import markdown, ordering_tests, table5_rows
@@ -250,7 +292,11 @@ def write_tables(out: Path, records: list) -> tuple[list, list]:
         "the main README (\"Results\").\n\n" + markdown(rows)
         + "\n## The paper's ordering, pair by pair\n\nOne-sided exact Mann–Whitney test on "
         "simulated seconds to success; a run that never succeeded ranks last. No claim beyond "
-        "the p-values.\n\n" + markdown(tests))
+        "the p-values.\n\n" + markdown(tests)
+        + ("" if by_type is None else "\n## Where the time went\n\nPer type and protocol, "
+           "summed over run seeds (wall seconds measured on this machine's 2 cores; "
+           "`cost.csv` has each run).\n\n" + markdown(
+               by_type.astype(object).where(by_type.notna(), None).to_dict("records"))))
     return rows, tests
 
 

@@ -32,7 +32,7 @@ from .config import TrainConfig
 from .evaluation import AGENTS
 from .held_out import REFERENCES, evaluate_policy, reference_rows, summarise
 from .pool import WorkerPool
-from .run_folder import RunFolder, atomic_write
+from .run_folder import HELD_OUT_TIMING, RunFolder, atomic_write
 from .protocols import GenerationContext, get_protocol
 from .seeds import ACTOR as _ACTOR, CHAMPION as _CHAMPION, CRITIC as _CRITIC, GA as _GA
 from .seeds import SAM as _SAM, agent_rng, derived_seed
@@ -152,6 +152,8 @@ class Trainer:
         summary = self._finish(state)
         split["held_out_s"] = time.perf_counter() - t0
         self.wall_split = split
+        atomic_write(self.out / HELD_OUT_TIMING, json.dumps(  # wall time: not a result
+            {"held_out_wall_s": split["held_out_s"]}))
         return summary
 
     def _ga_iteration(self, state: RunState) -> dict:
