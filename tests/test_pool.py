@@ -44,7 +44,8 @@ def test_small_run_writes_its_outputs(two_worker_run):
     out = two_worker_run
     for name in ("config.json", "generations.csv", "timings.csv", "zmp_last.csv",
                  "export_initial.npz", "export_final.npz", "policy.json", "checkpoint.json",
-                 "held_out.csv", "held_out_summary.csv", "summary.json", "held_out_timing.json"):
+                 "held_out.csv", "held_out_summary.csv", "summary.json",
+                 "held_out_timing.json"):
         assert (out / name).exists(), name
     import pandas as pd
     rows = pd.read_csv(out / "generations.csv")

@@ -239,7 +239,7 @@ def run_cost(config: TrainConfig) -> dict:
             "held_out_wall_s": held_out_wall}
 
 
-def write_costs(out: Path, costs: list[dict]) -> "pd.DataFrame":
+def write_costs(out: Path, costs: list[dict]) -> "pandas.DataFrame":
     """cost.csv (one row per run) and cost_by_type.csv (sums per type and protocol): the
     measured wall time of the reproduction and where it went. Prints the second."""
     import pandas as pd
