@@ -26,8 +26,12 @@ import json
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .config import TrainConfig
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 GA_TYPES = ("garl", "gafrl-a", "gafrl-b", "gafrl-c")
 FRL_TYPES = ("frl-nn", "frl-a", "frl-b", "frl-c")
@@ -239,7 +243,7 @@ def run_cost(config: TrainConfig) -> dict:
             "held_out_wall_s": held_out_wall}
 
 
-def write_costs(out: Path, costs: list[dict]) -> "pandas.DataFrame":
+def write_costs(out: Path, costs: list[dict]) -> "pd.DataFrame":
     """cost.csv (one row per run) and cost_by_type.csv (sums per type and protocol): the
     measured wall time of the reproduction and where it went. Prints the second."""
     import pandas as pd
