@@ -424,3 +424,17 @@ def test_table5_rows_pool_held_out_and_count_runs_that_never_succeeded():
     assert parse_seeds("0-2,5") == [0, 1, 2, 5]
     with pytest.raises(ValueError, match="run seeds"):
         parse_seeds("2-1")
+
+
+def test_the_reproduction_plan_runs_either_half_or_both():
+    from biped_marl.workers.reproduce import ReproduceArgs, plan
+
+    def halves(protocols):
+        return {(c.protocol, c.agent_type.learning) for c in plan(
+            ReproduceArgs(protocols=protocols, run_seeds="0", robust_run_seeds="0"))}
+    assert {p for p, _ in halves("paper")} == {"paper"}
+    assert ("paper", "frl") in halves("paper")
+    assert {p for p, _ in halves("robust")} == {"robust"}
+    assert halves("paper,robust") == halves("paper") | halves("robust")
+    with pytest.raises(ValueError, match="protocols must be"):
+        plan(ReproduceArgs(protocols="strict"))

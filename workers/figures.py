@@ -18,9 +18,10 @@ FRL_OF = {"garl": "frl-nn", "gafrl-a": "frl-a", "gafrl-b": "frl-b", "gafrl-c": "
 
 
 def run_folders(out: Path, protocol: str, agent: str) -> list[Path]:
-    """The finished or running folders of one (protocol, agent), by seed."""
+    """The finished run folders of one (protocol, agent), by seed (a run still training
+    is left out, as it is of the tables)."""
     base = Path(out) / protocol
-    found = [p for p in base.glob(f"{agent}-seed*") if (p / "generations.csv").exists()]
+    found = [p for p in base.glob(f"{agent}-seed*") if (p / "summary.json").exists()]
     return sorted(found, key=lambda p: int(p.name.rsplit("seed", 1)[1]))
 
 

@@ -50,6 +50,9 @@ class ReproduceArgs:
     """Run seeds of the paper-protocol and FRL runs ("0-4" or "0,2,5")."""
     robust_run_seeds: str = "0-2"
     """Run seeds of the robust-protocol and CMA-ES runs."""
+    protocols: str = "paper,robust"
+    """Which halves of the plan to run: "paper" (the paper-protocol and FRL runs), "robust"
+    (the robust and CMA-ES runs), or both."""
     workers: int = 2
     """Ray actors per run."""
     max_generations: int = 20
@@ -96,7 +99,11 @@ def plan(args: ReproduceArgs) -> list[TrainConfig]:
     runs = []
     paper_types = GA_TYPES + (FRL_TYPES if args.frl else ())
     robust_types = GA_TYPES + ((CMAES_TYPE,) if args.cmaes else ())
-    for seed in parse_seeds(args.run_seeds):
+    halves = [h.strip() for h in str(args.protocols).split(",")]
+    if not halves or any(h not in ("paper", "robust") for h in halves):
+        raise ValueError(f"protocols must be 'paper', 'robust' or 'paper,robust', got "
+                         f"{args.protocols!r}")
+    for seed in parse_seeds(args.run_seeds) if "paper" in halves else []:
         for agent in paper_types:
             runs.append(TrainConfig(
                 agent=agent, protocol="paper", seed=seed, workers=args.workers,
@@ -104,7 +111,7 @@ def plan(args: ReproduceArgs) -> list[TrainConfig]:
                 success_trials=args.success_trials, held_out_seeds=args.paper_held_out_seeds,
                 out=str(out / "paper" / f"{agent}-seed{seed}"),
                 reference_cache=str(out / "references")))
-    for seed in parse_seeds(args.robust_run_seeds):
+    for seed in parse_seeds(args.robust_run_seeds) if "robust" in halves else []:
         for agent in robust_types:
             runs.append(TrainConfig(
                 agent=agent, protocol="robust", seed=seed, workers=args.workers,
