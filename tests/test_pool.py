@@ -301,6 +301,12 @@ def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert printed.count("finished before, skipped") == len(records)
     assert again == records
+    # --report-only tabulates the finished runs and names the others, training nothing
+    from dataclasses import replace
+    partial = run_all(replace(args, run_seeds="0-2", report_only=True), overrides=tiny)
+    assert partial == records
+    assert capsys.readouterr().out.count("not finished, left out") == 4
+    assert not (out / "paper" / "garl-seed2").exists()
     # a finished run of another config is refused before anything trains, naming the field
     from biped_marl.workers.reproduce import main
     from biped_marl.workers.run_folder import RunFolderError

@@ -73,6 +73,8 @@ class ReproduceArgs:
     """Also run the CMA-ES baseline."""
     success_trials: int = 1
     """Champion trials that must all succeed for a paper iteration to count (paper: 1)."""
+    report_only: bool = False
+    """Train nothing: tabulate and plot the finished runs, and name the others."""
     quick: bool = False
     """Run the quick main job instead (module docstring)."""
 
@@ -206,6 +208,9 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
         if (run_dir / "summary.json").exists():
             summary = json.loads((run_dir / "summary.json").read_text())
             print(f"[{k}/{len(runs)}] {name}: finished before, skipped ({run_dir})", flush=True)
+        elif args.report_only:
+            print(f"[{k}/{len(runs)}] {name}: not finished, left out ({run_dir})", flush=True)
+            continue
         else:
             resume = (run_dir / "checkpoint.json").exists()
             folder = RunFolder(run_dir)
@@ -225,6 +230,9 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
                   f"wall s so far)", flush=True)
         records.append(RunRecord.from_summary(summary))
         costs.append(run_cost(config))
+    if not records:
+        print("no finished run to tabulate")
+        return records
     write_tables(out, records, write_costs(out, costs))
     from .figures import plot_figures
     plot_figures(out)
@@ -311,8 +319,9 @@ def write_tables(out: Path, records: list, by_type=None) -> tuple[list, list]:
     return rows, tests
 
 
-FLAGS = {"frl": "--no-frl", "cmaes": "--no-cmaes", "quick": "--quick"}
-"""Boolean options: the first two switch a default-on part off, --quick switches on."""
+FLAGS = {"frl": "--no-frl", "cmaes": "--no-cmaes", "report_only": "--report-only",
+         "quick": "--quick"}
+"""Boolean options: the first two switch a default-on part off, the others switch on."""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -328,7 +337,8 @@ def main(argv: list[str] | None = None) -> int:
         help_text = docs[f.name].replace("%", "%%")
         if f.name in FLAGS:
             p.add_argument(FLAGS[f.name], dest=f.name,
-                           action="store_true" if f.name == "quick" else "store_false",
+                           action="store_true" if f.name in ("report_only", "quick")
+                           else "store_false",
                            help=help_text)
             continue
         kind = str(f.type)
