@@ -5,7 +5,9 @@ task, and prints every final champion's held-out record (50 seeds, 120 s each) b
 references walked on the same seeds: the untrained expert (Table 3) and the linear law (3, 1).
 For each controller it prints successes with a Wilson 95 % interval, the training cost in
 simulated and wall seconds, the local gains at the origin (x plane, y plane), the chatter (share
-of control steps whose measured ZMP in x jumps more than 4 cm) and the RMS ZMP tracking error.
+of control steps whose measured ZMP in x jumps more than 4 cm), the RMS ZMP tracking error, and
+``vs_linear``: the champion against the linear law on the same seeds (seeds only the law walks
+/ seeds only the champion walks, and the two-sided exact McNemar p-value).
 
 ``--ablate`` trains gafrl-c on run seed 0 with one robust component removed at a time.
 
@@ -74,7 +76,30 @@ def run(out: Path, agent: str, seed: int, extra: list[str], cache: Path,
     return train_main(argv), how
 
 
-def rows_of(label: str, agent: str, seed: int, summary: dict, how: str, out: Path) -> list:
+def versus_linear(out: Path, cache: Path) -> str:
+    """The champion against the linear law on the same held-out seeds: seeds only the law
+    walks / seeds only the champion walks, and the exact McNemar p-value ("" when the law's
+    walks of this code are not cached)."""
+    from biped_marl.workers.config import TrainConfig
+    from biped_marl.workers.held_out import cached_reference_rows, mcnemar_exact
+
+    record = json.loads((out / "config.json").read_text())["config"]
+    config = TrainConfig(**{k: v for k, v in record.items()
+                            if k in TrainConfig.__dataclass_fields__})
+    linear = cached_reference_rows("linear", config.env_config_dict(), config.seed,
+                                   config.held_out_seeds, config.max_walk_time_s, cache)
+    if linear is None:
+        return ""
+    law = {int(r["seed"]): bool(r["success"]) for r in linear}
+    mine = {int(r["seed"]): bool(r["success"]) for r in pd.read_csv(out / "held_out.csv")
+            .to_dict("records")}
+    only_law = sum(law[s] and not mine[s] for s in mine)
+    only_champion = sum(mine[s] and not law[s] for s in mine)
+    return f"{only_law}/{only_champion} p={mcnemar_exact(only_law, only_champion):.2f}"
+
+
+def rows_of(label: str, agent: str, seed: int, summary: dict, how: str, out: Path,
+            cache: Path) -> list:
     """Table rows: the champion, then the references."""
     timings = pd.read_csv(out / "timings.csv")
     wall = float(timings["total_s"].sum())
@@ -96,6 +121,7 @@ def rows_of(label: str, agent: str, seed: int, summary: dict, how: str, out: Pat
             "chatter": round(entry["chatter_share"], 3),
             "rms_x_cm": round(100 * entry["zmp_rms_x_m"], 2),
             "rms_y_cm": round(100 * entry["zmp_rms_y_m"], 2),
+            "vs_linear": versus_linear(out, cache) if is_champion else "",
             "how": how if is_champion else "cached"})
     return rows
 
@@ -131,7 +157,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
             except FileNotFoundError:
                 print(f"not run: {label} ({out})")
                 continue
-            rows += [r for r in rows_of(label, "gafrl-c", 0, summary, how, out)
+            rows += [r for r in rows_of(label, "gafrl-c", 0, summary, how, out, cache)
                      if r["controller"] == "champion" or label == "robust (default)"]
     else:
         for seed in map(int, ns.seeds.split(",")):
@@ -144,7 +170,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
                 except FileNotFoundError:
                     print(f"not run: {agent} seed {seed} ({out})")
                     continue
-                mine = rows_of("target", agent, seed, summary, how, out)
+                mine = rows_of("target", agent, seed, summary, how, out, cache)
                 rows += [r for r in mine if r["controller"] == "champion"
                          or agent == ns.agents.split(",")[0]]
     table = pd.DataFrame(rows)

@@ -438,3 +438,13 @@ def test_the_reproduction_plan_runs_either_half_or_both():
     assert halves("paper,robust") == halves("paper") | halves("robust")
     with pytest.raises(ValueError, match="protocols must be"):
         plan(ReproduceArgs(protocols="strict"))
+
+
+def test_the_paired_exact_mcnemar_test():
+    from biped_marl.workers.held_out import mcnemar_exact
+    assert mcnemar_exact(6, 3) == pytest.approx(2 * (1 + 9 + 36 + 84) / 2 ** 9)
+    assert mcnemar_exact(3, 6) == mcnemar_exact(6, 3)
+    assert mcnemar_exact(0, 6) == pytest.approx(2 / 2 ** 6)
+    assert mcnemar_exact(0, 0) == 1.0 and mcnemar_exact(4, 4) == 1.0
+    with pytest.raises(ValueError, match="discordant"):
+        mcnemar_exact(-1, 2)

@@ -42,6 +42,17 @@ def wilson_interval(successes: int, trials: int, z: float = WILSON_Z) -> tuple[f
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
+def mcnemar_exact(only_first: int, only_second: int) -> float:
+    """Two-sided exact McNemar test of two controllers walked on the same seeds: the
+    p-value of the discordant counts (seeds only the first walks, seeds only the second
+    walks) under "each discordant seed is a fair coin"."""
+    if min(only_first, only_second) < 0:
+        raise ValueError(f"discordant counts must be >= 0, got {only_first}, {only_second}")
+    n = only_first + only_second
+    tail = math.fsum(math.comb(n, k) for k in range(min(only_first, only_second) + 1))
+    return min(1.0, 2.0 * tail / 2 ** n)
+
+
 def reference_policy(name: str, env_config: dict) -> dict:
     """A reference controller as a policy dict (both agents alike)."""
     critic = initial_critic(get_agent_type("gafrl-b"), np.random.default_rng(0)).to_dict()
@@ -109,18 +120,30 @@ def _cache_key(name: str, env_config: dict, seeds: list[int], max_time_s: float)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
+def cached_reference_rows(name: str, env_config: dict, run_seed: int, count: int,
+                          max_time_s: float, cache_dir: Path) -> list[dict] | None:
+    """A reference's cached held-out rows for this code, or None if not walked yet."""
+    import pandas as pd
+
+    seeds = held_out_seeds(run_seed, count)
+    path = Path(cache_dir) / f"reference_{name}_{_cache_key(name, env_config, seeds, max_time_s)}.csv"
+    if not path.exists():
+        return None
+    frame = pd.read_csv(path)
+    return frame.to_dict("records") if [int(s) for s in frame["seed"]] == seeds else None
+
+
 def reference_rows(pool, name: str, env_config: dict, run_seed: int, count: int,
                    max_time_s: float, cache_dir: Path) -> list[dict]:
     """A reference's held-out rows, walked once per (seed set, env, code) and cached as CSV
     in ``cache_dir``."""
     import pandas as pd
 
+    cached = cached_reference_rows(name, env_config, run_seed, count, max_time_s, cache_dir)
+    if cached is not None:
+        return cached
     seeds = held_out_seeds(run_seed, count)
     path = Path(cache_dir) / f"reference_{name}_{_cache_key(name, env_config, seeds, max_time_s)}.csv"
-    if path.exists():
-        frame = pd.read_csv(path)
-        if [int(s) for s in frame["seed"]] == seeds:
-            return frame.to_dict("records")
     rows = evaluate_policy(pool, reference_policy(name, env_config), run_seed, count,
                            max_time_s)
     rows = [{k: v for k, v in r.items() if k != "trace"} for r in rows]
