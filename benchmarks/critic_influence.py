@@ -1,0 +1,51 @@
+"""Did the critic change what the GA kept? Two runs that differ only in their critic.
+
+gafrl-a and gafrl-b share the actor (Table 3), the GA, its seeds and the windows; only the
+critic differs (3-layer NN against the fuzzy critic of Table 4). Under the robust ranking the
+critic only breaks ties between genomes that survived equally long. This instrument compares
+the two runs' final populations (genome by genome, per agent) and their champions: where
+they are identical, the critic never decided a selection in that agent's GA.
+
+    python benchmarks/critic_influence.py results/paper/robust/gafrl-a-seed0 \\
+        results/paper/robust/gafrl-b-seed0
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from biped_marl.workers.evaluation import AGENTS
+from biped_marl.workers.run_folder import from_data
+
+
+def final_state(run: Path) -> dict:
+    """The GA populations and the champion of a run's last checkpoint."""
+    state = from_data(json.loads((run / "checkpoint.json").read_text())["state"])
+    return {"generation": state["generation"],
+            "population": {a: np.asarray(state["ga"][a]["population"]) for a in AGENTS},
+            "champion": {a: np.asarray(state["champion"][a]) for a in AGENTS}}
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("first", type=Path)
+    p.add_argument("second", type=Path)
+    ns = p.parse_args(argv)
+    one, two = final_state(ns.first), final_state(ns.second)
+    print(f"{ns.first} (generation {one['generation']}) against {ns.second} "
+          f"(generation {two['generation']})")
+    for a in AGENTS:
+        mine, theirs = one["population"][a], two["population"][a]
+        shared = sum(any(np.array_equal(g, h) for h in theirs) for g in mine)
+        same_champion = np.array_equal(one["champion"][a], two["champion"][a])
+        print(f"{a}: {shared} of {len(mine)} final genomes identical, largest gene "
+              f"difference {float(np.abs(mine - theirs).max()):.3g}; champion "
+              f"{'identical' if same_champion else 'differs'}")
+
+
+if __name__ == "__main__":
+    main()
