@@ -65,7 +65,9 @@ def robust_generation(tmp_path_factory):
                                 map=recorder, incumbent={a: expert_genome() for a in AGENTS},
                                 memory=memory, learn=Trainer._learn)
         outcome = RobustProtocol().generation(ctx, pops, critics)
-    return config, pops, recorder.calls, outcome, memory
+    # the rollouts came in one map call, the validation walks one per call (no stream)
+    calls = [recorder.calls[0], [t for call in recorder.calls[1:] for t in call]]
+    return config, pops, calls, outcome, memory
 
 
 def test_robust_every_evaluation_sees_the_same_scenario_seeds(robust_generation):
@@ -203,9 +205,37 @@ def test_window_push_interval_is_validated_and_kept_out_of_paper(capsys):
     assert config.window_disturbances_dict() is None
 
 
+def _round_by_round_race(ctx, fresh, seeds, critics, known):
+    """The validation race without look-ahead, on ``ctx.map``: the oracle of the race."""
+    from biped_marl.workers.protocols import RACE_SEEDS, _rollout_task
+
+    records, traces, active, walks_all = {k: [] for _, k in fresh}, {}, list(fresh), []
+    floor = max((sum(bool(w[1]) for w in r) for r in known), default=0)
+    for start in range(0, len(seeds), RACE_SEEDS):
+        batch = seeds[start:start + RACE_SEEDS]
+        tasks = [_rollout_task(ctx, genomes, critics, seed, ctx.config.max_walk_time_s, n,
+                               record=start == 0 and m == 0, keep_transitions=False)
+                 for n, ((genomes, _), (m, seed)) in enumerate(
+                     (c, s) for c in active for s in enumerate(batch))]
+        walks = ctx.map(tasks)
+        walks_all += walks
+        for j, (_, k) in enumerate(active):
+            mine = walks[j * len(batch):(j + 1) * len(batch)]
+            traces.setdefault(k, mine[0].trace)
+            records[k] += [[w.walk_time_s, bool(w.success), w.distance_m,
+                            w.planned_distance_m] for w in mine]
+        left = len(seeds) - start - len(batch)
+        floor = max([floor] + [sum(w[1] for w in records[k]) for _, k in active])
+        active = [(g, k) for g, k in active if sum(w[1] for w in records[k]) + left >= floor]
+        if not active:
+            break
+    return walks_all, {k: (traces.get(k), records[k]) for _, k in fresh}
+
+
 def test_racing_ahead_on_a_stream_matches_the_round_by_round_race():
-    """The stream race walks one round ahead; its records, counted walks and their order
-    must be the round-by-round race's, with some candidates dropped on the way."""
+    """The race walks one round ahead; on the pool's TaskStream and on a SequentialStream
+    its records, counted walks and their order must be the round-by-round race's, with
+    some candidates dropped on the way."""
     config, _, _ = parse_train_args([*TINY, "--validation-seeds", "6",
                                      "--max-walk-time-s", "3", "--out", "unused"])
     rng = np.random.default_rng(5)
@@ -220,16 +250,19 @@ def test_racing_ahead_on_a_stream_matches_the_round_by_round_race():
     seeds = validation_seeds(config.seed, config.validation_seeds)
     with WorkerPool(config.env_config_dict(), workers=2) as pool:
         outcomes = []
-        for stream in (None, pool.stream):
+        incumbent = [[3.0, True, 0.0, 0.0]] * 4  # an incumbent with 4 successes
+        for race, stream in ((_round_by_round_race, None), (RobustProtocol._race, None),
+                             (RobustProtocol._race, pool.stream)):
             ctx = GenerationContext(config=config, generation=0, actor_kind="fuzzy",
                                     map=pool.map, incumbent={}, memory={},
                                     learn=Trainer._learn, stream=stream)
-            incumbent = [[3.0, True, 0.0, 0.0]] * 4  # an incumbent with 4 successes
-            outcomes.append(RobustProtocol._race(ctx, fresh, seeds, critics, [incumbent]))
-    (walks_a, records_a), (walks_b, records_b) = outcomes
-    assert [(w.steps, w.walk_time_s, w.fell) for w in walks_a] == \
-        [(w.steps, w.walk_time_s, w.fell) for w in walks_b]
-    assert {k: r for k, (_, r) in records_a.items()} == {k: r for k, (_, r) in records_b.items()}
+            outcomes.append(race(ctx, fresh, seeds, critics, [incumbent]))
+    (walks_a, records_a) = outcomes[0]
+    for walks_b, records_b in outcomes[1:]:
+        assert [(w.steps, w.walk_time_s, w.fell) for w in walks_a] == \
+            [(w.steps, w.walk_time_s, w.fell) for w in walks_b]
+        assert {k: r for k, (_, r) in records_a.items()} == \
+            {k: r for k, (_, r) in records_b.items()}
     lengths = sorted(len(r) for _, r in records_a.values())
     assert lengths[0] < len(seeds) == lengths[-1]  # someone was dropped, someone walked all
 

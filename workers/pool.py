@@ -293,3 +293,40 @@ class TaskStream:
         if self.running:
             ray.wait(list(self.running), num_returns=len(self.running))
             self.running = {}
+
+
+class SequentialStream:
+    """The :class:`TaskStream` interface on a plain ``map(tasks) -> results`` function: each
+    :meth:`next` runs the first queued task alone (for contexts without a pool's actors)."""
+
+    def __init__(self, run_tasks) -> None:
+        self.run_tasks = run_tasks
+        self.queue: list = []  # (key, task), first in first out
+
+    def __enter__(self) -> "SequentialStream":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.queue = []
+
+    def put(self, key, task: tuple[str, dict]) -> None:
+        """Queue one (function name, kwargs) task under ``key``."""
+        self.queue.append((key, task))
+
+    def drop(self, unwanted) -> int:
+        """Remove the queued tasks whose key satisfies ``unwanted(key)``; return how many."""
+        before = len(self.queue)
+        self.queue = [(k, t) for k, t in self.queue if not unwanted(k)]
+        return before - len(self.queue)
+
+    @property
+    def pending(self) -> int:
+        """Tasks queued."""
+        return len(self.queue)
+
+    def next(self) -> tuple:
+        """Run the first queued task; return (key, result)."""
+        if not self.queue:
+            raise RuntimeError("SequentialStream.next() with no task queued")
+        key, task = self.queue.pop(0)
+        return key, self.run_tasks([task])[0]

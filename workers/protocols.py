@@ -34,6 +34,7 @@ import numpy as np
 from biped_marl import fixed_order
 
 from .evaluation import AGENTS, FITNESS_EPSILON
+from .pool import SequentialStream
 from .seeds import CHAMPION, RESET, derived_seed, scenario_seeds, validation_seeds
 
 PROTOCOLS = ("robust", "paper")
@@ -66,8 +67,8 @@ class GenerationContext:
     learn: object
     """``learn(critic, transitions)``: TD updates in order."""
     stream: object = None
-    """``stream()``: a pool TaskStream (context manager) for the validation race, which then
-    walks one round ahead while the current round finishes; None: round by round on map."""
+    """``stream()``: a pool TaskStream (context manager) for the validation race; None: a
+    SequentialStream on ``map``, one walk at a time."""
 
 
 @dataclass
@@ -317,51 +318,19 @@ class RobustProtocol:
                      "critic_update_s": critic_s, "champion_s": validation_s,
                      "champion_compute_s": sum(w.compute_s for w in walks)})
 
-
     @staticmethod
     def _race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
               known: list) -> tuple[list, dict]:
         """Walk the fresh candidates on the validation seeds, RACE_SEEDS at a time, and drop
         a candidate as soon as it cannot win: its successes plus the seeds left fall short of
         the successes some candidate already has. Exact (a dropped candidate could never be
-        champion, now or later, as the champion's record never gets worse). Returns the walks
-        and, per candidate key, (trace of its first walk, its record)."""
-        if ctx.stream is not None:
-            return RobustProtocol._race_ahead(ctx, fresh, seeds, critics, known)
-        records = {k: [] for _, k in fresh}
-        traces: dict = {}
-        active = list(fresh)
-        walks_all: list = []
-        floor = max((sum(bool(w[1]) for w in r) for r in known), default=0)
-        for start in range(0, len(seeds), RACE_SEEDS):
-            batch = seeds[start:start + RACE_SEEDS]
-            tasks = [_rollout_task(ctx, genomes, critics, seed, ctx.config.max_walk_time_s,
-                                   n, record=start == 0 and m == 0, keep_transitions=False)
-                     for n, ((genomes, _), (m, seed)) in enumerate(
-                         (c, s) for c in active for s in enumerate(batch))]
-            walks = ctx.map(tasks)
-            walks_all += walks
-            for j, (_, k) in enumerate(active):
-                mine = walks[j * len(batch):(j + 1) * len(batch)]
-                if start == 0:
-                    traces[k] = mine[0].trace
-                records[k] += [[w.walk_time_s, bool(w.success), w.distance_m,
-                                w.planned_distance_m] for w in mine]
-            left = len(seeds) - start - len(batch)
-            floor = max([floor] + [sum(w[1] for w in records[k]) for _, k in active])
-            active = [(g, k) for g, k in active
-                      if sum(w[1] for w in records[k]) + left >= floor]
-            if not active:
-                break
-        return walks_all, {k: (traces.get(k), records[k]) for _, k in fresh}
+        champion, now or later, as the champion's record never gets worse).
 
-    @staticmethod
-    def _race_ahead(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
-                    known: list) -> tuple[list, dict]:
-        """``_race`` with the next round's walks queued while the current round finishes,
-        so no worker idles at a round's end. Decisions use complete rounds only, so the
-        records, the walks counted and their order are those of ``_race``; a queued walk of
-        a dropped candidate is discarded (wasted work, never counted)."""
+        The next round's walks are queued while the current round finishes, so no worker
+        idles at a round's end; decisions use complete rounds only, so the records, the
+        walks counted and their order are those of a round-by-round race, and a queued walk
+        of a dropped candidate is discarded (wasted work, never counted). Returns the walks
+        and, per candidate key, (trace of its first walk, its record)."""
         rounds = [seeds[s:s + RACE_SEEDS] for s in range(0, len(seeds), RACE_SEEDS)]
         records = {k: [] for _, k in fresh}
         traces: dict = {}
@@ -369,7 +338,7 @@ class RobustProtocol:
         floor = max((sum(bool(w[1]) for w in r) for r in known), default=0)
         active = list(range(len(fresh)))
         done: dict = {}
-        with ctx.stream() as stream:
+        with (ctx.stream() if ctx.stream is not None else SequentialStream(ctx.map)) as stream:
             def queue_round(r: int) -> None:
                 for c in active:
                     for m, seed in enumerate(rounds[r]):
