@@ -222,7 +222,19 @@ class WorkerPool:
             self._owns_ray = False
 
 
-class TaskStream:
+class _TaskQueue:
+    """The queue both streams share: (key, task) pairs, first in first out."""
+
+    queue: list
+
+    def drop(self, unwanted) -> int:
+        """Remove the queued tasks whose key satisfies ``unwanted(key)``; return how many."""
+        before = len(self.queue)
+        self.queue = [(k, t) for k, t in self.queue if not unwanted(k)]
+        return before - len(self.queue)
+
+
+class TaskStream(_TaskQueue):
     """Tasks handed to idle actors one at a time, first queued first served; results are
     taken as they arrive, each with the key it was put with.
 
@@ -252,12 +264,6 @@ class TaskStream:
         """Queue one (function name, kwargs) task under ``key``."""
         self.queue.append((key, task))
         self._fill()
-
-    def drop(self, unwanted) -> int:
-        """Remove the queued tasks whose key satisfies ``unwanted(key)``; return how many."""
-        before = len(self.queue)
-        self.queue = [(k, t) for k, t in self.queue if not unwanted(k)]
-        return before - len(self.queue)
 
     @property
     def pending(self) -> int:
@@ -295,7 +301,7 @@ class TaskStream:
             self.running = {}
 
 
-class SequentialStream:
+class SequentialStream(_TaskQueue):
     """The :class:`TaskStream` interface on a plain ``map(tasks) -> results`` function: each
     :meth:`next` runs the first queued task alone (for contexts without a pool's actors)."""
 
@@ -312,12 +318,6 @@ class SequentialStream:
     def put(self, key, task: tuple[str, dict]) -> None:
         """Queue one (function name, kwargs) task under ``key``."""
         self.queue.append((key, task))
-
-    def drop(self, unwanted) -> int:
-        """Remove the queued tasks whose key satisfies ``unwanted(key)``; return how many."""
-        before = len(self.queue)
-        self.queue = [(k, t) for k, t in self.queue if not unwanted(k)]
-        return before - len(self.queue)
 
     @property
     def pending(self) -> int:
