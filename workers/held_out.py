@@ -120,13 +120,20 @@ def _cache_key(name: str, env_config: dict, seeds: list[int], max_time_s: float)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
+def _reference_path(name: str, env_config: dict, run_seed: int, count: int,
+                    max_time_s: float, cache_dir: Path) -> tuple[list[int], Path]:
+    """The held-out seeds and the cache file of a reference's walks on them."""
+    seeds = held_out_seeds(run_seed, count)
+    key = _cache_key(name, env_config, seeds, max_time_s)
+    return seeds, Path(cache_dir) / f"reference_{name}_{key}.csv"
+
+
 def cached_reference_rows(name: str, env_config: dict, run_seed: int, count: int,
                           max_time_s: float, cache_dir: Path) -> list[dict] | None:
     """A reference's cached held-out rows for this code, or None if not walked yet."""
     import pandas as pd
 
-    seeds = held_out_seeds(run_seed, count)
-    path = Path(cache_dir) / f"reference_{name}_{_cache_key(name, env_config, seeds, max_time_s)}.csv"
+    seeds, path = _reference_path(name, env_config, run_seed, count, max_time_s, cache_dir)
     if not path.exists():
         return None
     frame = pd.read_csv(path)
@@ -142,8 +149,7 @@ def reference_rows(pool, name: str, env_config: dict, run_seed: int, count: int,
     cached = cached_reference_rows(name, env_config, run_seed, count, max_time_s, cache_dir)
     if cached is not None:
         return cached
-    seeds = held_out_seeds(run_seed, count)
-    path = Path(cache_dir) / f"reference_{name}_{_cache_key(name, env_config, seeds, max_time_s)}.csv"
+    _, path = _reference_path(name, env_config, run_seed, count, max_time_s, cache_dir)
     rows = evaluate_policy(pool, reference_policy(name, env_config), run_seed, count,
                            max_time_s)
     rows = [{k: v for k, v in r.items() if k != "trace"} for r in rows]
