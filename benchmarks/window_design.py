@@ -8,6 +8,8 @@ held-out stream) and prints, per controller, the windows survived of N and the m
 - ``task``: W s windows of the task itself (pushes every 4–8 s);
 - ``dense``: W s windows with the task's pushes packed every U(I/2, I) s (the robust
   protocol's default, I = ``--push-interval``);
+- ``dense×s`` (with ``--push-scales``): dense windows whose push impulses are s times the
+  task's, windows that stay hard when most genomes survive the task's pushes;
 - ``walk`` (with ``--walk-seeds``): 120 s walks of the task, the truth to predict.
 
 Controllers: the linear laws θ = −(k1·x1 + k2·x2) of a small grid, the untrained expert, and
@@ -41,22 +43,23 @@ GRID = [(3.0, 1.0), (1.5, 0.5), (4.5, 1.0), (6.0, 1.0), (9.0, 1.0), (3.0, 3.0), 
 """Linear laws (k1 on Δzmp, k2 on Δżmp; degrees per unit)."""
 
 
-def controllers(run: Path | None) -> dict:
+def controllers(runs: list[Path]) -> dict:
     """name -> (actor kinds by agent, genomes by agent)."""
     out = {f"linear {k1:g},{k2:g}": (dict.fromkeys(AGENTS, "linear"),
                                      dict.fromkeys(AGENTS, np.array([k1, k2])))
            for k1, k2 in GRID}
     out["expert"] = (dict.fromkeys(AGENTS, "fuzzy"), dict.fromkeys(AGENTS, expert_genome()))
-    if run is not None:
+    linear = np.array(REFERENCE_GAINS)
+    for run in runs:
         policy = json.loads((run / "policy.json").read_text())
         kind = policy["actor_kind"]
         champion = {a: np.asarray(policy["agents"][a]["genome"], dtype=float) for a in AGENTS}
-        linear = np.array(REFERENCE_GAINS)
-        out["champion"] = (dict.fromkeys(AGENTS, kind), champion)
-        out["champion x + linear y"] = ({"agent_x": kind, "agent_y": "linear"},
-                                        {"agent_x": champion["agent_x"], "agent_y": linear})
-        out["linear x + champion y"] = ({"agent_x": "linear", "agent_y": kind},
-                                        {"agent_x": linear, "agent_y": champion["agent_y"]})
+        name = "champion" if len(runs) == 1 else f"champion {run.name}"
+        out[name] = (dict.fromkeys(AGENTS, kind), champion)
+        out[f"{name} x + linear y"] = ({"agent_x": kind, "agent_y": "linear"},
+                                       {"agent_x": champion["agent_x"], "agent_y": linear})
+        out[f"linear x + {name} y"] = ({"agent_x": "linear", "agent_y": kind},
+                                       {"agent_x": linear, "agent_y": champion["agent_y"]})
     return out
 
 
@@ -65,8 +68,11 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     p.add_argument("--seeds", type=int, default=30, help="N windows per controller")
     p.add_argument("--window-s", type=float, default=8.0)
     p.add_argument("--push-interval", type=float, default=2.0)
+    p.add_argument("--push-scales", default="",
+                   help="comma-separated impulse scales of extra dense kinds, e.g. 1.5,2")
     p.add_argument("--walk-seeds", type=int, default=0, help="120 s walks per controller")
-    p.add_argument("--run", type=Path, default=None, help="a run folder with policy.json")
+    p.add_argument("--run", type=Path, action="append", default=[],
+                   help="a run folder with policy.json (repeatable)")
     p.add_argument("--workers", type=int, default=2)
     ns = p.parse_args(argv)
     config = TrainConfig(window_push_interval_s=ns.push_interval)
@@ -77,6 +83,11 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     table = controllers(ns.run)
     kinds = [("task", window_seeds, ns.window_s, None),
              ("dense", window_seeds, ns.window_s, dense)]
+    for scale in (float(s) for s in ns.push_scales.split(",") if s.strip()):
+        if not scale > 0:
+            raise SystemExit(f"--push-scales: each scale must be > 0, got {scale!r}")
+        scaled = {**dense, "push_impulse_ns": tuple(scale * v for v in dense["push_impulse_ns"])}
+        kinds.append((f"dense×{scale:g}", window_seeds, ns.window_s, scaled))
     if walk_seeds:
         kinds.append(("walk", walk_seeds, config.max_walk_time_s, None))
     tasks, keys = [], []
@@ -108,7 +119,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     print(frame.to_string(index=False))
     if walk_seeds:
         rank = frame.rank(numeric_only=True)
-        for label in ("task", "dense"):
+        for label, *_ in kinds[:-1]:
             rho = float(np.corrcoef(rank[f"{label}_survived"], rank["walk_survived"])[0, 1])
             print(f"Spearman rho({label} windows survived, walks survived) = {rho:.2f}")
     return frame

@@ -1,5 +1,6 @@
 """The fitness protocols: paper kept bit for bit, and what the robust protocol promises."""
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ from biped_marl.agents.agent_types import initial_critic, get_agent_type
 from biped_marl.agents.asn import expert_genome
 from biped_marl.env import BipedWalkEnv
 from biped_marl.workers.cli import parse_train_args, train_main
+from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.evaluation import AGENTS, rollout
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.protocols import (GenerationContext, RobustProtocol, ranks, select_champion,
@@ -203,6 +205,38 @@ def test_window_push_interval_is_validated_and_kept_out_of_paper(capsys):
     assert "robust-protocol option" in capsys.readouterr().err
     config, _, _ = parse_train_args(["--window-push-interval-s", "0"])
     assert config.window_disturbances_dict() is None
+
+
+def test_window_push_scale_scales_only_the_windows_impulses(capsys):
+    config, _, _ = parse_train_args(["--window-push-scale", "2"])
+    task = config.env_config_dict()["disturbances"]
+    ranges = config.window_disturbances_dict()
+    assert ranges["push_impulse_ns"] == tuple(2 * v for v in task["push_impulse_ns"])
+    assert tuple(ranges["push_interval_s"]) == (1.0, 2.0)  # the robust packing is kept
+    assert {k: v for k, v in ranges.items() if k != "push_impulse_ns" and
+            not k.startswith("push_")} == {k: v for k, v in task.items()
+                                           if not k.startswith("push_")}
+    assert task["push_impulse_ns"] == (0.5, 1.5)  # the task itself is untouched
+    config, _, _ = parse_train_args(["--window-push-scale", "2", "--window-push-interval-s",
+                                     "0"])
+    assert config.window_disturbances_dict()["push_interval_s"] == task["push_interval_s"]
+    for bad in ("0", "-1", "nan"):
+        with pytest.raises(SystemExit):
+            parse_train_args(["--window-push-scale", bad])
+        assert "window_push_scale" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        parse_train_args(["--protocol", "paper", "--window-push-scale", "2"])
+    assert "robust-protocol option" in capsys.readouterr().err
+
+
+def test_a_config_saved_before_a_field_was_added_compares_as_its_old_behaviour():
+    from biped_marl.workers.run_folder import ADDED_FIELDS, changed_fields
+
+    wanted = TrainConfig(agent="gafrl-c").result_affecting()
+    saved = {k: v for k, v in wanted.items() if k not in ADDED_FIELDS}
+    assert changed_fields(json.loads(json.dumps(saved)), wanted) == []
+    changed = dict(wanted, window_push_scale=2.0)
+    assert changed_fields(json.loads(json.dumps(saved)), changed) == ["window_push_scale"]
 
 
 def _round_by_round_race(ctx, fresh, seeds, critics, known):

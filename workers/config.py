@@ -13,9 +13,10 @@ from biped_marl.agents.paper import (CROSSOVER_PROBABILITY, MUTATION_PROBABILITY
 PROTOCOL_DEFAULTS = {
     "paper": {"population": POPULATION, "window_s": 6.0, "init_noise": 0.1,
               "mutation_range": MUTATION_RANGE, "mutation_probability": MUTATION_PROBABILITY,
-              "window_push_interval_s": 0.0},
+              "window_push_interval_s": 0.0, "window_push_scale": 1.0},
     "robust": {"population": 20, "window_s": 8.0, "init_noise": 3.0, "mutation_range": 3.0,
-               "mutation_probability": 0.8, "window_push_interval_s": 2.0},
+               "mutation_probability": 0.8, "window_push_interval_s": 2.0,
+               "window_push_scale": 1.0},
 }
 """Per-protocol defaults of the options left as None. ``paper`` is §5.1 (population 100,
 mutation probability 0.1 at one site, U(−1, 1) gene-scale steps) with the near-clone start
@@ -70,6 +71,10 @@ class TrainConfig:
     2 s). The validation, champion and held-out walks always meet the task itself. Why:
     the task pushes every 4-8 s, so 8 s windows met one or two pushes and nearly every
     genome survived them all (README, "Learning")."""
+    window_push_scale: float | None = None
+    """The push impulses of the GA's windows are this many times the task's (sizes drawn
+    from the task's range, then scaled); None: the protocol's (paper 1, robust 1). Above 1
+    the windows stay hard when most genomes survive the task's own pushes."""
     scenarios: int = 6
     """robust: K scenario seeds per generation, the same for every evaluation."""
     validation_seeds: int = 16
@@ -166,6 +171,12 @@ class TrainConfig:
         if interval and self.protocol == "paper":
             raise ValueError("window_push_interval_s is a robust-protocol option; paper "
                              "keeps the task's push timing (0)")
+        scale = self.window_push_scale
+        if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
+            raise ValueError(f"window_push_scale must be a number > 0, got {scale!r}")
+        if scale != 1 and self.protocol == "paper":
+            raise ValueError("window_push_scale is a robust-protocol option; paper keeps "
+                             "the task's push sizes (1)")
         if not isinstance(self.max_generations, int) or self.max_generations < 1:
             raise ValueError(f"max_generations must be >= 1, got {self.max_generations!r}")
         if not isinstance(self.success_trials, int) or self.success_trials < 1:
@@ -204,12 +215,16 @@ class TrainConfig:
     def window_disturbances_dict(self) -> dict | None:
         """Disturbance ranges of the GA's windows, or None for the task's own."""
         from biped_marl.tasks import PRESETS
-        if not self.window_push_interval_s:
+        if not self.window_push_interval_s and self.window_push_scale == 1:
             return None
         ranges = PRESETS[self.disturbances].to_dict()
-        spacing = (self.window_push_interval_s / 2, float(self.window_push_interval_s))
-        ranges["push_first_s"] = spacing
-        ranges["push_interval_s"] = spacing
+        if self.window_push_interval_s:
+            spacing = (self.window_push_interval_s / 2, float(self.window_push_interval_s))
+            ranges["push_first_s"] = spacing
+            ranges["push_interval_s"] = spacing
+        if self.window_push_scale != 1:
+            ranges["push_impulse_ns"] = tuple(self.window_push_scale * v
+                                              for v in ranges["push_impulse_ns"])
         return ranges
 
     def to_dict(self) -> dict:

@@ -39,6 +39,11 @@ REMOVED_FIELDS = frozenset({"sam_sigma_deg"})
 dead config); a resume ignores them."""
 
 
+ADDED_FIELDS = {"window_push_scale": 1.0}
+"""Config fields added after runs were committed, with the value that reproduces what a
+config saved without them computed; a saved config lacking one compares as that value."""
+
+
 NON_RESULT_FIELDS = frozenset({"workers", "address", "out", "max_generations",
                                "max_sim_seconds", "reference_cache", "trace_digits"})
 """TrainConfig fields that say where and how long a run executes, not what it computes."""
@@ -46,8 +51,10 @@ NON_RESULT_FIELDS = frozenset({"workers", "address", "out", "max_generations",
 
 def changed_fields(saved: dict, result_affecting: dict) -> list[str]:
     """Sorted names of the fields in which a saved config differs from ``result_affecting``
-    (fields in REMOVED_FIELDS are ignored)."""
-    saved = {k: v for k, v in saved.items() if k not in REMOVED_FIELDS}
+    (fields in REMOVED_FIELDS are ignored; one of ADDED_FIELDS that is absent from ``saved``
+    compares as its value there)."""
+    saved = {**ADDED_FIELDS,
+             **{k: v for k, v in saved.items() if k not in REMOVED_FIELDS}}
     wanted = json.loads(json.dumps(result_affecting))
     return sorted(k for k in set(saved) | set(wanted) if saved.get(k) != wanted.get(k))
 
