@@ -322,3 +322,40 @@ def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
     assert exit_info.value.code == 2
     assert "holds a finished run of another config" in capsys.readouterr().err
     assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+
+
+def test_a_local_ray_start_that_timed_out_is_retried(monkeypatch, capsys):
+    import ray
+
+    real_init, calls = ray.init, []
+
+    def init_that_times_out_once(*args, **kwargs):
+        calls.append(kwargs)
+        if len(calls) == 1:  # what Ray raises when the raylet misses its startup wait
+            raise Exception("The current node timed out during startup. This could happen "
+                            "because some of the raylet failed to startup")
+        return real_init(*args, **kwargs)
+
+    monkeypatch.setattr(ray, "init", init_that_times_out_once)
+    env_config = parse_train_args([])[0].env_config_dict()
+    with WorkerPool(env_config, workers=1) as pool:
+        assert pool.size == 1 and len(pool.pids()) == 1
+    assert len(calls) == 2 and calls[1]["num_cpus"] == 1
+    assert "timed out (attempt 1 of 3); retrying" in capsys.readouterr().out
+    assert not ray.is_initialized()
+
+
+def test_other_ray_start_errors_are_not_retried(monkeypatch):
+    import ray
+
+    calls = []
+
+    def init_that_fails(*args, **kwargs):
+        calls.append(kwargs)
+        raise RuntimeError("no room for the object store")
+
+    monkeypatch.setattr(ray, "init", init_that_fails)
+    env_config = parse_train_args([])[0].env_config_dict()
+    with pytest.raises(RuntimeError, match="object store"):
+        WorkerPool(env_config, workers=1).start()
+    assert len(calls) == 1

@@ -24,6 +24,9 @@ ACTOR_RESTARTS = 5
 """How often a dead actor is restarted."""
 TASK_RETRIES = 5
 """How often an interrupted actor call is retried."""
+LOCAL_START_ATTEMPTS = 3
+"""How often a local Ray start is tried: on a loaded machine the raylet can miss Ray's 30 s
+startup wait ("The current node timed out during startup")."""
 IN_FLIGHT = 2
 """Chunks queued on each actor at once: one running, one ready to start."""
 POLL_S = 0.5
@@ -102,6 +105,23 @@ def check_address(address: str, timeout_s: float = 3.0) -> None:
         raise ValueError(f"--address {address!r} is unreachable: {exc}") from exc
 
 
+def _start_local_ray(num_cpus: int) -> None:
+    """Start a fresh local Ray, retrying a start that timed out (LOCAL_START_ATTEMPTS)."""
+    import ray
+
+    for attempt in range(1, LOCAL_START_ATTEMPTS + 1):
+        try:
+            ray.init(address="local", num_cpus=num_cpus, include_dashboard=False,
+                     log_to_driver=False)
+            return
+        except Exception as error:  # Ray raises a bare Exception for this
+            if "timed out during startup" not in str(error) or attempt == LOCAL_START_ATTEMPTS:
+                raise
+            ray.shutdown()
+            print(f"local Ray start timed out (attempt {attempt} of {LOCAL_START_ATTEMPTS});"
+                  f" retrying", flush=True)
+
+
 class WorkerPool:
     """N Ray actors with persistent envs. Use as a context manager."""
 
@@ -133,8 +153,7 @@ class WorkerPool:
             if self.address:
                 ray.init(address=self.address, log_to_driver=False)
             else:
-                ray.init(address="local", num_cpus=self.requested_workers or 2,
-                         include_dashboard=False, log_to_driver=False)
+                _start_local_ray(self.requested_workers or 2)
             self._owns_ray = True
         workers = self.requested_workers or max(int(ray.cluster_resources().get("CPU", 1)), 1)
         remote = ray.remote(num_cpus=1, max_restarts=ACTOR_RESTARTS,
