@@ -86,7 +86,8 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     for scale in (float(s) for s in ns.push_scales.split(",") if s.strip()):
         if not scale > 0:
             raise SystemExit(f"--push-scales: each scale must be > 0, got {scale!r}")
-        scaled = {**dense, "push_impulse_ns": tuple(scale * v for v in dense["push_impulse_ns"])}
+        scaled = TrainConfig(window_push_interval_s=ns.push_interval,
+                             window_push_scale=scale).window_disturbances_dict()
         kinds.append((f"dense×{scale:g}", window_seeds, ns.window_s, scaled))
     if walk_seeds:
         kinds.append(("walk", walk_seeds, config.max_walk_time_s, None))
