@@ -20,12 +20,16 @@ table says so; a checkpointed one is resumed.
     python benchmarks/learning.py                 # the targets (8 runs)
     python benchmarks/learning.py --ablate        # the ablation (7 runs)
     python benchmarks/learning.py --report-only   # tabulate finished runs, train nothing
+    python benchmarks/learning.py --train-args "--partner best" \
+        --runs results/learning/partner-best --references results/paper/references \
+        --table partner_best.csv                  # a protocol variant
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 from pathlib import Path
 
@@ -140,11 +144,20 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
                    help="override the training budget (default: the protocol's 60,000)")
     p.add_argument("--held-out-seeds", type=int, default=None,
                    help="override the held-out seed count (default: 50); for smoke tests")
+    p.add_argument("--train-args", default="",
+                   help="extra gafrl-train options for the target runs (a protocol variant; "
+                        "give it its own --runs and --table)")
+    p.add_argument("--references", default=None,
+                   help="the reference cache (default: <runs>/../references)")
+    p.add_argument("--table", default=None,
+                   help="file name of the printed table under --out (default: learning.csv, "
+                        "or ablation.csv with --ablate)")
     p.add_argument("--report-only", action="store_true",
                    help="train nothing: tabulate the finished runs and name the missing ones")
     ns = p.parse_args(argv)
     root, runs = Path(ns.out), Path(ns.runs)
-    cache = runs.parent / "references"  # the reproduction's: one cache for both
+    # the reproduction's reference cache: one for every run on these held-out seeds
+    cache = Path(ns.references) if ns.references else runs.parent / "references"
     rows = []
     if ns.ablate:
         for label, extra in ABLATIONS.items():
@@ -164,7 +177,8 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
             for agent in ns.agents.split(","):
                 out = runs / f"{agent}-seed{seed}"
                 try:
-                    summary, how = run(out, agent, seed, [], cache, ns.workers,
+                    summary, how = run(out, agent, seed, shlex.split(ns.train_args), cache,
+                                       ns.workers,
                                        ns.max_sim_seconds, ns.held_out_seeds,
                                        not ns.report_only)
                 except FileNotFoundError:
@@ -176,7 +190,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     table = pd.DataFrame(rows)
     with pd.option_context("display.max_columns", None, "display.width", 200):
         print(table.to_string(index=False))
-    name = "ablation.csv" if ns.ablate else "learning.csv"
+    name = ns.table or ("ablation.csv" if ns.ablate else "learning.csv")
     root.mkdir(parents=True, exist_ok=True)
     table.to_csv(root / name, index=False)
     return table

@@ -134,8 +134,9 @@ def test_a_survivor_ranks_above_a_faller_whatever_the_critic_says():
     assert fitness[0] > fitness[1]
 
 
-@pytest.mark.parametrize("extra", [[], ["--agent", "cmaes-fuzzy", "--population", "4"]],
-                         ids=["gafrl-b", "cmaes-fuzzy"])
+@pytest.mark.parametrize("extra", [[], ["--agent", "cmaes-fuzzy", "--population", "4"],
+                                   ["--partner", "best"]],
+                         ids=["gafrl-b", "cmaes-fuzzy", "partner-best"])
 def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_path, extra):
     base = [*TINY, *extra, "--max-generations", "3", "--keep-going"]
     train_main([*base, "--out", str(tmp_path / "w2"), "--workers", "2"])
@@ -150,6 +151,32 @@ def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_
     rows = pd.read_csv(tmp_path / "w2" / "generations.csv")
     assert len(rows) == 3 and (rows["validation_seeds"] == 2).all()
     assert (rows["success"] == (rows["validation_successes"] == 2)).all()
+
+
+def test_partner_best_evolves_as_argmax_but_keeps_the_validated_champion(tmp_path):
+    """With --partner best every genome walks with the previous generation's best pair, as
+    under the argmax champion, so the two populations and critics evolve identically; the
+    champion is still the validated best, whose record never gets worse."""
+    base = [*TINY, "--max-generations", "4", "--keep-going", "--workers", "2",
+            "--validation-seeds", "4", "--max-walk-time-s", "3"]
+    train_main([*base, "--partner", "best", "--out", str(tmp_path / "best")])
+    train_main([*base, "--champion", "argmax", "--out", str(tmp_path / "argmax")])
+    best = pd.read_csv(tmp_path / "best" / "generations.csv")
+    argmax = pd.read_csv(tmp_path / "argmax" / "generations.csv")
+    search = ["best_fitness_x", "best_fitness_y", "mean_fitness_x", "mean_fitness_y",
+              "mean_survived_x", "mean_survived_y", "best_survived_x", "best_survived_y"]
+    assert best[search].to_csv(index=False) == argmax[search].to_csv(index=False)
+    record = list(zip(best["validation_successes"], best["validation_walk_time_s"]))
+    assert record == sorted(record)  # the incumbent is always a candidate
+    assert (best["candidates_walked"] >= argmax["candidates_walked"]).all()
+    assert set(best["champion_source"]) <= {"incumbent", "x", "y", "both"}
+
+
+def test_partner_best_needs_coevolution(capsys):
+    for bad in (["--pairing", "index"], ["--protocol", "paper"]):
+        with pytest.raises(SystemExit):
+            parse_train_args(["--partner", "best", *bad])
+        assert "partner 'best' needs --protocol robust" in capsys.readouterr().err
 
 
 def test_budget_stops_a_run(tmp_path):

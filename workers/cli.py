@@ -19,7 +19,8 @@ FLAG_NAMES = {"stop_on_success": "--keep-going", "common_seeds": "--no-common-se
 """Boolean fields whose option switches them off (the field defaults to True)."""
 CHOICES = {"protocol": ("robust", "paper"), "feedback": ("crisp", "fuzzy"),
            "pairing": ("coevolution", "index"), "ranking": ("survival", "critic"),
-           "champion": ("validated", "argmax"), "disturbances": ("default", "hard", "none")}
+           "champion": ("validated", "argmax"), "partner": ("champion", "best"),
+           "disturbances": ("default", "hard", "none")}
 
 
 def field_docs(cls) -> dict[str, str]:

@@ -24,7 +24,7 @@ of the first build; ``robust`` gives the search the reach to move the expert's g
 (about 6.6°/unit) to gains like (3, 1) within the budget, with longer windows than paper
 (README, "Learning")."""
 CHOICES = {"pairing": ("coevolution", "index"), "ranking": ("survival", "critic"),
-           "champion": ("validated", "argmax")}
+           "champion": ("validated", "argmax"), "partner": ("champion", "best")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
 
@@ -92,6 +92,10 @@ class TrainConfig:
     champion: str = "validated"
     """robust: "validated" (best of the candidates on the M seeds) or "argmax" (the top
     genome of each agent, validated only for the success test)."""
+    partner: str = "champion"
+    """robust, coevolution: whom each genome walks with: "champion" (the other agent's
+    validated champion) or "best" (the other agent's top genome of the previous generation,
+    as under argmax; the champion is still the validated best)."""
     critic_warmup_generations: int = 0
     """robust: generations in which the critic's score does not enter the ranking."""
     max_sim_seconds: float = 60000.0
@@ -177,6 +181,11 @@ class TrainConfig:
         if scale != 1 and self.protocol == "paper":
             raise ValueError("window_push_scale is a robust-protocol option; paper keeps "
                              "the task's push sizes (1)")
+        if self.partner != "champion" and (self.protocol != "robust"
+                                           or self.pairing != "coevolution"):
+            raise ValueError(f"partner {self.partner!r} needs --protocol robust with "
+                             f"--pairing coevolution (got {self.protocol!r}, "
+                             f"{self.pairing!r}); without coevolution there is no partner")
         if not isinstance(self.max_generations, int) or self.max_generations < 1:
             raise ValueError(f"max_generations must be >= 1, got {self.max_generations!r}")
         if not isinstance(self.success_trials, int) or self.success_trials < 1:

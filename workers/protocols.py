@@ -19,8 +19,9 @@ Two ship:
   scenario seeds (common random numbers), with the task's pushes packed closer in time
   so that an 8 s window meets several; genomes rank by windows survived, then time
   survived, then the critic's 1/(mean|r̂| + ε); each genome walks with the other agent's
-  champion (cooperative coevolution, Potter & De Jong 1994); the champion is the best
-  candidate on M fixed validation seeds, and success means 120 s on all M of them.
+  champion, or with its previous generation's best (``partner``; cooperative coevolution,
+  Potter & De Jong 1994); the champion is the best candidate on M fixed validation seeds,
+  and success means 120 s on all M of them.
 """
 
 from __future__ import annotations
@@ -207,6 +208,9 @@ class RobustProtocol:
         cfg, g = ctx.config, ctx.generation
         frozen = {a: critics[a].to_dict() for a in AGENTS}
         population = pops[AGENTS[0]].shape[0]
+        # whom each genome walks with: the validated champion, or last generation's best
+        partner = ctx.memory.get("partner", ctx.incumbent) if cfg.partner == "best" \
+            else ctx.incumbent
         # --- which rollouts: (evaluated agent, genome index, scenario) ---------------------
         jobs = []  # (agent whose genome is scored, index, genomes, seed)
         for agent_index, agent in enumerate(AGENTS):
@@ -214,7 +218,7 @@ class RobustProtocol:
                 break
             for i in range(population):
                 if cfg.pairing == "coevolution":
-                    genomes = {a: (pops[a][i] if a == agent else ctx.incumbent[a])
+                    genomes = {a: (pops[a][i] if a == agent else partner[a])
                                for a in AGENTS}
                     key = (agent_index, i)
                 else:
@@ -269,10 +273,12 @@ class RobustProtocol:
             candidates.append(("incumbent", dict(ctx.incumbent)))
             x, y = AGENTS
             for i in order[x][:cfg.validation_top_k]:
-                candidates.append(("x", {x: pops[x][i], y: ctx.incumbent[y]}))
+                candidates.append(("x", {x: pops[x][i], y: partner[y]}))
             for i in order[y][:cfg.validation_top_k]:
-                candidates.append(("y", {x: ctx.incumbent[x], y: pops[y][i]}))
+                candidates.append(("y", {x: partner[x], y: pops[y][i]}))
             candidates.append(("both", dict(best)))
+            if cfg.partner == "best":
+                ctx.memory["partner"] = {a: np.array(best[a], dtype=float) for a in AGENTS}
         unique, seen = [], set()
         for source, genomes in candidates:
             k = pair_key(genomes)

@@ -39,7 +39,7 @@ REMOVED_FIELDS = frozenset({"sam_sigma_deg"})
 dead config); a resume ignores them."""
 
 
-ADDED_FIELDS = {"window_push_scale": 1.0}
+ADDED_FIELDS = {"window_push_scale": 1.0, "partner": "champion"}
 """Config fields added after runs were committed, with the value that reproduces what a
 config saved without them computed; a saved config lacking one compares as that value."""
 
