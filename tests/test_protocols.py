@@ -161,15 +161,23 @@ def test_partner_best_evolves_as_argmax_but_keeps_the_validated_champion(tmp_pat
             "--validation-seeds", "4", "--max-walk-time-s", "3"]
     train_main([*base, "--partner", "best", "--out", str(tmp_path / "best")])
     train_main([*base, "--champion", "argmax", "--out", str(tmp_path / "argmax")])
+    train_main([*base, "--partner", "best", "--validation-top-k", "0",
+                "--out", str(tmp_path / "pairs")])
     best = pd.read_csv(tmp_path / "best" / "generations.csv")
     argmax = pd.read_csv(tmp_path / "argmax" / "generations.csv")
+    pairs = pd.read_csv(tmp_path / "pairs" / "generations.csv")
     search = ["best_fitness_x", "best_fitness_y", "mean_fitness_x", "mean_fitness_y",
               "mean_survived_x", "mean_survived_y", "best_survived_x", "best_survived_y"]
     assert best[search].to_csv(index=False) == argmax[search].to_csv(index=False)
-    record = list(zip(best["validation_successes"], best["validation_walk_time_s"]))
-    assert record == sorted(record)  # the incumbent is always a candidate
+    assert pairs[search].to_csv(index=False) == argmax[search].to_csv(index=False)
+    for run in (best, pairs):
+        record = list(zip(run["validation_successes"], run["validation_walk_time_s"]))
+        assert record == sorted(record)  # the incumbent is always a candidate
     assert (best["candidates_walked"] >= argmax["candidates_walked"]).all()
     assert set(best["champion_source"]) <= {"incumbent", "x", "y", "both"}
+    # top k = 0: only the generation's best pair is new to validation
+    assert (pairs["candidates_walked"] <= 1).all()
+    assert set(pairs["champion_source"]) <= {"incumbent", "both"}
 
 
 def test_partner_best_needs_coevolution(capsys):

@@ -80,7 +80,8 @@ class TrainConfig:
     validation_seeds: int = 16
     """robust: M validation seeds, fixed for the run; success means 120 s on all M."""
     validation_top_k: int = 1
-    """robust: the top k genomes of each agent are validated (with the other's champion)."""
+    """robust: the top k genomes of each agent are validated (with the other's partner);
+    0: only the generation's best pair is, against the incumbent."""
     pairing: str = "coevolution"
     """robust: "coevolution" (each genome walks with the other agent's champion) or
     "index" (pair i of the two populations walks together, as in paper)."""
@@ -148,14 +149,14 @@ class TrainConfig:
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} must be one of {list(allowed)}, got "
                                  f"{getattr(self, name)!r}")
-        for name in ("scenarios", "validation_seeds", "validation_top_k", "held_out_seeds"):
+        for name in ("scenarios", "validation_seeds", "held_out_seeds"):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-        if not isinstance(self.critic_warmup_generations, int) or \
-                self.critic_warmup_generations < 0:
-            raise ValueError(f"critic_warmup_generations must be an integer >= 0, got "
-                             f"{self.critic_warmup_generations!r}")
+        for name in ("validation_top_k", "critic_warmup_generations"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+                raise ValueError(f"{name} must be an integer >= 0, got {value!r}")
         if not (isinstance(self.max_sim_seconds, (int, float))
                 and self.max_sim_seconds > 0 and not math.isnan(self.max_sim_seconds)):
             raise ValueError(f"max_sim_seconds must be > 0, got {self.max_sim_seconds!r}")

@@ -67,9 +67,10 @@ def reference_policy(name: str, env_config: dict) -> dict:
 
 
 def evaluate_policy(pool, policy: dict, run_seed: int, count: int, max_time_s: float,
-                    record: bool = False) -> list[dict]:
-    """Walk a policy deterministically on ``count`` held-out seeds; one row per seed."""
-    seeds = held_out_seeds(run_seed, count)
+                    record: bool = False, seeds: list[int] | None = None) -> list[dict]:
+    """Walk a policy deterministically on ``count`` held-out seeds (or on ``seeds``, when
+    given); one row per seed."""
+    seeds = held_out_seeds(run_seed, count) if seeds is None else list(seeds)
     genomes = {a: np.asarray(policy["agents"][a]["genome"]) for a in AGENTS}
     results = pool.map([("rollout", {"actor_kind": policy["actor_kind"], "genomes": genomes,
                                      "critics": policy["critics"], "seed": s,

@@ -1,0 +1,104 @@
+"""How hard is each run seed's validation set? An instrument for the success test.
+
+The robust protocol's success test asks the champion to walk 120 s on all M validation seeds
+of its run seed. If a set holds a seed that no reasonable controller walks, the run cannot
+succeed and the validation record understates the champion. This walks the two references
+(the untrained expert and the linear law (3, 1)) on each run seed's M validation seeds, and
+reads, from every ``--run`` folder's checkpoint, which share of the candidates it validated
+on all M seeds walked each one. It prints one row per (run seed, validation seed index) and
+a summary per run seed beside the references' held-out rates (from the reference cache).
+
+    python benchmarks/validation_seeds.py --run-seeds 0,1 \\
+        --runs "results/paper/robust/*-seed[01]" --references results/paper/references
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from biped_marl.workers.config import TrainConfig
+from biped_marl.workers.held_out import cached_reference_rows, evaluate_policy, reference_policy
+from biped_marl.workers.pool import WorkerPool
+from biped_marl.workers.run_folder import from_data
+from biped_marl.workers.seeds import validation_seeds
+
+
+def candidate_survival(run: Path, count: int) -> tuple[int, np.ndarray] | None:
+    """(run seed, per-seed share of fully validated candidates that walked it) of a run."""
+    config = json.loads((run / "config.json").read_text())["config"]
+    checkpoint = run / "checkpoint.json"
+    if config.get("protocol") != "robust" or not checkpoint.exists():
+        return None
+    state = from_data(json.loads(checkpoint.read_text())["state"])
+    full = [r for r in state["memory"].get("validation", {}).values() if len(r) == count]
+    if not full:
+        return None
+    walked = np.array([[bool(w[1]) for w in r] for r in full], dtype=float)
+    return int(config["seed"]), walked.mean(axis=0)
+
+
+def main(argv: list[str] | None = None) -> pd.DataFrame:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--run-seeds", default="0,1")
+    p.add_argument("--validation-seeds", type=int, default=TrainConfig.validation_seeds)
+    p.add_argument("--runs", action="append", default=[],
+                   help="glob of robust run folders whose candidates' records are read")
+    p.add_argument("--references", default="results/paper/references",
+                   help="reference cache, for the references' held-out rates")
+    p.add_argument("--held-out-seeds", type=int, default=TrainConfig.held_out_seeds)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--out", default=None, help="write the per-seed table here (CSV)")
+    ns = p.parse_args(argv)
+    run_seeds = [int(s) for s in ns.run_seeds.split(",")]
+    config = TrainConfig(agent="gafrl-c")
+    env = config.env_config_dict()
+    shares: dict[int, list[np.ndarray]] = {s: [] for s in run_seeds}
+    for pattern in ns.runs:
+        for run in sorted(glob.glob(pattern)):
+            found = candidate_survival(Path(run), ns.validation_seeds)
+            if found and found[0] in shares:
+                shares[found[0]].append(found[1])
+    rows, summary = [], []
+    with WorkerPool(env, workers=ns.workers) as pool:
+        for run_seed in run_seeds:
+            seeds = validation_seeds(run_seed, ns.validation_seeds)
+            walks = {name: evaluate_policy(pool, reference_policy(name, env), run_seed,
+                                           len(seeds), config.max_walk_time_s, seeds=seeds)
+                     for name in ("linear", "expert")}
+            share = np.mean(shares[run_seed], axis=0) if shares[run_seed] else None
+            for k, seed in enumerate(seeds):
+                rows.append({"run_seed": run_seed, "index": k, "seed": seed,
+                             "linear_walk_s": walks["linear"][k]["walk_time_s"],
+                             "expert_walk_s": walks["expert"][k]["walk_time_s"],
+                             "candidates_walked_share":
+                                 round(float(share[k]), 2) if share is not None else ""})
+            line = {"run_seed": run_seed, "runs_read": len(shares[run_seed])}
+            for name in ("linear", "expert"):
+                line[f"{name}_validation"] = \
+                    f"{sum(bool(w['success']) for w in walks[name])}/{len(seeds)}"
+                held = cached_reference_rows(name, env, run_seed, ns.held_out_seeds,
+                                             config.max_walk_time_s, Path(ns.references))
+                line[f"{name}_held_out"] = (f"{sum(bool(r['success']) for r in held)}/"
+                                            f"{len(held)}" if held else "not cached")
+            if share is not None:
+                line["seeds_walked_by_<20%_of_candidates"] = int((share < 0.2).sum())
+            summary.append(line)
+    table = pd.DataFrame(rows)
+    with pd.option_context("display.max_columns", None, "display.width", 200):
+        print(table.to_string(index=False))
+        print()
+        print(pd.DataFrame(summary).to_string(index=False))
+    if ns.out:
+        Path(ns.out).parent.mkdir(parents=True, exist_ok=True)
+        table.to_csv(ns.out, index=False)
+    return table
+
+
+if __name__ == "__main__":
+    main()
