@@ -180,11 +180,14 @@ def test_partner_best_evolves_as_argmax_but_keeps_the_validated_champion(tmp_pat
     assert set(pairs["champion_source"]) <= {"incumbent", "both"}
 
 
-def test_partner_best_needs_coevolution(capsys):
-    for bad in (["--pairing", "index"], ["--protocol", "paper"]):
+def test_partner_and_top_k_are_robust_options(capsys):
+    for bad in (["--partner", "best"], ["--validation-top-k", "0"]):
         with pytest.raises(SystemExit):
-            parse_train_args(["--partner", "best", *bad])
-        assert "partner 'best' needs --protocol robust" in capsys.readouterr().err
+            parse_train_args(["--protocol", "paper", *bad])
+        assert "robust-protocol options" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        parse_train_args(["--validation-top-k", "-1"])
+    assert "validation_top_k must be an integer >= 0" in capsys.readouterr().err
 
 
 def test_budget_stops_a_run(tmp_path):

@@ -13,10 +13,11 @@ from biped_marl.agents.paper import (CROSSOVER_PROBABILITY, MUTATION_PROBABILITY
 PROTOCOL_DEFAULTS = {
     "paper": {"population": POPULATION, "window_s": 6.0, "init_noise": 0.1,
               "mutation_range": MUTATION_RANGE, "mutation_probability": MUTATION_PROBABILITY,
-              "window_push_interval_s": 0.0, "window_push_scale": 1.0},
+              "window_push_interval_s": 0.0, "window_push_scale": 1.0,
+              "validation_top_k": 1, "partner": "champion"},
     "robust": {"population": 20, "window_s": 8.0, "init_noise": 3.0, "mutation_range": 3.0,
                "mutation_probability": 0.8, "window_push_interval_s": 2.0,
-               "window_push_scale": 1.0},
+               "window_push_scale": 1.0, "validation_top_k": 1, "partner": "champion"},
 }
 """Per-protocol defaults of the options left as None. ``paper`` is §5.1 (population 100,
 mutation probability 0.1 at one site, U(−1, 1) gene-scale steps) with the near-clone start
@@ -79,9 +80,10 @@ class TrainConfig:
     """robust: K scenario seeds per generation, the same for every evaluation."""
     validation_seeds: int = 16
     """robust: M validation seeds, fixed for the run; success means 120 s on all M."""
-    validation_top_k: int = 1
+    validation_top_k: int | None = None
     """robust: the top k genomes of each agent are validated (with the other's partner);
-    0: only the generation's best pair is, against the incumbent."""
+    0: only the generation's best pair is, against the incumbent; None: the protocol's
+    (robust 1; paper validates nothing)."""
     pairing: str = "coevolution"
     """robust: "coevolution" (each genome walks with the other agent's champion) or
     "index" (pair i of the two populations walks together, as in paper)."""
@@ -93,10 +95,11 @@ class TrainConfig:
     champion: str = "validated"
     """robust: "validated" (best of the candidates on the M seeds) or "argmax" (the top
     genome of each agent, validated only for the success test)."""
-    partner: str = "champion"
+    partner: str | None = None
     """robust, coevolution: whom each genome walks with: "champion" (the other agent's
     validated champion) or "best" (the other agent's top genome of the previous generation,
-    as under argmax; the champion is still the validated best)."""
+    as under argmax; the champion is still the validated best); None: the protocol's
+    (robust "champion"; paper has no partner)."""
     critic_warmup_generations: int = 0
     """robust: generations in which the critic's score does not enter the ranking."""
     max_sim_seconds: float = 60000.0
@@ -182,11 +185,10 @@ class TrainConfig:
         if scale != 1 and self.protocol == "paper":
             raise ValueError("window_push_scale is a robust-protocol option; paper keeps "
                              "the task's push sizes (1)")
-        if self.partner != "champion" and (self.protocol != "robust"
-                                           or self.pairing != "coevolution"):
-            raise ValueError(f"partner {self.partner!r} needs --protocol robust with "
-                             f"--pairing coevolution (got {self.protocol!r}, "
-                             f"{self.pairing!r}); without coevolution there is no partner")
+        if self.protocol == "paper" and (self.partner, self.validation_top_k) != \
+                ("champion", 1):
+            raise ValueError("partner and validation_top_k are robust-protocol options; "
+                             "paper pairs by index and validates nothing")
         if not isinstance(self.max_generations, int) or self.max_generations < 1:
             raise ValueError(f"max_generations must be >= 1, got {self.max_generations!r}")
         if not isinstance(self.success_trials, int) or self.success_trials < 1:
