@@ -46,6 +46,7 @@ ABLATIONS = {
     "paper's reach": ["--init-noise", "0.1", "--mutation-range", "1",
                       "--mutation-probability", "0.1"],
     "argmax champion": ["--champion", "argmax"],
+    "champion as partner": ["--partner", "champion", "--validation-top-k", "1"],
     "index pairing": ["--pairing", "index"],
     "task push timing": ["--window-push-interval-s", "0"],
 }
@@ -137,6 +138,8 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     p.add_argument("--runs", default="results/paper/robust",
                    help="the target runs: the reproduction's robust runs")
     p.add_argument("--ablate", action="store_true", help="the ablation table instead")
+    p.add_argument("--ablation-dir", default="results/learning/ablation",
+                   help="where the ablation runs go, one folder per removed component")
     p.add_argument("--agents", default=",".join(AGENTS))
     p.add_argument("--seeds", default=",".join(map(str, RUN_SEEDS)))
     p.add_argument("--workers", type=int, default=None)
@@ -163,7 +166,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
         for label, extra in ABLATIONS.items():
             slug = label.split(" (")[0].replace(" ", "-").replace("'", "")
             # the default is the target run of gafrl-c, seed 0: trained once, used twice
-            out = runs / "gafrl-c-seed0" if not extra else root / "ablation" / slug
+            out = runs / "gafrl-c-seed0" if not extra else Path(ns.ablation_dir) / slug
             try:
                 summary, how = run(out, "gafrl-c", 0, extra, cache, ns.workers,
                                    ns.max_sim_seconds, ns.held_out_seeds, not ns.report_only)

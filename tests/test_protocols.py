@@ -135,8 +135,8 @@ def test_a_survivor_ranks_above_a_faller_whatever_the_critic_says():
 
 
 @pytest.mark.parametrize("extra", [[], ["--agent", "cmaes-fuzzy", "--population", "4"],
-                                   ["--partner", "best"]],
-                         ids=["gafrl-b", "cmaes-fuzzy", "partner-best"])
+                                   ["--partner", "champion"]],
+                         ids=["gafrl-b", "cmaes-fuzzy", "partner-champion"])
 def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_path, extra):
     base = [*TINY, *extra, "--max-generations", "3", "--keep-going"]
     train_main([*base, "--out", str(tmp_path / "w2"), "--workers", "2"])
@@ -270,11 +270,14 @@ def test_window_push_scale_scales_only_the_windows_impulses(capsys):
 def test_a_config_saved_before_a_field_was_added_compares_as_its_old_behaviour():
     from biped_marl.workers.run_folder import ADDED_FIELDS, changed_fields
 
-    wanted = TrainConfig(agent="gafrl-c").result_affecting()
+    wanted = TrainConfig(agent="gafrl-c", partner="champion").result_affecting()
     saved = {k: v for k, v in wanted.items() if k not in ADDED_FIELDS}
     assert changed_fields(json.loads(json.dumps(saved)), wanted) == []
     changed = dict(wanted, window_push_scale=2.0)
     assert changed_fields(json.loads(json.dumps(saved)), changed) == ["window_push_scale"]
+    # a run saved before --partner existed walked with the champion: not today's default
+    today = TrainConfig(agent="gafrl-c").result_affecting()
+    assert "partner" in changed_fields(json.loads(json.dumps(saved)), today)
 
 
 def _round_by_round_race(ctx, fresh, seeds, critics, known):

@@ -19,7 +19,7 @@ FLAG_NAMES = {"stop_on_success": "--keep-going", "common_seeds": "--no-common-se
 """Boolean fields whose option switches them off (the field defaults to True)."""
 CHOICES = {"protocol": ("robust", "paper"), "feedback": ("crisp", "fuzzy"),
            "pairing": ("coevolution", "index"), "ranking": ("survival", "critic"),
-           "champion": ("validated", "argmax"), "partner": ("champion", "best"),
+           "champion": ("validated", "argmax"), "partner": ("best", "champion"),
            "disturbances": ("default", "hard", "none")}
 
 

@@ -17,7 +17,7 @@ PROTOCOL_DEFAULTS = {
               "validation_top_k": 1, "partner": "champion"},
     "robust": {"population": 20, "window_s": 8.0, "init_noise": 3.0, "mutation_range": 3.0,
                "mutation_probability": 0.8, "window_push_interval_s": 2.0,
-               "window_push_scale": 1.0, "validation_top_k": 1, "partner": "champion"},
+               "window_push_scale": 1.0, "validation_top_k": 0, "partner": "best"},
 }
 """Per-protocol defaults of the options left as None. ``paper`` is §5.1 (population 100,
 mutation probability 0.1 at one site, U(−1, 1) gene-scale steps) with the near-clone start
@@ -25,7 +25,7 @@ of the first build; ``robust`` gives the search the reach to move the expert's g
 (about 6.6°/unit) to gains like (3, 1) within the budget, with longer windows than paper
 (README, "Learning")."""
 CHOICES = {"pairing": ("coevolution", "index"), "ranking": ("survival", "critic"),
-           "champion": ("validated", "argmax"), "partner": ("champion", "best")}
+           "champion": ("validated", "argmax"), "partner": ("best", "champion")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
 
@@ -83,7 +83,7 @@ class TrainConfig:
     validation_top_k: int | None = None
     """robust: the top k genomes of each agent are validated (with the other's partner);
     0: only the generation's best pair is, against the incumbent; None: the protocol's
-    (robust 1; paper validates nothing)."""
+    (robust 0; paper validates nothing)."""
     pairing: str = "coevolution"
     """robust: "coevolution" (each genome walks with the other agent's champion) or
     "index" (pair i of the two populations walks together, as in paper)."""
@@ -99,7 +99,7 @@ class TrainConfig:
     """robust, coevolution: whom each genome walks with: "champion" (the other agent's
     validated champion) or "best" (the other agent's top genome of the previous generation,
     as under argmax; the champion is still the validated best); None: the protocol's
-    (robust "champion"; paper has no partner)."""
+    (robust "best"; paper has no partner)."""
     critic_warmup_generations: int = 0
     """robust: generations in which the critic's score does not enter the ranking."""
     max_sim_seconds: float = 60000.0

@@ -19,9 +19,11 @@ Two ship:
   scenario seeds (common random numbers), with the task's pushes packed closer in time
   so that an 8 s window meets several; genomes rank by windows survived, then time
   survived, then the critic's 1/(mean|r̂| + ε); each genome walks with the other agent's
-  champion, or with its previous generation's best (``partner``; cooperative coevolution,
-  Potter & De Jong 1994); the champion is the best candidate on M fixed validation seeds,
-  and success means 120 s on all M of them.
+  best genome of the previous generation (cooperative coevolution, Potter & De Jong 1994;
+  ``partner = "champion"``: with its validated champion); the champion is the best of the
+  candidates (the incumbent, each generation's best pair, and with ``validation_top_k``
+  the top genomes with their partners) on M fixed validation seeds, and success means
+  120 s on all M of them.
 """
 
 from __future__ import annotations
