@@ -6,10 +6,12 @@ succeed and the validation record understates the champion. This walks the two r
 (the untrained expert and the linear law (3, 1)) on each run seed's M validation seeds, and
 reads, from every ``--run`` folder's checkpoint, which share of the candidates it validated
 on all M seeds walked each one. It prints one row per (run seed, validation seed index) and
-a summary per run seed beside the references' held-out rates (from the reference cache).
+a summary per run seed beside the references' held-out rates (from the reference cache),
+with the run seed's held-out seeds counted by how many of the runs' champions walk them
+("n:count", from each run's held_out.csv).
 
     python benchmarks/validation_seeds.py --run-seeds 0,1 \\
-        --runs "results/paper/robust/*-seed[01]" --references results/paper/references
+        --runs "results/learning/partner-champion/*" --references results/paper/references
 """
 
 from __future__ import annotations
@@ -43,6 +45,16 @@ def candidate_survival(run: Path, count: int) -> tuple[int, np.ndarray] | None:
     return int(config["seed"]), walked.mean(axis=0)
 
 
+def held_out_successes(run: Path) -> tuple[int, dict] | None:
+    """(run seed, held-out seed -> walked 120 s) of a finished run's champion."""
+    config = json.loads((run / "config.json").read_text())["config"]
+    path = run / "held_out.csv"
+    if config.get("protocol") != "robust" or not path.exists():
+        return None
+    frame = pd.read_csv(path)
+    return int(config["seed"]), dict(zip(frame["seed"], frame["success"].astype(bool)))
+
+
 def main(argv: list[str] | None = None) -> pd.DataFrame:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--run-seeds", default="0,1")
@@ -59,11 +71,15 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     config = TrainConfig(agent="gafrl-c")
     env = config.env_config_dict()
     shares: dict[int, list[np.ndarray]] = {s: [] for s in run_seeds}
+    held: dict[int, list[dict]] = {s: [] for s in run_seeds}
     for pattern in ns.runs:
         for run in sorted(glob.glob(pattern)):
             found = candidate_survival(Path(run), ns.validation_seeds)
             if found and found[0] in shares:
                 shares[found[0]].append(found[1])
+            walked = held_out_successes(Path(run))
+            if walked and walked[0] in held:
+                held[walked[0]].append(walked[1])
     rows, summary = [], []
     with WorkerPool(env, workers=ns.workers) as pool:
         for run_seed in run_seeds:
@@ -88,6 +104,11 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
                                             f"{len(held)}" if held else "not cached")
             if share is not None:
                 line["seeds_walked_by_<20%_of_candidates"] = int((share < 0.2).sum())
+            if held[run_seed]:  # held-out seeds by how many of the runs' champions walk them
+                seeds_of = held[run_seed][0].keys()
+                walkers = [sum(h[k] for h in held[run_seed]) for k in seeds_of]
+                line["held_out_seeds_by_champions_walking"] = " ".join(
+                    f"{n}:{walkers.count(n)}" for n in range(len(held[run_seed]) + 1))
             summary.append(line)
     table = pd.DataFrame(rows)
     with pd.option_context("display.max_columns", None, "display.width", 200):
