@@ -17,6 +17,7 @@ with the run seed's held-out seeds counted by how many of the runs' champions wa
 from __future__ import annotations
 
 import argparse
+import contextlib
 import glob
 import json
 from pathlib import Path
@@ -66,6 +67,8 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     p.add_argument("--held-out-seeds", type=int, default=TrainConfig.held_out_seeds)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", default=None, help="write the per-seed table here (CSV)")
+    p.add_argument("--no-walks", action="store_true",
+                   help="walk nothing: only read the runs (candidates and held-out seeds)")
     ns = p.parse_args(argv)
     run_seeds = [int(s) for s in ns.run_seeds.split(",")]
     config = TrainConfig(agent="gafrl-c")
@@ -81,12 +84,14 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
             if walked and walked[0] in held:
                 held[walked[0]].append(walked[1])
     rows, summary = [], []
-    with WorkerPool(env, workers=ns.workers) as pool:
+    with contextlib.ExitStack() as stack:
+        pool = None if ns.no_walks else stack.enter_context(WorkerPool(env, workers=ns.workers))
         for run_seed in run_seeds:
             seeds = validation_seeds(run_seed, ns.validation_seeds)
-            walks = {name: evaluate_policy(pool, reference_policy(name, env), run_seed,
-                                           len(seeds), config.max_walk_time_s, seeds=seeds)
-                     for name in ("linear", "expert")}
+            missing = [{"walk_time_s": float("nan"), "success": False}] * len(seeds)
+            walks = {name: (missing if pool is None else evaluate_policy(
+                pool, reference_policy(name, env), run_seed, len(seeds),
+                config.max_walk_time_s, seeds=seeds)) for name in ("linear", "expert")}
             share = np.mean(shares[run_seed], axis=0) if shares[run_seed] else None
             for k, seed in enumerate(seeds):
                 rows.append({"run_seed": run_seed, "index": k, "seed": seed,
@@ -96,12 +101,12 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
                                  round(float(share[k]), 2) if share is not None else ""})
             line = {"run_seed": run_seed, "runs_read": len(shares[run_seed])}
             for name in ("linear", "expert"):
-                line[f"{name}_validation"] = \
+                line[f"{name}_validation"] = "not walked" if pool is None else \
                     f"{sum(bool(w['success']) for w in walks[name])}/{len(seeds)}"
-                held = cached_reference_rows(name, env, run_seed, ns.held_out_seeds,
-                                             config.max_walk_time_s, Path(ns.references))
-                line[f"{name}_held_out"] = (f"{sum(bool(r['success']) for r in held)}/"
-                                            f"{len(held)}" if held else "not cached")
+                cached = cached_reference_rows(name, env, run_seed, ns.held_out_seeds,
+                                               config.max_walk_time_s, Path(ns.references))
+                line[f"{name}_held_out"] = (f"{sum(bool(r['success']) for r in cached)}/"
+                                            f"{len(cached)}" if cached else "not cached")
             if share is not None:
                 line["seeds_walked_by_<20%_of_candidates"] = int((share < 0.2).sum())
             if held[run_seed]:  # held-out seeds by how many of the runs' champions walk them
