@@ -18,7 +18,7 @@ references to ``<runs>/../references``. Ablation runs and the tables go to ``--o
 table says so; a checkpointed one is resumed.
 
     python benchmarks/learning.py                 # the targets (8 runs)
-    python benchmarks/learning.py --ablate        # the ablation (7 runs)
+    python benchmarks/learning.py --ablate        # the ablation (7 runs besides the default)
     python benchmarks/learning.py --report-only   # tabulate finished runs, train nothing
     python benchmarks/learning.py --train-args "--partner best" \
         --runs results/learning/partner-best --references results/paper/references \

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .config import CHOICES as ROBUST_CHOICES
 from .config import TrainConfig
 
 
@@ -18,9 +19,7 @@ FLAG_NAMES = {"stop_on_success": "--keep-going", "common_seeds": "--no-common-se
               "critics_learn_from_champion": "--no-critics-learn-from-champion"}
 """Boolean fields whose option switches them off (the field defaults to True)."""
 CHOICES = {"protocol": ("robust", "paper"), "feedback": ("crisp", "fuzzy"),
-           "pairing": ("coevolution", "index"), "ranking": ("survival", "critic"),
-           "champion": ("validated", "argmax"), "partner": ("best", "champion"),
-           "disturbances": ("default", "hard", "none")}
+           **ROBUST_CHOICES, "disturbances": ("default", "hard", "none")}
 
 
 def field_docs(cls) -> dict[str, str]:
