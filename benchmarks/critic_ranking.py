@@ -30,17 +30,10 @@ from biped_marl.workers.evaluation import AGENTS, FITNESS_EPSILON
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.run_folder import from_data
 from biped_marl.workers.seeds import derived_seed
+from biped_marl.workers.statistics import spearman_rho
 
 PURPOSE = 1000
 """Seed purpose of this instrument, apart from every training stream."""
-
-
-def spearman(a, b) -> float:
-    """Spearman's ρ (Pearson on average ranks)."""
-    ra, rb = pd.Series(a).rank().to_numpy(), pd.Series(b).rank().to_numpy()
-    if ra.std() == 0 or rb.std() == 0:
-        return float("nan")
-    return float(np.corrcoef(ra, rb)[0, 1])
 
 
 def main(argv: list[str] | None = None) -> pd.DataFrame:
@@ -95,12 +88,12 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
           f"champion; {k} windows of {ns.window_s:g} s, {m} walks of {ns.walk_s:g} s")
     print(table.round(2).sort_values("critic").to_string())
     for key in ("windows_survived", "critic"):
-        print(f"rho({key}, long walk) = {spearman(table[key], table['long_walk_s']):.2f}")
+        print(f"rho({key}, long walk) = {spearman_rho(table[key], table['long_walk_s']):.2f}")
     tied = table[table["windows_survived"] == k]
     print(f"among the {len(tied)} that survived every window: "
-          f"rho(critic, gain1) = {spearman(tied['critic'], tied['gain1']):.2f}, "
-          f"rho(critic, gain2) = {spearman(tied['critic'], tied['gain2']):.2f}, "
-          f"rho(critic, long walk) = {spearman(tied['critic'], tied['long_walk_s']):.2f}")
+          f"rho(critic, gain1) = {spearman_rho(tied['critic'], tied['gain1']):.2f}, "
+          f"rho(critic, gain2) = {spearman_rho(tied['critic'], tied['gain2']):.2f}, "
+          f"rho(critic, long walk) = {spearman_rho(tied['critic'], tied['long_walk_s']):.2f}")
     return table
 
 

@@ -50,17 +50,10 @@ from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.protocols import ranks, survival_key
 from biped_marl.workers.run_folder import from_data
 from biped_marl.workers.seeds import CRITIC, GA, agent_rng, derived_seed
+from biped_marl.workers.statistics import spearman_rho
 
 PURPOSE = 1001
 """Seed purpose of this instrument, apart from every training stream (and critic_ranking's)."""
-
-
-def spearman(a, b) -> float:
-    """Spearman's ρ (Pearson on average ranks); NaN when either side is constant."""
-    ra, rb = pd.Series(list(a)).rank().to_numpy(), pd.Series(list(b)).rank().to_numpy()
-    if len(ra) < 3 or ra.std() == 0 or rb.std() == 0:
-        return float("nan")
-    return float(np.corrcoef(ra, rb)[0, 1])
 
 
 def td_errors(critic, t: dict) -> np.ndarray:
@@ -228,10 +221,10 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
         key = ranks([(*survival[i], scores[i]) for i in range(len(scores))])
         tied = [i for i, s in enumerate(survival) if s[0] == k]
         rows.append({"agent": agent, "gamma": gamma, "beta": beta, "warmup": warmup,
-                     "rho_key": spearman(key, truth),
-                     "rho_survival": spearman(ranks(survival), truth),
-                     "rho_critic": spearman(scores, truth),
-                     "rho_critic_ties": spearman(scores[tied], truth[tied]),
+                     "rho_key": spearman_rho(key, truth),
+                     "rho_survival": spearman_rho(ranks(survival), truth),
+                     "rho_critic": spearman_rho(scores, truth),
+                     "rho_critic_ties": spearman_rho(scores[tied], truth[tied]),
                      "ties": len(tied)})
 
     for ai, agent in enumerate(AGENTS):

@@ -86,7 +86,8 @@ def versus_linear(out: Path, cache: Path) -> str:
     walks / seeds only the champion walks, and the exact McNemar p-value ("" when the law's
     walks of this code are not cached)."""
     from biped_marl.workers.config import TrainConfig
-    from biped_marl.workers.held_out import cached_reference_rows, mcnemar_exact
+    from biped_marl.workers.held_out import cached_reference_rows
+    from biped_marl.workers.statistics import mcnemar_exact
 
     record = json.loads((out / "config.json").read_text())["config"]
     config = TrainConfig(**{k: v for k, v in record.items()

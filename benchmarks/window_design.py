@@ -35,6 +35,7 @@ from biped_marl.workers.evaluation import AGENTS
 from biped_marl.workers.held_out import reference_policy
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.seeds import derived_seed
+from biped_marl.workers.statistics import spearman_rho
 
 PURPOSE = 1001
 """Seed purpose of this instrument, apart from every training stream."""
@@ -119,9 +120,8 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
           + (f"; {ns.walk_seeds} walks of {config.max_walk_time_s:g} s" if walk_seeds else ""))
     print(frame.to_string(index=False))
     if walk_seeds:
-        rank = frame.rank(numeric_only=True)
         for label, *_ in kinds[:-1]:
-            rho = float(np.corrcoef(rank[f"{label}_survived"], rank["walk_survived"])[0, 1])
+            rho = spearman_rho(frame[f"{label}_survived"], frame["walk_survived"])
             print(f"Spearman rho({label} windows survived, walks survived) = {rho:.2f}")
     return frame
 

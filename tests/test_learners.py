@@ -441,10 +441,22 @@ def test_the_reproduction_plan_runs_either_half_or_both():
 
 
 def test_the_paired_exact_mcnemar_test():
-    from biped_marl.workers.held_out import mcnemar_exact
+    from biped_marl.workers.statistics import mcnemar_exact
     assert mcnemar_exact(6, 3) == pytest.approx(2 * (1 + 9 + 36 + 84) / 2 ** 9)
     assert mcnemar_exact(3, 6) == mcnemar_exact(6, 3)
     assert mcnemar_exact(0, 6) == pytest.approx(2 / 2 ** 6)
     assert mcnemar_exact(0, 0) == 1.0 and mcnemar_exact(4, 4) == 1.0
     with pytest.raises(ValueError, match="discordant"):
         mcnemar_exact(-1, 2)
+
+
+def test_spearman_rho_ranks_ties_by_their_average():
+    from biped_marl.workers.statistics import average_ranks, spearman_rho
+    assert list(average_ranks([3.0, 1.0, 3.0, 2.0])) == [3.5, 1.0, 3.5, 2.0]
+    assert spearman_rho([1, 2, 3, 4], [10, 20, 30, 1000]) == pytest.approx(1.0)
+    assert spearman_rho([1, 2, 3, 4], [4, 3, 2, 1]) == pytest.approx(-1.0)
+    # Pearson on the average ranks [1, 2.5, 2.5, 4] and [1, 2, 3, 4]: 4.5 / sqrt(4.5 * 5).
+    assert spearman_rho([1, 2, 2, 3], [1, 2, 3, 4]) == pytest.approx(4.5 / np.sqrt(4.5 * 5))
+    assert np.isnan(spearman_rho([1, 1, 1], [1, 2, 3])) and np.isnan(spearman_rho([1, 2], [2, 1]))
+    with pytest.raises(ValueError, match="paired"):
+        spearman_rho([1, 2, 3], [1, 2])

@@ -24,33 +24,10 @@ from biped_marl import fixed_order
 from . import artifacts
 from .evaluation import AGENTS
 from .seeds import held_out_seeds
+from .statistics import wilson_interval
 
-WILSON_Z = 1.959963984540054
-"""z of a two-sided 95 % interval."""
 REFERENCES = ("expert", "linear")
 """The reference controllers: Table 3 untrained, and θ = −(3·x1 + 1·x2)."""
-
-
-def wilson_interval(successes: int, trials: int, z: float = WILSON_Z) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (95 % by default)."""
-    if trials <= 0:
-        raise ValueError(f"wilson_interval needs trials >= 1, got {trials}")
-    p = successes / trials
-    denom = 1.0 + z * z / trials
-    centre = (p + z * z / (2 * trials)) / denom
-    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
-
-
-def mcnemar_exact(only_first: int, only_second: int) -> float:
-    """Two-sided exact McNemar test of two controllers walked on the same seeds: the
-    p-value of the discordant counts (seeds only the first walks, seeds only the second
-    walks) under "each discordant seed is a fair coin"."""
-    if min(only_first, only_second) < 0:
-        raise ValueError(f"discordant counts must be >= 0, got {only_first}, {only_second}")
-    n = only_first + only_second
-    tail = math.fsum(math.comb(n, k) for k in range(min(only_first, only_second) + 1))
-    return min(1.0, 2.0 * tail / 2 ** n)
 
 
 def reference_policy(name: str, env_config: dict) -> dict:

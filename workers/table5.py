@@ -19,7 +19,7 @@ from itertools import combinations
 
 from biped_marl.agents.paper import TABLE5_ITERATIONS
 
-from .held_out import wilson_interval
+from .statistics import wilson_interval
 
 PAPER_ORDER = ("gafrl-c", "gafrl-b", "gafrl-a", "garl")
 """Table 5's claimed order, fastest first: cases IV, III, II, I (33, 50, 59, 88 iterations)."""

@@ -1,0 +1,59 @@
+"""The statistics the results are read with: binomial intervals, paired tests and rank
+correlation. Pure Python and numpy, fixed-order sums."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+WILSON_Z = 1.959963984540054
+"""z of a two-sided 95 % interval."""
+def wilson_interval(successes: int, trials: int, z: float = WILSON_Z) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (95 % by default)."""
+    if trials <= 0:
+        raise ValueError(f"wilson_interval needs trials >= 1, got {trials}")
+    p = successes / trials
+    denom = 1.0 + z * z / trials
+    centre = (p + z * z / (2 * trials)) / denom
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def mcnemar_exact(only_first: int, only_second: int) -> float:
+    """Two-sided exact McNemar test of two controllers walked on the same seeds: the
+    p-value of the discordant counts (seeds only the first walks, seeds only the second
+    walks) under "each discordant seed is a fair coin"."""
+    if min(only_first, only_second) < 0:
+        raise ValueError(f"discordant counts must be >= 0, got {only_first}, {only_second}")
+    n = only_first + only_second
+    tail = math.fsum(math.comb(n, k) for k in range(min(only_first, only_second) + 1))
+    return min(1.0, 2.0 * tail / 2 ** n)
+
+
+def average_ranks(values: Sequence[float]) -> np.ndarray:
+    """Ranks 1..n of ``values``, ties sharing their average rank."""
+    values = np.asarray(values, dtype=float)
+    order = np.argsort(values, kind="stable")
+    ranks = np.empty(len(values))
+    sorted_values = values[order]
+    start = 0
+    while start < len(values):
+        stop = start
+        while stop + 1 < len(values) and sorted_values[stop + 1] == sorted_values[start]:
+            stop += 1
+        ranks[order[start:stop + 1]] = (start + stop) / 2 + 1
+        start = stop + 1
+    return ranks
+
+
+def spearman_rho(first: Sequence[float], second: Sequence[float]) -> float:
+    """Spearman's rank correlation (Pearson on average ranks) of two paired samples; NaN
+    when fewer than 3 pairs or when either side is constant."""
+    if len(first) != len(second):
+        raise ValueError(f"spearman_rho needs paired samples, got {len(first)} and {len(second)}")
+    a, b = average_ranks(first), average_ranks(second)
+    if len(a) < 3 or a.std() == 0 or b.std() == 0:
+        return float("nan")
+    return float(np.corrcoef(a, b)[0, 1])
