@@ -407,10 +407,11 @@ def test_rank_test_is_the_exact_one_sided_mann_whitney():
 
 def test_table5_rows_pool_held_out_and_count_runs_that_never_succeeded():
     from biped_marl.workers.reproduce import parse_seeds
-    from biped_marl.workers.table5 import RunRecord, ordering_tests, table5_rows
+    from biped_marl.workers.table5 import RunRecord, ordering_tests, reading, table5_rows
 
     def record(agent, seed, iterations, sim, held):
-        return RunRecord(agent, "paper", seed, iterations, sim, held, 10, 1000.0)
+        return RunRecord(agent, "paper", seed, iterations, sim, held, 10, 1000.0,
+                         {"expert": seed + 1, "linear": 9})
     records = [record("gafrl-c", 0, 3, 300.0, 9), record("gafrl-c", 1, None, None, 5),
                record("gafrl-c", 2, 5, 500.0, 8), record("gafrl-b", 0, 9, 900.0, 2)]
     rows = {r["agent"]: r for r in table5_rows(records)}
@@ -419,8 +420,16 @@ def test_table5_rows_pool_held_out_and_count_runs_that_never_succeeded():
     assert rows["gafrl-c"]["held_out"] == "22/30"
     assert rows["gafrl-c"]["held_out_per_seed"] == "9/10 5/10 8/10"
     assert rows["gafrl-b"]["sim_seconds_to_success"] == "900 [900–900]"
+    assert rows["gafrl-c"]["expert_held_out"] == "6/30"  # 1 + 2 + 3 on the same seeds
+    assert rows["gafrl-c"]["linear_held_out"] == "27/30"
     tests = ordering_tests(records, "paper")
     assert [t["claim"] for t in tests] == ["gafrl-c faster than gafrl-b"]
+    text = reading(list(rows.values()), tests)
+    assert "gafrl-c 4 [3–5] (33)" in text and "gafrl-c 22/30 (expert 6/30, linear 27/30)" in text
+    assert "of the paper's 1 adjacent pairs, 0 supported" in text  # 3 runs against 1: p = 0.5
+    # a run without a reference's walks leaves the pooled cell empty instead of undercounting
+    partial = records + [RunRecord("gafrl-b", "paper", 1, 2, 200.0, 3, 10, 1000.0)]
+    assert {r["agent"]: r for r in table5_rows(partial)}["gafrl-b"]["expert_held_out"] is None
     assert parse_seeds("0-2,5") == [0, 1, 2, 5]
     with pytest.raises(ValueError, match="run seeds"):
         parse_seeds("2-1")

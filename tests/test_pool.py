@@ -288,7 +288,11 @@ def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
     for name in ("fig10_output_mfs.png", "fig11_learning_curves.png",
                  "fig12_ga_vs_frl_vs_cmaes.png", "fig13_zmp_type_b.png", "fig14_zmp_type_c.png"):
         assert (out / name).stat().st_size > 10_000, name
-    assert "Table 5 over run seeds" in (out / "README.md").read_text()
+    readme = (out / "README.md").read_text()
+    assert "Table 5 over run seeds" in readme and "## What it shows" in readme
+    assert "against the untrained expert's and the linear law's" in readme
+    assert table["expert_held_out"].notna().all()  # walked beside every champion
+    assert paper_c["expert_held_out"].endswith("/4") and paper_c["linear_held_out"].endswith("/4")
     cost = pd.read_csv(out / "cost.csv")  # where the time went, per run and per type
     assert len(cost) == len(records) and (cost["held_out_wall_s"] > 0).all()
     assert (cost["training_wall_s"] > 0).all() and (cost["held_out_sim_s"] > 0).all()

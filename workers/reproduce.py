@@ -294,7 +294,7 @@ def write_tables(out: Path, records: list, by_type=None) -> tuple[list, list]:
     README, the cost per type of :func:`write_costs` when given)."""
     import pandas as pd
 
-    from .table5 import markdown, ordering_tests, table5_rows
+    from .table5 import markdown, ordering_tests, reading, table5_rows
 
     rows = table5_rows(records)
     tests = [t for protocol in ("paper", "robust") for t in ordering_tests(records, protocol)]
@@ -307,8 +307,9 @@ def write_tables(out: Path, records: list, by_type=None) -> tuple[list, list]:
         print(f"{t['protocol']}: {t['claim']}? one-sided exact rank test on simulated seconds "
               f"to success ({t['runs']} runs): p = {t['p_value']}")
     (out / "README.md").write_text(
-        "# Table 5 over run seeds\n\nWritten by `gafrl-reproduce`; the reading of it is in "
-        "the main README (\"Results\").\n\n" + markdown(rows)
+        "# Table 5 over run seeds\n\nWritten by `gafrl-reproduce` from the finished runs; why "
+        "it reads as it does is in the main README (\"Results\").\n\n" + markdown(rows)
+        + "\n## What it shows\n\n" + reading(rows, tests)
         + "\n## The paper's ordering, pair by pair\n\nOne-sided exact Mann–Whitney test on "
         "simulated seconds to success; a run that never succeeded ranks last. No claim beyond "
         "the p-values.\n\n" + markdown(tests)

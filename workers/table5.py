@@ -4,7 +4,8 @@ Each finished run gives one record: its agent type, protocol and run seed, the i
 the simulated seconds of its first success (None if it never succeeded within its budget),
 and its held-out successes. Per (type, protocol) the table gives the median and min–max of
 both costs over the runs that succeeded, the count of runs that never did, and the held-out
-successes pooled over the run seeds with a Wilson 95 % interval, and per seed.
+successes pooled over the run seeds with a Wilson 95 % interval, and per seed, beside the
+two references' (the untrained expert and the linear law) pooled on the same seeds.
 
 The paper's ordering (Table 5: IV faster than III, III than II, II than I) is tested pair by
 pair with a one-sided exact rank test (Mann–Whitney, by enumerating every split of the pooled
@@ -14,13 +15,15 @@ runs) on simulated seconds to success; a run that never succeeded ranks last.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from itertools import combinations
 
 from biped_marl.agents.paper import TABLE5_ITERATIONS
 
-from .statistics import wilson_interval
+from .statistics import average_ranks, wilson_interval
 
+REFERENCES = ("expert", "linear")
+"""The references walked beside every champion (``held_out.REFERENCES``)."""
 PAPER_ORDER = ("gafrl-c", "gafrl-b", "gafrl-a", "garl")
 """Table 5's claimed order, fastest first: cases IV, III, II, I (33, 50, 59, 88 iterations)."""
 
@@ -37,6 +40,8 @@ class RunRecord:
     held_out_successes: int
     held_out_seeds: int
     sim_seconds_total: float
+    reference_successes: dict = field(default_factory=dict)
+    """Held-out successes of each reference on the run's held-out seeds, by name."""
 
     @classmethod
     def from_summary(cls, summary: dict) -> "RunRecord":
@@ -46,7 +51,10 @@ class RunRecord:
                    sim_seconds_to_success=summary["sim_seconds_to_success"],
                    held_out_successes=summary["held_out_successes"],
                    held_out_seeds=summary["held_out_seeds"],
-                   sim_seconds_total=summary["sim_seconds_total"])
+                   sim_seconds_total=summary["sim_seconds_total"],
+                   reference_successes={row["controller"]: row["successes"]
+                                        for row in summary.get("held_out", [])
+                                        if row["controller"] != "champion"})
 
 
 def _median(values: list[float]) -> float | None:
@@ -87,23 +95,19 @@ def table5_rows(records: list[RunRecord]) -> list[dict]:
             "held_out_wilson_95": f"[{low:.2f}, {high:.2f}]",
             "held_out_per_seed": " ".join(f"{r.held_out_successes}/{r.held_out_seeds}"
                                           for r in runs),
+            **{f"{name}_held_out": _pooled_reference(runs, name) for name in REFERENCES},
             "sim_seconds_total": round(sum(r.sim_seconds_total for r in runs)),
         })
     return rows
 
 
-def _midranks(values: list[float]) -> list[float]:
-    order = sorted(range(len(values)), key=lambda i: values[i])
-    ranks = [0.0] * len(values)
-    i = 0
-    while i < len(order):
-        j = i
-        while j + 1 < len(order) and values[order[j + 1]] == values[order[i]]:
-            j += 1
-        for k in range(i, j + 1):
-            ranks[order[k]] = (i + j) / 2 + 1
-        i = j + 1
-    return ranks
+def _pooled_reference(runs: list[RunRecord], name: str) -> str | None:
+    """A reference's held-out successes pooled over ``runs`` ("k/n"); None unless every run
+    walked it."""
+    if not all(name in r.reference_successes for r in runs):
+        return None
+    return (f"{sum(r.reference_successes[name] for r in runs)}/"
+            f"{sum(r.held_out_seeds for r in runs)}")
 
 
 def rank_test(faster: list[float], slower: list[float]) -> float:
@@ -114,7 +118,7 @@ def rank_test(faster: list[float], slower: list[float]) -> float:
     if not faster or not slower:
         raise ValueError("rank_test needs at least one run in each group")
     pooled = list(faster) + list(slower)
-    ranks = _midranks(pooled)
+    ranks = [float(rank) for rank in average_ranks(pooled)]
     observed = math.fsum(ranks[:len(faster)])
     total = at_most = 0
     for chosen in combinations(range(len(pooled)), len(faster)):
@@ -148,4 +152,35 @@ def markdown(rows: list[dict]) -> str:
     lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
     lines += ["| " + " | ".join("" if r[k] is None else str(r[k]) for k in keys) + " |"
               for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+SIGNIFICANCE = 0.05
+"""The p-value below which the reading calls a pair of the paper's order supported."""
+
+
+def reading(rows: list[dict], tests: list[dict]) -> str:
+    """What the table shows, in Markdown bullets computed from it: the paper protocol's
+    iterations beside the paper's, held-out walks beside the references, and which pairs
+    of the paper's order the rank tests support (p < SIGNIFICANCE)."""
+    lines = []
+    for protocol in dict.fromkeys(r["protocol"] for r in rows):
+        ours = [r for r in rows if r["protocol"] == protocol]
+        paper = [r for r in ours if r["paper_case_iterations"] is not None]
+        if paper:
+            lines.append(f"- *{protocol}*: iterations to success, median [min–max] over run "
+                         "seeds (the paper's Table 5 in brackets): " + "; ".join(
+                             f"{r['agent']} {r['iterations_to_success']} "
+                             f"({r['paper_case_iterations']:g})" for r in paper) + ".")
+        lines.append(f"- *{protocol}*: held-out walks of 120 s, pooled, against the untrained "
+                     "expert's and the linear law's on the same seeds: " + "; ".join(
+                         f"{r['agent']} {r['held_out']} (expert {r['expert_held_out']}, "
+                         f"linear {r['linear_held_out']})" for r in ours) + ".")
+        mine = [t for t in tests if t["protocol"] == protocol]
+        if mine:
+            held = [t["claim"] for t in mine if t["p_value"] < SIGNIFICANCE]
+            lines.append(f"- *{protocol}*: of the paper's {len(mine)} adjacent pairs, "
+                         f"{len(held)} supported at p < {SIGNIFICANCE:g}"
+                         + (f" ({', '.join(held)})" if held else "") + "; smallest p = "
+                         f"{min(t['p_value'] for t in mine):g}.")
     return "\n".join(lines) + "\n"
