@@ -275,7 +275,12 @@ def write_costs(out: Path, costs: list[dict]) -> "pd.DataFrame":
     total = frame["training_wall_s"].sum() + frame["held_out_wall_s"].fillna(0).sum()
     print(by_type.to_string(index=False))
     print(f"measured wall time of the {len(frame)} runs: {total / 3600:.2f} h (held-out "
-          f"walks of runs that predate held_out_timing.json not counted)")
+          f"walks of runs that predate held_out_timing.json not counted; runs that shared "
+          f"the cores each count their own clock)")
+    simulated = frame["training_sim_s"].sum() + frame["held_out_sim_s"].sum()
+    print(f"simulated seconds of the {len(frame)} runs: {simulated:,.0f} (training and "
+          f"held-out walks), {simulated / ASSUMED_SIM_S_PER_WALL_S / 3600:.2f} h at the plan's "
+          f"{ASSUMED_SIM_S_PER_WALL_S:g} simulated s per wall s")
     return by_type
 
 
