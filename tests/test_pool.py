@@ -290,7 +290,7 @@ def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
         assert (out / name).stat().st_size > 10_000, name
     readme = (out / "README.md").read_text()
     assert "Table 5 over run seeds" in readme and "## What it shows" in readme
-    assert "against the untrained expert's and the linear law's" in readme
+    assert "against the references' on the same seeds" in readme and "(expert " in readme
     assert table["expert_held_out"].notna().all()  # walked beside every champion
     assert paper_c["expert_held_out"].endswith("/4") and paper_c["linear_held_out"].endswith("/4")
     cost = pd.read_csv(out / "cost.csv")  # where the time went, per run and per type

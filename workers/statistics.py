@@ -1,5 +1,5 @@
 """The statistics the results are read with: binomial intervals, paired tests and rank
-correlation. Pure Python and numpy, fixed-order sums."""
+correlation (pure Python and numpy; they read results and never feed a run's bits)."""
 
 from __future__ import annotations
 
@@ -10,6 +10,8 @@ import numpy as np
 
 WILSON_Z = 1.959963984540054
 """z of a two-sided 95 % interval."""
+
+
 def wilson_interval(successes: int, trials: int, z: float = WILSON_Z) -> tuple[float, float]:
     """Wilson score interval of a binomial proportion (95 % by default)."""
     if trials <= 0:

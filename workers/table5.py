@@ -22,8 +22,6 @@ from biped_marl.agents.paper import TABLE5_ITERATIONS
 
 from .statistics import average_ranks, wilson_interval
 
-REFERENCES = ("expert", "linear")
-"""The references walked beside every champion (``held_out.REFERENCES``)."""
 PAPER_ORDER = ("gafrl-c", "gafrl-b", "gafrl-a", "garl")
 """Table 5's claimed order, fastest first: cases IV, III, II, I (33, 50, 59, 88 iterations)."""
 
@@ -77,6 +75,7 @@ def table5_rows(records: list[RunRecord]) -> list[dict]:
     groups: dict = {}
     for r in records:
         groups.setdefault((r.agent, r.protocol), []).append(r)
+    references = list(dict.fromkeys(n for r in records for n in r.reference_successes))
     rows = []
     for (agent, protocol), runs in groups.items():
         runs = sorted(runs, key=lambda r: r.seed)
@@ -95,7 +94,7 @@ def table5_rows(records: list[RunRecord]) -> list[dict]:
             "held_out_wilson_95": f"[{low:.2f}, {high:.2f}]",
             "held_out_per_seed": " ".join(f"{r.held_out_successes}/{r.held_out_seeds}"
                                           for r in runs),
-            **{f"{name}_held_out": _pooled_reference(runs, name) for name in REFERENCES},
+            **{f"{name}_held_out": _pooled_reference(runs, name) for name in references},
             "sim_seconds_total": round(sum(r.sim_seconds_total for r in runs)),
         })
     return rows
@@ -155,6 +154,13 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _references(row: dict) -> str:
+    """" (expert k/n, linear k/n)" of a Table 5 row, or "" without references."""
+    cells = [f"{key[:-len('_held_out')]} {value}" for key, value in row.items()
+             if key.endswith("_held_out") and key != "held_out" and value is not None]
+    return f" ({', '.join(cells)})" if cells else ""
+
+
 SIGNIFICANCE = 0.05
 """The p-value below which the reading calls a pair of the paper's order supported."""
 
@@ -172,10 +178,9 @@ def reading(rows: list[dict], tests: list[dict]) -> str:
                          "seeds (the paper's Table 5 in brackets): " + "; ".join(
                              f"{r['agent']} {r['iterations_to_success']} "
                              f"({r['paper_case_iterations']:g})" for r in paper) + ".")
-        lines.append(f"- *{protocol}*: held-out walks of 120 s, pooled, against the untrained "
-                     "expert's and the linear law's on the same seeds: " + "; ".join(
-                         f"{r['agent']} {r['held_out']} (expert {r['expert_held_out']}, "
-                         f"linear {r['linear_held_out']})" for r in ours) + ".")
+        lines.append(f"- *{protocol}*: held-out walks of 120 s, pooled, against the "
+                     "references' on the same seeds: " + "; ".join(
+                         f"{r['agent']} {r['held_out']}" + _references(r) for r in ours) + ".")
         mine = [t for t in tests if t["protocol"] == protocol]
         if mine:
             held = [t["claim"] for t in mine if t["p_value"] < SIGNIFICANCE]
