@@ -8,8 +8,12 @@
 | ``gafrl-c`` | fuzzy, Table 3 | fuzzy, Table 4 | fuzzy | GA + TD |
 | ``frl-nn``, ``frl-a``, ``frl-b``, ``frl-c`` | as the four above | as above | as above | gradient actor-critic |
 | ``cmaes-fuzzy`` | fuzzy, Table 3 | fuzzy, Table 4 | fuzzy | CMA-ES + TD (baseline) |
+| ``ga-linear`` | linear law (k1, k2), from the expert's local gains | fuzzy, Table 4 | fuzzy | GA + TD (baseline) |
 
-``cmaes-fuzzy`` is robust gafrl-c with the GA replaced by a CMA-ES per agent (``cmaes.py``).
+``cmaes-fuzzy`` is robust gafrl-c with the GA replaced by a CMA-ES per agent (``cmaes.py``);
+``ga-linear`` is robust gafrl-c with the fuzzy network replaced by the two-gain law
+θ = −(k1·Δzmp + k2·Δżmp): the same search, fitness, budget and seeds, so that what the fuzzy
+nonlinearity buys over the best linear law the search finds is measured, not assumed.
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ import numpy as np
 
 from . import asn, nn_actor
 from .asn import FuzzyActionNetwork
-from .linear_law import LinearLaw
+from .linear_law import LinearLaw, local_gains
 from .critics import AHCCritic, FuzzyCritic
 from .cmaes import CMAES
 from .ga import GAConfig, RealCodedGA
@@ -34,7 +38,7 @@ class AgentType:
     name: str
     """Its name, as on the CLI."""
     actor: str
-    """"nn" (3-layer network) or "fuzzy" (5-layer ASN)."""
+    """"nn" (3-layer network), "fuzzy" (5-layer ASN) or "linear" (two gains)."""
     critic: str
     """"nn" (AHC, Eqs. 3–6) or "fuzzy" (Table 4)."""
     feedback: str
@@ -57,6 +61,7 @@ AGENT_TYPES: dict[str, AgentType] = {t.name: t for t in (
     AgentType("frl-b", "fuzzy", "fuzzy", "crisp", "frl", "III (FRL)"),
     AgentType("frl-c", "fuzzy", "fuzzy", "fuzzy", "frl", "IV (FRL)"),
     AgentType("cmaes-fuzzy", "fuzzy", "fuzzy", "fuzzy", "ga", "IV (CMA-ES)", search="cmaes"),
+    AgentType("ga-linear", "linear", "fuzzy", "fuzzy", "ga", "IV (linear law)"),
 )}
 """Every agent type by name."""
 
@@ -84,10 +89,20 @@ def actor_from_dict(data: dict):
     return actor_from_genome(data["kind"], data["genome"])
 
 
+def expert_linear_gains() -> np.ndarray:
+    """The expert's (Table 3's) local gains at the origin, (k1, k2) in degrees per
+    normalised unit: where a linear-law search starts, as the fuzzy searches start at
+    Table 3."""
+    return np.array(local_gains(FuzzyActionNetwork.from_genome(asn.expert_genome())))
+
+
 def initial_actor(agent_type: AgentType, rng: np.random.Generator):
-    """The starting policy: Table 3 for fuzzy actors, random weights for NN actors."""
+    """The starting policy: Table 3 for fuzzy actors, its local gains for linear laws,
+    random weights for NN actors."""
     if agent_type.actor == "fuzzy":
         return FuzzyActionNetwork.from_genome(asn.expert_genome())
+    if agent_type.actor == "linear":
+        return LinearLaw.from_genome(expert_linear_gains())
     return NeuralActor.random(rng)
 
 
@@ -100,13 +115,17 @@ def initial_critic(agent_type: AgentType, rng: np.random.Generator):
 
 def initial_ga(agent_type: AgentType, config: GAConfig, rng: np.random.Generator
                ) -> RealCodedGA | CMAES:
-    """GAFRL: the expert genome plus small perturbations; GARL: random genomes; CMA-ES: a
+    """GAFRL: the expert genome plus small perturbations; linear laws: the expert's local
+    gains plus perturbations (``init_noise`` degrees per unit); GARL: random genomes; CMA-ES: a
     normal search distribution around the expert, σ0 = ``init_noise`` gene scales."""
     if agent_type.search == "cmaes":
         return CMAES(asn.expert_genome(), config.init_noise, asn.GENE_SCALE,
                      config.population, rng)
     if agent_type.actor == "fuzzy":
         return RealCodedGA.around_expert(config, asn.expert_genome(), asn.GENE_SCALE, rng)
+    if agent_type.actor == "linear":
+        return RealCodedGA.around_expert(config, expert_linear_gains(), LinearLaw.GENE_SCALE,
+                                         rng)
     return RealCodedGA.random(config, nn_actor.GENOME_SIZE, -nn_actor.INIT_RANGE,
                               nn_actor.INIT_RANGE, nn_actor.GENE_SCALE, rng)
 

@@ -24,7 +24,7 @@ mutation probability 0.1 at one site, U(−1, 1) gene-scale steps) with the near
 of the first build; ``robust`` gives the search the reach to move the expert's gains
 (about 6.6°/unit) to gains like (3, 1) within the budget, with longer windows than paper
 (README, "Learning")."""
-CHOICES = {"pairing": ("coevolution", "index"), "ranking": ("survival", "critic"),
+CHOICES = {"pairing": ("coevolution", "index"), "ranking": ("survival", "value", "tracking", "critic"),
            "champion": ("validated", "argmax"), "partner": ("best", "champion")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
@@ -90,8 +90,11 @@ class TrainConfig:
     common_seeds: bool = True
     """robust: every evaluation of a generation sees the same K seeds (else its own)."""
     ranking: str = "survival"
-    """robust: "survival" (windows survived, time survived, then the critic) or "critic"
-    (the paper's per-window 1/|r̂| with the faller cap, averaged over the K windows)."""
+    """robust: "survival" (windows survived, time survived, then the critic's 1/|r̂|),
+    "value" (the same, then the critic's mean value of the states walked), "tracking" (the
+    same, then the measured Table 4 reinforcement: no critic) or "critic" (the paper's
+    per-window 1/|r̂| with the faller cap, averaged over the K windows);
+    ``protocols.ranking_key``."""
     champion: str = "validated"
     """robust: "validated" (best of the candidates on the M seeds) or "argmax" (the top
     genome of each agent, validated only for the success test)."""

@@ -24,12 +24,12 @@ from biped_marl.agents.frl import FRLLearner
 from biped_marl.agents.sam import StochasticActionModifier
 
 from biped_marl.env import AGENTS  # noqa: E402  (the one definition of the two agents)
+
+from .quality import QualityMeter
 FITNESS_EPSILON = 1e-3
 """ε of the fitness 1 / (mean|r̂| + ε): bounds the fitness of a perfect prediction (1000)."""
 FALL_PENALTY = 1.0
 """|r̂| counted for every window step after a fall."""
-CHATTER_JUMP_M = 0.04
-"""A control step *chatters* when the measured ZMP in x moves more than this (m)."""
 
 
 @dataclass
@@ -38,6 +38,12 @@ class AgentOutcome:
 
     fitness: float
     mean_abs_r_hat: float
+    mean_value: float = 0.0
+    """Mean over the window's steps walked of the frozen critic's value v(x[t]): the critic's
+    estimate of the discounted reinforcement of the states the genome keeps."""
+    mean_tracking_reward: float = 0.0
+    """Mean over the window's steps of the plane's Table 4 reinforcement (``r_fuzzy``, in
+    [−1, 1]) as measured, −1 for every step after a fall: the no-critic tracking score."""
     transitions: dict = field(default_factory=dict)
     """Arrays ``x`` (n, 2), ``r`` (n,), ``x_next`` (n, 2), ``failed`` (n,)."""
 
@@ -58,10 +64,8 @@ class RolloutResult:
     """Per-step ZMP trace (time, zmp, desired, model, support bounds per plane) if recorded."""
     compute_s: float = 0.0
     """Wall time the rollout took in its worker (s); for profiling only."""
-    chatter_steps: int = 0
-    """Control steps whose measured ZMP in x jumped more than CHATTER_JUMP_M."""
-    zmp_sq_error_m2: tuple = (0.0, 0.0)
-    """Sums over the steps of (measured − desired ZMP)² in x and y (m²)."""
+    quality: dict = field(default_factory=dict)
+    """The walk's balance-quality figures (``workers.quality.QualityMeter.figures``)."""
 
 
 def trace_row(infos: dict) -> dict:
@@ -104,27 +108,25 @@ def rollout(env, actor_kind: str | dict, genomes: dict, critics: dict, seed: int
     steps_limit = int(round(max_time_s * env.config.control_hz))
     buffers = {a: {"x": [], "r": [], "x_next": [], "failed": []} for a in AGENTS}
     abs_sum = {a: 0.0 for a in AGENTS}
+    value_sum = {a: 0.0 for a in AGENTS}
+    tracking_sum = {a: 0.0 for a in AGENTS}
     trace: dict | None = {} if record else None
     steps = 0
     fell = False
-    chatter, sq_x, sq_y = 0, 0.0, 0.0
-    last_zmp_x = infos["agent_x"]["zmp_m"]
+    meter = QualityMeter(infos)
     while env.agents and steps < steps_limit:
         actions = {a: np.array([actors[a].act(float(obs[a][0]), float(obs[a][1]))], np.float32)
                    for a in AGENTS}
         next_obs, rewards, terms, _, infos = env.step(actions)
         fell = any(terms.values())
-        ix, iy = infos["agent_x"], infos["agent_y"]
-        zmp_x = ix["zmp_m"]
-        chatter += abs(zmp_x - last_zmp_x) > CHATTER_JUMP_M
-        last_zmp_x = zmp_x
-        sq_x += (zmp_x - ix["zmp_desired_m"]) ** 2
-        sq_y += (iy["zmp_m"] - iy["zmp_desired_m"]) ** 2
+        meter.step(infos, (actions["agent_x"][0], actions["agent_y"][0]))
         for a in AGENTS:
             x, x_next = obs[a], next_obs[a]
             r_hat = frozen[a].td_error(x, rewards[a], x_next, start=False, failed=fell)
             if steps < window_steps:
                 abs_sum[a] += min(abs(r_hat), FALL_PENALTY)
+                value_sum[a] += frozen[a].value(x)
+                tracking_sum[a] += infos[a]["r_fuzzy"]
             if keep_transitions:
                 b = buffers[a]
                 b["x"].append(x)
@@ -144,8 +146,11 @@ def rollout(env, actor_kind: str | dict, genomes: dict, critics: dict, seed: int
         if fell and steps < window_steps:
             fitness = min(fitness, steps / window_steps / (FALL_PENALTY + FITNESS_EPSILON))
         b = buffers[a]
+        walked = max(min(steps, window_steps), 1)
         outcomes[a] = AgentOutcome(
-            fitness=fitness, mean_abs_r_hat=mean,
+            fitness=fitness, mean_abs_r_hat=mean, mean_value=value_sum[a] / walked,
+            mean_tracking_reward=(tracking_sum[a] - FALL_PENALTY * missing)
+            / max(window_steps, 1),
             transitions={"x": np.array(b["x"], dtype=np.float64).reshape(-1, 2),
                          "r": np.array(b["r"], dtype=np.float64),
                          "x_next": np.array(b["x_next"], dtype=np.float64).reshape(-1, 2),
@@ -156,7 +161,7 @@ def rollout(env, actor_kind: str | dict, genomes: dict, critics: dict, seed: int
                          planned_distance_m=info["planned_distance_m"], fell=fell,
                          success=bool(info["success"]), steps=steps, agents=outcomes,
                          trace=trace, compute_s=time.perf_counter() - started,
-                         chatter_steps=int(chatter), zmp_sq_error_m2=(sq_x, sq_y))
+                         quality=meter.figures(env.config.control_hz))
 
 
 def frl_trial(env, actor_kind: str, learners: dict, seed: int, max_time_s: float,

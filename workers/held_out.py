@@ -21,8 +21,9 @@ from biped_marl.agents.asn import expert_genome
 from biped_marl.agents.linear_law import REFERENCE_GAINS, local_gains
 from biped_marl import fixed_order
 
-from . import artifacts
+from . import artifacts, quality
 from .evaluation import AGENTS
+from .quality import QUALITY_COLUMNS
 from .seeds import held_out_seeds
 from .statistics import wilson_interval
 
@@ -60,29 +61,21 @@ def evaluate_policy(pool, policy: dict, run_seed: int, count: int, max_time_s: f
         steps = max(r.steps, 1)
         rows.append({"seed": s, "walk_time_s": r.walk_time_s, "distance_m": r.distance_m,
                      "planned_distance_m": r.planned_distance_m, "fell": r.fell,
-                     "success": r.success, "chatter_share": r.chatter_steps / steps,
-                     "zmp_rms_x_m": math.sqrt(r.zmp_sq_error_m2[0] / steps),
-                     "zmp_rms_y_m": math.sqrt(r.zmp_sq_error_m2[1] / steps),
+                     "success": r.success, **{c: r.quality[c] for c in QUALITY_COLUMNS},
                      "steps": r.steps, "control_hz": control_hz, "trace": r.trace})
     return rows
 
 
 def summarise(name: str, rows: list[dict], policy: dict) -> dict:
-    """One controller's held-out figures: successes with a Wilson interval, walk times,
-    chatter, RMS ZMP tracking error (step-weighted) and local gains at the origin."""
+    """One controller's held-out figures: successes with a Wilson interval, walk times, the
+    balance quality pooled over every step (``workers.quality.pooled``: chatter, RMS ZMP
+    tracking error and smoothness per plane) and the local gains at the origin."""
     successes = sum(bool(r["success"]) for r in rows)
     low, high = wilson_interval(successes, len(rows))
-    steps = fixed_order.fsum([r["steps"] for r in rows])
-    weighted = {key: fixed_order.fsum([r[key] * r["steps"] for r in rows]) / max(steps, 1)
-                for key in ("chatter_share",)}
-    rms = {axis: math.sqrt(fixed_order.fsum([r[f"zmp_rms_{axis}_m"] ** 2 * r["steps"]
-                                             for r in rows]) / max(steps, 1))
-           for axis in ("x", "y")}
     out = {"controller": name, "successes": successes, "seeds": len(rows),
            "wilson_low": low, "wilson_high": high,
            "median_walk_s": float(np.median([r["walk_time_s"] for r in rows])),
-           "chatter_share": weighted["chatter_share"],
-           "zmp_rms_x_m": rms["x"], "zmp_rms_y_m": rms["y"]}
+           **quality.pooled(rows)}
     for agent, plane in zip(AGENTS, ("x", "y")):
         actor = actor_from_genome(policy["actor_kind"], policy["agents"][agent]["genome"])
         g1, g2 = local_gains(actor)

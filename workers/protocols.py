@@ -192,6 +192,33 @@ def select_champion(records: list[list]) -> tuple[int, int, float]:
     return -minus_index, successes, walked
 
 
+def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: float
+                ) -> tuple:
+    """The robust ranking key of one genome from its K windows (higher is better).
+
+    - ``survival``: windows survived, time survived, then the critic's 1/(mean|r̂| + ε);
+    - ``value``: windows survived, time survived, then the critic's mean value v(x) over the
+      states walked: its estimate of the discounted reinforcement those states earn, which
+      under Table 4 penalises tracking error and its rate;
+    - ``tracking``: windows survived, time survived, then the measured Table 4
+      reinforcement, averaged (no critic: the ablation of ``value``);
+    - ``critic``: the paper's per-window 1/|r̂| with the faller cap, averaged.
+
+    Before ``critic_warmup_generations`` the critic's third key is 0 (ties).
+    """
+    if cfg.ranking == "critic":
+        return (fixed_order.mean([r.agents[agent].fitness for r in windows]),)
+    use_critic = generation >= cfg.critic_warmup_generations
+    if cfg.ranking == "survival":
+        third = critic_score if use_critic else 0.0
+    elif cfg.ranking == "value":
+        third = fixed_order.mean([r.agents[agent].mean_value for r in windows]) \
+            if use_critic else 0.0
+    else:  # tracking
+        third = fixed_order.mean([r.agents[agent].mean_tracking_reward for r in windows])
+    return (*survival_key(windows), third)
+
+
 def ranks(keys: list[tuple]) -> np.ndarray:
     """Fitness values that order genomes as ``keys`` do (equal keys, equal fitness)."""
     distinct = sorted(set(keys))
@@ -250,11 +277,7 @@ class RobustProtocol:
                 w = windows[a][i]
                 mean_abs = fixed_order.mean([r.agents[a].mean_abs_r_hat for r in w])
                 score = 1.0 / (mean_abs + FITNESS_EPSILON)
-                use_critic = g >= cfg.critic_warmup_generations
-                if cfg.ranking == "survival":
-                    keys[a].append((*survival_key(w), score if use_critic else 0.0))
-                else:  # critic only: the paper's per-window fitness, averaged
-                    keys[a].append((fixed_order.mean([r.agents[a].fitness for r in w]),))
+                keys[a].append(ranking_key(cfg, g, a, w, score))
                 critic_scores[a].append(score)
                 survived[a].append(sum(not r.fell for r in w))
         fitness = {a: ranks(keys[a]) for a in AGENTS}

@@ -1,0 +1,110 @@
+"""Balance quality, measured in one place: chatter, ZMP tracking error and action smoothness.
+
+Every rollout carries a :class:`QualityMeter`; the held-out evaluation, the push-recovery
+benchmark and the learning tables read its figures, so all of them mean the same thing:
+
+- **chatter** (per plane): the share of control steps whose measured ZMP moves more than
+  ``CHATTER_JUMP_M`` from the previous step's, the heel-to-toe (or edge-to-edge) jumps of a
+  controller that bangs between the support limits;
+- **RMS ZMP tracking error** (per plane): √(mean (measured − desired ZMP)²), m;
+- **smoothness** of the body-swing command θ (per plane): the amplitude-weighted mean
+  frequency of its spectrum, Σ Mᵢ·fᵢ / Σ Mᵢ over the non-zero frequencies of the walk's
+  (mean-removed) command, in Hz; the Sm of CAPS (Mysore et al., ICRA 2021) up to its
+  normalisation. A constant command scores 0; a smooth law a few tenths of a Hz.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+CHATTER_JUMP_M = 0.04
+"""A control step *chatters* in a plane when the measured ZMP there moves more than this (m)."""
+PLANES = ("x", "y")
+"""The two planes, in the agents' order (agent_x: sagittal x, agent_y: frontal y)."""
+
+
+def smoothness_hz(commands: list[float] | np.ndarray, control_hz: float) -> float:
+    """Amplitude-weighted mean frequency (Hz) of a command sequence sampled at ``control_hz``.
+
+    The mean is removed first and the zero-frequency bin left out, so a constant offset
+    does not count as smooth; fewer than 4 samples, or a constant sequence, give 0.0.
+    """
+    if control_hz <= 0 or not math.isfinite(control_hz):
+        raise ValueError(f"control_hz must be a finite number > 0 (Hz), got {control_hz!r}")
+    theta = np.asarray(commands, dtype=np.float64)
+    if theta.ndim != 1:
+        raise ValueError(f"commands must be one sequence, got shape {theta.shape}")
+    if theta.size < 4:
+        return 0.0
+    amplitude = np.abs(np.fft.rfft(theta - math.fsum(theta.tolist()) / theta.size))[1:]
+    total = math.fsum(amplitude.tolist())
+    if total <= 0.0:
+        return 0.0
+    frequency = np.fft.rfftfreq(theta.size, d=1.0 / control_hz)[1:]
+    return math.fsum((amplitude * frequency).tolist()) / total
+
+
+class QualityMeter:
+    """Accumulates one walk's quality figures, one control step at a time.
+
+    ``step(infos, commands)`` takes the env's infos after a step and the two agents' commands
+    θ (degrees) of that step; ``figures(control_hz)`` gives the per-plane results.
+    """
+
+    def __init__(self, infos: dict) -> None:
+        self._last = [infos["agent_x"]["zmp_m"], infos["agent_y"]["zmp_m"]]
+        self.chatter_steps = [0, 0]
+        self.sq_error_m2 = [0.0, 0.0]
+        self.commands: list[list[float]] = [[], []]
+        self.steps = 0
+
+    def step(self, infos: dict, commands: tuple[float, float]) -> None:
+        """Count one control step."""
+        for p, agent in enumerate(("agent_x", "agent_y")):
+            info = infos[agent]
+            zmp = info["zmp_m"]
+            self.chatter_steps[p] += abs(zmp - self._last[p]) > CHATTER_JUMP_M
+            self._last[p] = zmp
+            self.sq_error_m2[p] += (zmp - info["zmp_desired_m"]) ** 2
+            self.commands[p].append(float(commands[p]))
+        self.steps += 1
+
+    def figures(self, control_hz: float) -> dict:
+        """Per-plane chatter share, RMS error (m) and smoothness (Hz) of the walk so far."""
+        n = max(self.steps, 1)
+        out = {}
+        for p, plane in enumerate(PLANES):
+            out[f"chatter_{plane}_share"] = self.chatter_steps[p] / n
+            out[f"zmp_rms_{plane}_m"] = math.sqrt(self.sq_error_m2[p] / n)
+            out[f"smoothness_{plane}_hz"] = smoothness_hz(self.commands[p], control_hz)
+        return out
+
+
+QUALITY_COLUMNS = tuple(f"{name}_{plane}_{unit}" for name, unit in
+                        (("chatter", "share"), ("zmp_rms", "m"), ("smoothness", "hz"))
+                        for plane in PLANES)
+"""The per-walk quality columns of held-out tables, in order."""
+
+
+def pooled(rows: list[dict]) -> dict:
+    """Quality figures of many walks, each step weighted alike: chatter and smoothness
+    step-weighted means, RMS errors pooled over every step. Rows missing a figure (tables
+    written before it was measured) give NaN for it."""
+    from biped_marl import fixed_order
+
+    steps = [max(int(r["steps"]), 1) for r in rows]
+    total = max(fixed_order.fsum(steps), 1)
+    out = {}
+    for column in QUALITY_COLUMNS:
+        values = [r.get(column) for r in rows]
+        if not rows or any(v is None or (isinstance(v, float) and math.isnan(v))
+                           for v in values):
+            out[column] = math.nan
+        elif column.startswith("zmp_rms"):
+            out[column] = math.sqrt(fixed_order.fsum(
+                [v * v * s for v, s in zip(values, steps)]) / total)
+        else:
+            out[column] = fixed_order.fsum([v * s for v, s in zip(values, steps)]) / total
+    return out
