@@ -4,8 +4,10 @@ Trains each agent type with the default robust protocol for run seeds 0 and 1, o
 task, and prints every final champion's held-out record (50 seeds, 120 s each) beside the two
 references walked on the same seeds: the untrained expert (Table 3) and the linear law (3, 1).
 For each controller it prints successes with a Wilson 95 % interval, the training cost in
-simulated and wall seconds, the local gains at the origin (x plane, y plane), the chatter (share
-of control steps whose measured ZMP in x jumps more than 4 cm), the RMS ZMP tracking error, and
+simulated and wall seconds, the local gains at the origin (x plane, y plane), the balance
+quality of ``workers.quality`` per plane (chatter: the share of control steps whose measured
+ZMP jumps more than 4 cm; the RMS ZMP tracking error; Sm, the amplitude-weighted mean
+frequency of the command θ), and
 ``vs_linear``: the champion against the linear law on the same seeds (seeds only the law walks
 / seeds only the champion walks, and the two-sided exact McNemar p-value).
 
@@ -28,6 +30,7 @@ table says so; a checkpointed one is resumed.
 from __future__ import annotations
 
 import argparse
+import math
 import json
 import shlex
 import sys
@@ -43,6 +46,9 @@ ABLATIONS = {
     "robust (default)": [],
     "no common seeds": ["--no-common-seeds"],
     "critic-only ranking": ["--ranking", "critic"],
+    "ranking by 1/|r̂| after survival": ["--ranking", "survival"],
+    "ranking by the critic's value after survival": ["--ranking", "value"],
+    "ranking by measured tracking after survival (no critic)": ["--ranking", "tracking"],
     "paper's reach": ["--init-noise", "0.1", "--mutation-range", "1",
                       "--mutation-probability", "0.1"],
     "argmax champion": ["--champion", "argmax"],
@@ -124,9 +130,12 @@ def rows_of(label: str, agent: str, seed: int, summary: dict, how: str, out: Pat
             "to_success": summary["iterations_to_success"] if is_champion else "",
             "gains_x": f"({entry['gain1_x']:.1f}, {entry['gain2_x']:.1f})",
             "gains_y": f"({entry['gain1_y']:.1f}, {entry['gain2_y']:.1f})",
-            "chatter": round(entry["chatter_share"], 3),
+            "chatter_x": round(entry.get("chatter_x_share", entry.get("chatter_share")), 3),
+            "chatter_y": round(entry.get("chatter_y_share", math.nan), 3),
             "rms_x_cm": round(100 * entry["zmp_rms_x_m"], 2),
             "rms_y_cm": round(100 * entry["zmp_rms_y_m"], 2),
+            "sm_x_hz": round(entry.get("smoothness_x_hz", math.nan), 2),
+            "sm_y_hz": round(entry.get("smoothness_y_hz", math.nan), 2),
             "vs_linear": versus_linear(out, cache) if is_champion else "",
             "how": how if is_champion else "cached"})
     return rows

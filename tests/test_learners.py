@@ -278,11 +278,14 @@ def test_frl_learner_updates_actor_and_critic():
 # ------------------------------------------------------------------ agent types
 def test_agent_types_match_the_paper_tables():
     assert set(AGENT_TYPES) == {"garl", "gafrl-a", "gafrl-b", "gafrl-c", "frl-nn", "frl-a",
-                                "frl-b", "frl-c", "cmaes-fuzzy"}
+                                "frl-b", "frl-c", "cmaes-fuzzy", "ga-linear"}
     t = AGENT_TYPES
     c, cm = t["gafrl-c"], t["cmaes-fuzzy"]  # the baseline differs from gafrl-c in search only
     assert (cm.actor, cm.critic, cm.feedback, cm.learning) == \
         (c.actor, c.critic, c.feedback, c.learning)
+    lin = t["ga-linear"]  # the other baseline differs from gafrl-c in its actor only
+    assert (lin.actor, lin.critic, lin.feedback, lin.learning, lin.search) == \
+        ("linear", c.critic, c.feedback, c.learning, c.search)
     assert (c.search, cm.search) == ("ga", "cmaes")
     assert (t["garl"].actor, t["garl"].critic, t["garl"].feedback) == ("nn", "nn", "crisp")
     assert (t["gafrl-a"].actor, t["gafrl-a"].critic) == ("fuzzy", "nn")

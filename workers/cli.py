@@ -127,12 +127,11 @@ def _write_gif(frames: list, path: Path, fps: int) -> None:
 
 def eval_main(argv: list[str] | None = None) -> list[dict]:
     """Replay a trained policy (or the untrained expert) on N seeds; return one row each."""
-    from biped_marl.agents.agent_types import get_agent_type, initial_critic
-    from biped_marl.agents.asn import expert_genome
     from biped_marl.env import BipedWalkEnv
 
     from . import artifacts
     from .config import env_config_from_dict
+    from .controllers import expert_policy, load_policy
     from .evaluation import AGENTS, rollout
     from .seeds import held_out_seeds
 
@@ -150,12 +149,7 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
     if ns.seeds < 1:
         p.error(f"--seeds must be >= 1, got {ns.seeds}")
     if ns.policy == "expert":
-        t = get_agent_type("gafrl-b")
-        critic = initial_critic(t, np.random.default_rng(0)).to_dict()
-        policy = {"actor_kind": "fuzzy", "agents": {a: {"genome": expert_genome()}
-                                                    for a in AGENTS},
-                  "critics": {a: critic for a in AGENTS},
-                  "env": TrainConfig(agent="gafrl-b").env_config_dict()}
+        policy = expert_policy(TrainConfig(agent="gafrl-b").env_config_dict())
         out = Path(ns.out or "results/expert_eval")
     else:
         path = Path(ns.policy) / "policy.json"
@@ -191,33 +185,6 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
     artifacts.write_table(out / "eval.csv", rows)
     print(f"success {sum(r['success'] for r in rows)}/{len(rows)}; traces in {out}")
     return rows
-
-
-def load_policy(path: Path) -> dict:
-    """Read and check a policy.json; ValueError naming the file and the problem."""
-    from biped_marl.agents.agent_types import actor_from_genome
-    from biped_marl.agents.critics import critic_from_dict
-
-    from . import artifacts
-    from .config import env_config_from_dict
-    from .evaluation import AGENTS
-
-    try:
-        policy = artifacts.read_policy(path)
-        for key in ("actor_kind", "agents", "critics", "env"):
-            if key not in policy:
-                raise ValueError(f"missing key {key!r}")
-        for agent in AGENTS:
-            genome = np.asarray(policy["agents"][agent]["genome"])
-            if genome.dtype.kind not in "iuf":
-                raise ValueError(f"{agent} genome must be numbers, got dtype {genome.dtype}")
-            actor_from_genome(policy["actor_kind"], genome.astype(float))
-            critic_from_dict(policy["critics"][agent])
-        env_config_from_dict(policy["env"])
-    except (ValueError, KeyError, TypeError, AttributeError, UnicodeDecodeError) as exc:
-        reason = f"missing key {exc}" if isinstance(exc, KeyError) else str(exc)
-        raise ValueError(f"{path} is not a valid policy: {reason}") from None
-    return policy
 
 
 def _record(env, policy: dict, seed: int, max_time_s: float, every: int = 4) -> list:

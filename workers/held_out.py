@@ -11,38 +11,20 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from pathlib import Path
 
 import numpy as np
 
-from biped_marl.agents.agent_types import actor_from_genome, get_agent_type, initial_critic
-from biped_marl.agents.asn import expert_genome
-from biped_marl.agents.linear_law import REFERENCE_GAINS, local_gains
-from biped_marl import fixed_order
+from biped_marl.agents.agent_types import actor_from_genome
+from biped_marl.agents.linear_law import local_gains
+
 
 from . import artifacts, quality
+from .controllers import REFERENCES, reference_policy  # noqa: F401  (re-exported)
 from .evaluation import AGENTS
 from .quality import QUALITY_COLUMNS
 from .seeds import held_out_seeds
 from .statistics import wilson_interval
-
-REFERENCES = ("expert", "linear")
-"""The reference controllers: Table 3 untrained, and θ = −(3·x1 + 1·x2)."""
-
-
-def reference_policy(name: str, env_config: dict) -> dict:
-    """A reference controller as a policy dict (both agents alike)."""
-    critic = initial_critic(get_agent_type("gafrl-b"), np.random.default_rng(0)).to_dict()
-    if name == "expert":
-        kind, genome = "fuzzy", expert_genome()
-    elif name == "linear":
-        kind, genome = "linear", np.array(REFERENCE_GAINS)
-    else:
-        raise ValueError(f"unknown reference {name!r}; expected one of {list(REFERENCES)}")
-    return {"actor_kind": kind, "agents": {a: {"genome": genome} for a in AGENTS},
-            "critics": {a: critic for a in AGENTS}, "env": env_config}
-
 
 def evaluate_policy(pool, policy: dict, run_seed: int, count: int, max_time_s: float,
                     record: bool = False, seeds: list[int] | None = None) -> list[dict]:
@@ -58,7 +40,6 @@ def evaluate_policy(pool, policy: dict, run_seed: int, count: int, max_time_s: f
     control_hz = policy["env"]["control_hz"]
     rows = []
     for s, r in zip(seeds, results):
-        steps = max(r.steps, 1)
         rows.append({"seed": s, "walk_time_s": r.walk_time_s, "distance_m": r.distance_m,
                      "planned_distance_m": r.planned_distance_m, "fell": r.fell,
                      "success": r.success, **{c: r.quality[c] for c in QUALITY_COLUMNS},

@@ -20,6 +20,7 @@ from itertools import combinations
 
 from biped_marl.agents.paper import TABLE5_ITERATIONS
 
+from .quality import QUALITY_COLUMNS
 from .statistics import average_ranks, wilson_interval
 
 PAPER_ORDER = ("gafrl-c", "gafrl-b", "gafrl-a", "garl")
@@ -40,6 +41,9 @@ class RunRecord:
     sim_seconds_total: float
     reference_successes: dict = field(default_factory=dict)
     """Held-out successes of each reference on the run's held-out seeds, by name."""
+    quality: dict = field(default_factory=dict)
+    """Balance quality (``workers.quality.QUALITY_COLUMNS``) of the champion and of each
+    reference on the run's held-out seeds, by controller name."""
 
     @classmethod
     def from_summary(cls, summary: dict) -> "RunRecord":
@@ -52,7 +56,30 @@ class RunRecord:
                    sim_seconds_total=summary["sim_seconds_total"],
                    reference_successes={row["controller"]: row["successes"]
                                         for row in summary.get("held_out", [])
-                                        if row["controller"] != "champion"})
+                                        if row["controller"] != "champion"},
+                   quality={row["controller"]: {c: row.get(c, math.nan)
+                                                for c in QUALITY_COLUMNS}
+                            for row in summary.get("held_out", [])})
+
+
+QUALITY_FIGURES = (("chatter", "chatter_{}_share", 1.0, 2), ("rms_cm", "zmp_rms_{}_m", 100.0, 1),
+                   ("sm_hz", "smoothness_{}_hz", 1.0, 1))
+"""Table 5's quality columns: (name, per-plane column, scale, digits)."""
+
+
+def _quality(runs: list, controller: str) -> dict:
+    """A controller's quality figures as "x / y", each the mean over the runs; "n/a" where a
+    run did not measure it (run folders written before balance quality was measured)."""
+    out = {}
+    for name, column, scale, digits in QUALITY_FIGURES:
+        planes = []
+        for plane in ("x", "y"):
+            values = [r.quality.get(controller, {}).get(column.format(plane), math.nan)
+                      for r in runs]
+            mean = math.fsum(values) / len(values) if values else math.nan
+            planes.append("n/a" if math.isnan(mean) else f"{scale * mean:.{digits}f}")
+        out[f"{controller}_{name}"] = " / ".join(planes)
+    return out
 
 
 def _median(values: list[float]) -> float | None:
@@ -96,6 +123,8 @@ def table5_rows(records: list[RunRecord]) -> list[dict]:
                                           for r in runs),
             **{f"{name}_held_out": _pooled_reference(runs, name) for name in references},
             "sim_seconds_total": round(sum(r.sim_seconds_total for r in runs)),
+            **_quality(runs, "champion"),
+            **(_quality(runs, "linear") if "linear" in references else {}),
         })
     return rows
 

@@ -1,0 +1,146 @@
+"""Balance quality: the figures every held-out table reports, the push-recovery grid, the
+fitness rankings that see tracking, and the same-search linear law (the balance issue)."""
+
+import importlib.util
+import math
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from biped_marl.agents.agent_types import (expert_linear_gains, get_agent_type, initial_ga,
+                                           actor_from_genome)
+from biped_marl.agents.asn import FuzzyActionNetwork, expert_genome
+from biped_marl.agents.linear_law import local_gains
+from biped_marl.workers import quality
+from biped_marl.workers.config import TrainConfig
+from biped_marl.workers.controllers import controller_policy
+from biped_marl.workers.protocols import ranking_key
+from biped_marl.workers.seeds import GA, agent_rng
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _push_recovery():
+    spec = importlib.util.spec_from_file_location("push_recovery",
+                                                  ROOT / "benchmarks" / "push_recovery.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclass looks itself up there
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_smoothness_is_the_amplitude_weighted_mean_frequency():
+    t = np.arange(600) / 60.0
+    assert quality.smoothness_hz(np.sin(2 * np.pi * 2.0 * t), 60) == pytest.approx(2.0, abs=0.3)
+    assert quality.smoothness_hz(np.sin(2 * np.pi * 12.0 * t), 60) == pytest.approx(12.0, abs=1)
+    assert quality.smoothness_hz(np.full(600, 3.0), 60) == 0.0  # an offset is not rough
+    mixed = np.sin(2 * np.pi * 2.0 * t) + 0.5 * np.sin(2 * np.pi * 12.0 * t)
+    assert 2.0 < quality.smoothness_hz(mixed, 60) < 12.0
+    with pytest.raises(ValueError, match="control_hz"):
+        quality.smoothness_hz(t, 0)
+
+
+def _infos(x: float, y: float, desired: float = 0.0) -> dict:
+    return {"agent_x": {"zmp_m": x, "zmp_desired_m": desired},
+            "agent_y": {"zmp_m": y, "zmp_desired_m": desired}}
+
+
+def test_the_meter_counts_chatter_and_error_in_each_plane_apart():
+    meter = quality.QualityMeter(_infos(0.0, 0.0))
+    for k in range(10):  # x jumps 6 cm every step, y creeps 1 cm
+        meter.step(_infos(0.06 * (k % 2), 0.01 * k), (float(k % 2), 0.0))
+    figures = meter.figures(60)
+    assert figures["chatter_x_share"] == pytest.approx(0.9)  # the first step starts at 0
+    assert figures["chatter_y_share"] == 0.0
+    assert figures["zmp_rms_x_m"] == pytest.approx(math.sqrt(5 * 0.06 ** 2 / 10))
+    assert figures["smoothness_y_hz"] == 0.0 and figures["smoothness_x_hz"] > 20
+
+
+def test_pooled_weights_each_step_alike_and_marks_missing_figures():
+    rows = [{"steps": 100, "chatter_x_share": 0.5, "zmp_rms_x_m": 0.02},
+            {"steps": 300, "chatter_x_share": 0.1, "zmp_rms_x_m": 0.04}]
+    for r in rows:
+        r.update({c: 0.0 for c in quality.QUALITY_COLUMNS if c not in r})
+    out = quality.pooled(rows)
+    assert out["chatter_x_share"] == pytest.approx(0.2)
+    assert out["zmp_rms_x_m"] == pytest.approx(math.sqrt((100 * 4e-4 + 300 * 16e-4) / 400))
+    legacy = quality.pooled([{"steps": 10, "chatter_share": 0.3}])
+    assert math.isnan(legacy["chatter_y_share"])
+
+
+def _window(fell: bool, walk: float, value: float, tracking: float):
+    agent = SimpleNamespace(mean_value=value, mean_tracking_reward=tracking, fitness=1.0)
+    return SimpleNamespace(fell=fell, walk_time_s=walk, agents={"agent_x": agent})
+
+
+@pytest.mark.parametrize("ranking, third", [("value", "value"), ("tracking", "tracking")])
+def test_survival_first_then_the_quality_key(ranking, third):
+    cfg = TrainConfig(ranking=ranking)
+    smooth = [_window(False, 8.0, -1.0, 0.5)] * 2
+    rough = [_window(False, 8.0, -5.0, -0.5)] * 2
+    faller = [_window(False, 8.0, 0.0, 1.0), _window(True, 3.0, 0.0, 1.0)]
+    keys = {n: ranking_key(cfg, 3, "agent_x", w, 1.0)
+            for n, w in (("smooth", smooth), ("rough", rough), ("faller", faller))}
+    assert keys["smooth"] > keys["rough"] > keys["faller"]  # a fall outranks any quality
+    assert keys["smooth"][2] == (-1.0 if third == "value" else 0.5)
+
+
+def test_ga_linear_searches_two_gains_from_the_experts_local_gains():
+    expert = FuzzyActionNetwork.from_genome(expert_genome())
+    assert np.allclose(expert_linear_gains(), local_gains(expert))
+    agent_type = get_agent_type("ga-linear")
+    config = TrainConfig(agent="ga-linear")
+    ga = initial_ga(agent_type, config.ga_config(), agent_rng(0, GA, 0))
+    assert ga.population.shape == (config.population, 2)
+    assert np.array_equal(ga.population[0], expert_linear_gains())
+    assert ga.population[1:].std(axis=0).min() > 1.0  # init noise 3 gains' units
+    law = actor_from_genome(agent_type.actor, np.array([3.0, 1.0]))
+    assert law.act(0.1, -0.2) == pytest.approx(-0.1)
+
+
+def test_controllers_by_name_and_clear_errors_for_the_rest(tmp_path):
+    env = TrainConfig().env_config_dict()
+    label, policy = controller_policy("linear:3,0.5", env)
+    assert policy["actor_kind"] == "linear"
+    assert list(policy["agents"]["agent_y"]["genome"]) == [3.0, 0.5]
+    assert controller_policy("expert", env)[1]["actor_kind"] == "fuzzy"
+    label, policy = controller_policy(str(ROOT / "results" / "tiny-robust"), env)
+    assert label == "tiny-robust" and policy["env"] == env
+    with pytest.raises(ValueError, match="linear:K1,K2"):
+        controller_policy("linear:3", env)
+    with pytest.raises(ValueError, match="policy.json"):
+        controller_policy(str(tmp_path / "nowhere"), env)
+
+
+def test_j50_interpolates_from_the_unpushed_baseline():
+    j50 = _push_recovery().j50
+    grid = np.array([0.0, 1.0, 2.0, 3.0])
+    assert j50(grid, np.array([1.0, 1.0, 0.75, 0.25])) == pytest.approx(2.5)
+    assert j50(grid, np.array([1.0, 1.0, 1.0, 1.0])) == math.inf
+    assert j50(grid, np.array([0.25, 0.0, 0.0, 0.0])) == 0.0
+    with pytest.raises(ValueError, match="baseline"):
+        j50(grid[1:], np.array([1.0, 0.5, 0.0]))
+
+
+def test_the_capture_point_bound_follows_the_robot():
+    bound = _push_recovery().capture_point_bound(0.6)
+    omega = math.sqrt(9.81 / 0.6)
+    assert bound["x"] == pytest.approx(12.0 * omega * 0.09, rel=1e-3)
+    assert bound["y"] == pytest.approx(12.0 * omega * 0.05, rel=1e-3)
+
+
+@pytest.mark.slow
+@pytest.mark.ray
+def test_push_recovery_walks_a_grid_and_draws_it(tmp_path):
+    out = _push_recovery().main(["--controller", "linear", "--seeds", "1", "--phases", "1",
+                                 "--impulses", "1,6", "--workers", "2",
+                                 "--out", str(tmp_path / "pr")])
+    rows = {r["direction"]: r for r in out["j50"]}
+    assert set(rows) == {"forward", "backward", "left", "right"}
+    for r in rows.values():  # the law survives 1 N·s and no law survives 6 N·s in any direction
+        assert r["survival_1"] == 1.0 and r["survival_6"] == 0.0
+        assert 1.0 <= r["j50_ns"] <= 6.0
+    assert (tmp_path / "pr" / "push_recovery.png").stat().st_size > 10_000
