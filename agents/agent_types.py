@@ -26,8 +26,8 @@ from . import asn, nn_actor
 from .asn import FuzzyActionNetwork
 from .linear_law import LinearLaw, local_gains
 from .critics import AHCCritic, FuzzyCritic
-from .cmaes import CMAES
-from .ga import GAConfig, RealCodedGA
+from .ga import GAConfig
+from .search import PopulationSearch, SearchStart, get_search
 from .nn_actor import NeuralActor
 
 
@@ -48,7 +48,8 @@ class AgentType:
     paper_case: str
     """Table 5's case, or the Fig. 12 baseline it mirrors."""
     search: str = "ga"
-    """Population search of "ga" learning: "ga" (the real-coded GA) or "cmaes"."""
+    """Population search of "ga" learning, a name in ``search.SEARCHES``: "ga" (the
+    real-coded GA) or "cmaes"."""
 
 
 AGENT_TYPES: dict[str, AgentType] = {t.name: t for t in (
@@ -113,26 +114,26 @@ def initial_critic(agent_type: AgentType, rng: np.random.Generator):
     return AHCCritic.random(rng)
 
 
-def initial_ga(agent_type: AgentType, config: GAConfig, rng: np.random.Generator
-               ) -> RealCodedGA | CMAES:
-    """GAFRL: the expert genome plus small perturbations; linear laws: the expert's local
-    gains plus perturbations (``init_noise`` degrees per unit); GARL: random genomes; CMA-ES: a
-    normal search distribution around the expert, σ0 = ``init_noise`` gene scales."""
-    if agent_type.search == "cmaes":
-        return CMAES(asn.expert_genome(), config.init_noise, asn.GENE_SCALE,
-                     config.population, rng)
+def search_start(agent_type: AgentType) -> SearchStart:
+    """Where the agent type's population search starts: Table 3 (fuzzy actors), the expert's
+    local gains (linear laws), or NN weights uniform in ±INIT_RANGE."""
     if agent_type.actor == "fuzzy":
-        return RealCodedGA.around_expert(config, asn.expert_genome(), asn.GENE_SCALE, rng)
+        return SearchStart(asn.expert_genome(), asn.GENE_SCALE)
     if agent_type.actor == "linear":
-        return RealCodedGA.around_expert(config, expert_linear_gains(), LinearLaw.GENE_SCALE,
-                                         rng)
-    return RealCodedGA.random(config, nn_actor.GENOME_SIZE, -nn_actor.INIT_RANGE,
-                              nn_actor.INIT_RANGE, nn_actor.GENE_SCALE, rng)
+        return SearchStart(expert_linear_gains(), LinearLaw.GENE_SCALE)
+    return SearchStart(None, nn_actor.GENE_SCALE,
+                       (-nn_actor.INIT_RANGE, nn_actor.INIT_RANGE))
+
+
+def initial_search(agent_type: AgentType, config: GAConfig, rng: np.random.Generator
+                   ) -> PopulationSearch:
+    """A fresh population search of the agent type's kind (``search.SEARCHES``): the GA
+    starts at the expert plus perturbations (``init_noise`` gene scales) or at random NN
+    weights; CMA-ES is a normal distribution around the expert with σ0 = ``init_noise``."""
+    return get_search(agent_type.search).start(search_start(agent_type), config, rng)
 
 
 def search_from_dict(agent_type: AgentType, config: GAConfig, data: dict
-                     ) -> RealCodedGA | CMAES:
+                     ) -> PopulationSearch:
     """Rebuild an agent's population search from its checkpointed ``to_dict()``."""
-    if agent_type.search == "cmaes":
-        return CMAES.from_dict(data)
-    return RealCodedGA.from_dict(config, data)
+    return get_search(agent_type.search).restore(config, data)

@@ -2,7 +2,7 @@
 
 ``benchmarks/calibration.py`` picked (k1, k2) = (3, 1) degrees per normalised unit by a grid
 search on training seeds (on the first build; now (3, 1) ties on training successes with
-(4.5, 1), README "Task calibration"). It is the learning issue's reference: held-out
+(4.5, 1), docs/calibration.md). It is the learning issue's reference: held-out
 evaluations walk it beside the learned champions.
 """
 
@@ -16,7 +16,7 @@ from .policy import GenomePolicy
 GENOME_SIZE = 2
 """Two genes: the gains k1 and k2 (degrees per normalised unit)."""
 REFERENCE_GAINS = (3.0, 1.0)
-"""The reference law's gains, degrees per normalised unit (README, "Task calibration")."""
+"""The reference law's gains, degrees per normalised unit (docs/calibration.md)."""
 
 
 class LinearLaw(GenomePolicy):

@@ -1,4 +1,4 @@
-"""Task calibration: do the default task's agents have work to do? (README, "Task calibration")
+"""Task calibration: do the default task's agents have work to do? (docs/calibration.md)
 
 Prints, over 10 held-out seeds, the walk time (median, min, max) and the success count of
 1. zero corrections, 2. the equal-gain linear law θ = −6.6·(obs0 + obs1) (≈ Table 3 with its

@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from biped_marl.agents.agent_types import get_agent_type, initial_critic, initial_ga
+from biped_marl.agents.agent_types import get_agent_type, initial_critic, initial_search
 from biped_marl.agents.critics import AHCCritic, FuzzyCritic, critic_from_dict
 from biped_marl.agents.paper import BETA, GAMMA
 from biped_marl.workers.config import TrainConfig
@@ -154,7 +154,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
         config = TrainConfig(agent=ns.agent_type, seed=ns.seed)
         populations, partners, run_critics = {}, {}, {}
         for k, a in enumerate(AGENTS):
-            ga = initial_ga(config.agent_type, config.ga_config(), agent_rng(config.seed, GA, k))
+            ga = initial_search(config.agent_type, config.ga_config(), agent_rng(config.seed, GA, k))
             partners[a] = ga.population[0].copy()
             populations[a] = ga.ask()
             run_critics[a] = initial_critic(config.agent_type,

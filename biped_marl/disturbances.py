@@ -4,8 +4,8 @@ Each option is a range; every episode draws its own values from the episode's re
 ``reset(seed=s)`` always meets the same disturbances. A range ``(a, a)`` is a fixed value and
 ``(0, 0)`` switches a disturbance off. :data:`NO_DISTURBANCES` is the clean lab floor.
 
-The env's default, :data:`DEFAULT_DISTURBANCES`, is the calibrated task (README, "Task
-calibration"): random pushes every few seconds plus a little of everything else.
+The env's default, :data:`DEFAULT_DISTURBANCES`, is the calibrated task (docs/calibration.md):
+random pushes every few seconds plus a little of everything else.
 """
 
 from __future__ import annotations

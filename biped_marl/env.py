@@ -1,7 +1,7 @@
 """The two-agent biped balance task as a PettingZoo ``ParallelEnv`` (paper §4, Fig. 7).
 
 This module ties the robot, gait, ZMP and feedback modules together; it holds no physics of
-its own. The user's documentation is the README's "Environment API" section and the
+its own. The user's documentation is docs/environment.md and the
 docstring of ``biped_walk_v1``.
 """
 
@@ -16,7 +16,7 @@ from pettingzoo import ParallelEnv
 
 
 from .disturbances import DisturbanceConfig, sample_episode
-from .feedback import crisp_feedback, fuzzy_feedback
+from .feedback import FEEDBACKS, crisp_feedback, fuzzy_feedback
 from .gait import GaitConfig, plan_gait, swing_targets_flat
 from .reward_tables import SWING_LIMIT_DEG
 from .geometry import (DEFAULT_GEOMETRY, GRAVITY_M_S2, JOINTS_PER_LEG, LEG_JOINTS,
@@ -32,7 +32,6 @@ AGENT_JOINTS = {"agent_x": ("hip_pitch", "knee", "ankle_pitch"),
 """Each agent's joint set, on both legs (left first)."""
 OBS_MODES = ("paper", "full")
 ACTION_MODES = ("swing", "joints")
-FEEDBACKS = ("crisp", "fuzzy")
 JOINT_OFFSET_LIMIT_DEG = 10.0
 """Box bound of each per-joint offset in ``action_mode="joints"`` (degrees)."""
 SIGNAL_TIME_CONSTANT_S = 0.02
@@ -72,7 +71,7 @@ def _feet_loaded(forces_n: np.ndarray) -> np.ndarray:
 
 
 def default_disturbances() -> DisturbanceConfig:
-    """The calibrated default task (README, "Task calibration")."""
+    """The calibrated default task (docs/calibration.md)."""
     return DEFAULT_DISTURBANCES
 
 

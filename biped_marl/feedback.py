@@ -16,6 +16,8 @@ from .reward_tables import EVAL_INPUT_CENTRES, EVAL_OUTPUT_VALUES, TABLE4_RULES
 
 from .zmp import inside_support
 
+FEEDBACKS = ("crisp", "fuzzy")
+"""The evaluative feedbacks an env can give (``EnvConfig.feedback``)."""
 _CENTRES = tuple(float(c) for c in EVAL_INPUT_CENTRES)
 _RULE_VALUES = tuple(tuple(float(EVAL_OUTPUT_VALUES[k]) for k in row) for row in TABLE4_RULES)
 

@@ -6,7 +6,7 @@ SIMD width, and OpenBLAS picks its kernels by core type, so ``a @ b``, ``x.sum()
 an AVX-512 server. Elementwise ``+ − × ÷`` and ``sqrt`` are exact IEEE operations at any
 width. Everything result-affecting is built from those, from Python floats, and from glibc's
 libm through the ``math`` module, which is the same on every x86-64 CPU with FMA (the
-project's stated scope, README "Reproducibility").
+project's stated scope, docs/reproducibility.md).
 """
 
 from __future__ import annotations

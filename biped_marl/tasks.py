@@ -1,6 +1,6 @@
 """Named disturbance presets. ``DEFAULT_DISTURBANCES`` is the calibrated default task.
 
-Why this default (README, "Task calibration", from ``benchmarks/calibration.py``): with
+Why this default (docs/calibration.md, from ``benchmarks/calibration.py``): with
 compliant servos the nominal gait is not self-stabilising, so it falls within seconds
 without balance feedback. On top come the everyday disturbances of a real robot: small
 random pushes on the trunk every few seconds, an unknown payload, a trunk-mass mismatch, a
@@ -26,7 +26,7 @@ DEFAULT_DISTURBANCES = DisturbanceConfig(
     force_noise_n=1.0,
     foot_friction=(0.7, 1.0),
 )
-"""The default task; its calibration is in the README (benchmarks/calibration.py)."""
+"""The default task; its calibration is in docs/calibration.md (benchmarks/calibration.py)."""
 
 HARD = DisturbanceConfig(**{**DEFAULT_DISTURBANCES.to_dict(), "push_impulse_ns": (1.0, 3.0)})
 """The default task with pushes of 1–3 N·s: a 3 N·s sideways push in single support moves

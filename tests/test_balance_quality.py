@@ -10,7 +10,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from biped_marl.agents.agent_types import (expert_linear_gains, get_agent_type, initial_ga,
+from biped_marl.agents.agent_types import (expert_linear_gains, get_agent_type, initial_search,
                                            actor_from_genome)
 from biped_marl.agents.asn import FuzzyActionNetwork, expert_genome
 from biped_marl.agents.linear_law import local_gains
@@ -93,7 +93,7 @@ def test_ga_linear_searches_two_gains_from_the_experts_local_gains():
     assert np.allclose(expert_linear_gains(), local_gains(expert))
     agent_type = get_agent_type("ga-linear")
     config = TrainConfig(agent="ga-linear")
-    ga = initial_ga(agent_type, config.ga_config(), agent_rng(0, GA, 0))
+    ga = initial_search(agent_type, config.ga_config(), agent_rng(0, GA, 0))
     assert ga.population.shape == (config.population, 2)
     assert np.array_equal(ga.population[0], expert_linear_gains())
     assert ga.population[1:].std(axis=0).min() > 1.0  # init noise 3 gains' units
@@ -107,7 +107,7 @@ def test_controllers_by_name_and_clear_errors_for_the_rest(tmp_path):
     assert policy["actor_kind"] == "linear"
     assert list(policy["agents"]["agent_y"]["genome"]) == [3.0, 0.5]
     assert controller_policy("expert", env)[1]["actor_kind"] == "fuzzy"
-    label, policy = controller_policy(str(ROOT / "results" / "tiny-robust"), env)
+    label, policy = controller_policy(str(ROOT / "tests" / "fixtures" / "tiny-robust"), env)
     assert label == "tiny-robust" and policy["env"] == env
     with pytest.raises(ValueError, match="linear:K1,K2"):
         controller_policy("linear:3", env)
@@ -144,3 +144,20 @@ def test_push_recovery_walks_a_grid_and_draws_it(tmp_path):
         assert r["survival_1"] == 1.0 and r["survival_6"] == 0.0
         assert 1.0 <= r["j50_ns"] <= 6.0
     assert (tmp_path / "pr" / "push_recovery.png").stat().st_size > 10_000
+
+
+def test_the_quick_job_says_plainly_where_the_champion_stands():
+    from biped_marl.workers.quick import verdict
+
+    def row(k, low, high):
+        return {"successes": k, "wilson_low": low, "wilson_high": high}
+
+    ahead = verdict({"champion": row(15, 0.53, 0.89), "expert": row(4, 0.08, 0.42),
+                     "linear": row(19, 0.76, 0.99)})
+    assert "clearly more" in ahead[0] and "fewer seeds than the hand-tuned" in ahead[1]
+    level = verdict({"champion": row(5, 0.11, 0.47), "expert": row(4, 0.08, 0.42),
+                     "linear": row(19, 0.76, 0.99)})
+    assert "overlap" in level[0] and "clearly behind" in level[1]
+    assert "did not learn" in verdict({"champion": row(2, 0.03, 0.3), "expert": row(4, 0.08,
+                                                                                    0.42),
+                                       "linear": row(2, 0.03, 0.3)})[0]

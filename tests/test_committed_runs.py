@@ -10,7 +10,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_the_committed_tiny_run_regenerates_byte_for_byte(tmp_path):
-    committed = ROOT / "results" / "tiny-robust"
+    committed = ROOT / "tests" / "fixtures" / "tiny-robust"
     record = json.loads((committed / "config.json").read_text())
     argv = shlex.split(record["command"])
     assert argv[0] == "gafrl-train"
@@ -19,4 +19,4 @@ def test_the_committed_tiny_run_regenerates_byte_for_byte(tmp_path):
     train_main([*argv[1:], "--quiet", "--workers", "2"])
     for name in ("generations.csv", "held_out.csv", "summary.json"):
         assert (tmp_path / "again" / name).read_bytes() == (committed / name).read_bytes(), \
-            f"{name} differs: regenerate results/tiny-robust with the command in its config.json"
+            f"{name} differs: regenerate tests/fixtures/tiny-robust with the command in its config.json (--out tests/fixtures/tiny-robust)"

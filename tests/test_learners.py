@@ -8,7 +8,7 @@ import pytest
 
 from biped_marl.agents import asn
 from biped_marl.agents.agent_types import (AGENT_TYPES, actor_from_dict, get_agent_type, initial_actor,
-                                initial_critic, initial_ga)
+                                initial_critic, initial_search)
 from biped_marl.agents.asn import FuzzyActionNetwork, expert_genome
 from biped_marl.agents.critics import AHCCritic, FuzzyCritic, critic_from_dict, table4_initial_values
 from biped_marl.agents.frl import FRLLearner
@@ -298,10 +298,10 @@ def test_agent_types_match_the_paper_tables():
 
 def test_initial_populations():
     rng = np.random.default_rng(0)
-    ga = initial_ga(get_agent_type("gafrl-a"), GAConfig(population=10), rng)
+    ga = initial_search(get_agent_type("gafrl-a"), GAConfig(population=10), rng)
     assert np.array_equal(ga.population[0], expert_genome())
     assert np.abs(ga.population - expert_genome()).max() < 1.0
-    garl = initial_ga(get_agent_type("garl"), GAConfig(population=10), rng)
+    garl = initial_search(get_agent_type("garl"), GAConfig(population=10), rng)
     assert garl.population.shape == (10, 21) and garl.population.std() > 0.3
     fuzzy_b = initial_critic(get_agent_type("gafrl-b"), rng)
     fuzzy_c = initial_critic(get_agent_type("gafrl-c"), rng)

@@ -181,7 +181,7 @@ def test_joins_a_ray_head_on_loopback(tmp_path, two_worker_run):
     # --block keeps the head in this child process; stopping the child stops that head
     # alone (``ray stop`` would stop every Ray on the machine)
     # the head keeps its files (and its address file) in the suite's RAY_TMPDIR, never in
-    # the machine's /tmp/ray, where a user's plain ray.init() would find a dead cluster
+    # the machine's default Ray folder, where a user's plain ray.init() would find a dead cluster
     temp_dir = Path(os.environ["RAY_TMPDIR"]) / "head"
     head = subprocess.Popen([ray_bin, "start", "--head", "--block", "--node-ip-address=127.0.0.1",
                              f"--port={port}", "--num-cpus=2", "--include-dashboard=false",

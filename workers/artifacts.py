@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 from importlib import metadata
 from pathlib import Path
@@ -61,6 +62,19 @@ def package_versions() -> dict:
     return versions
 
 
+PATH_FIELDS = ("out", "reference_cache")
+"""Config fields that name folders: config.json records them relative (``portable_path``)."""
+
+
+def portable_path(value):
+    """A path as config.json records it: relative to the working directory the run was
+    started from (from the repository root, a repository path), never absolute, so that no
+    machine's folders are written into a run folder. Other values pass unchanged."""
+    if isinstance(value, str) and os.path.isabs(value):
+        return os.path.relpath(value)
+    return value
+
+
 def write_config(out: Path, config_dict: dict, worker_platforms: list | None = None,
                  command: list[str] | None = None) -> None:
     """config.json: the full config, package versions, git commit and platform.
@@ -70,7 +84,10 @@ def write_config(out: Path, config_dict: dict, worker_platforms: list | None = N
     """
     from .platform_info import platform_info
 
-    payload = {"config": config_dict, "command": " ".join(command or []),
+    config_dict = {k: portable_path(v) if k in PATH_FIELDS else v
+                   for k, v in config_dict.items()}
+    payload = {"config": config_dict,
+               "command": " ".join(portable_path(a) for a in command or []),
                "versions": package_versions(), "git_commit": git_commit(),
                "platform": {"driver": platform_info(), "workers": worker_platforms or []}}
     atomic_write(out / "config.json", json.dumps(payload, indent=2, sort_keys=True))

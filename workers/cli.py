@@ -11,15 +11,18 @@ from pathlib import Path
 
 import numpy as np
 
+from biped_marl.feedback import FEEDBACKS
+from biped_marl.tasks import PRESETS
+
 from .config import CHOICES as ROBUST_CHOICES
+from .config import PROTOCOL_DEFAULTS
+from .config import FLAG_NAMES  # noqa: F401  (re-exported: the CLI's boolean flags)
 from .config import TrainConfig
 
 
-FLAG_NAMES = {"stop_on_success": "--keep-going", "common_seeds": "--no-common-seeds",
-              "critics_learn_from_champion": "--no-critics-learn-from-champion"}
-"""Boolean fields whose option switches them off (the field defaults to True)."""
-CHOICES = {"protocol": ("robust", "paper"), "feedback": ("crisp", "fuzzy"),
-           **ROBUST_CHOICES, "disturbances": ("default", "hard", "none")}
+CHOICES = {"protocol": tuple(PROTOCOL_DEFAULTS), "feedback": FEEDBACKS, **ROBUST_CHOICES,
+           "disturbances": tuple(PRESETS)}
+"""The allowed values of the options that take a name, from their one home each."""
 
 
 def field_docs(cls) -> dict[str, str]:
@@ -39,24 +42,35 @@ def field_docs(cls) -> dict[str, str]:
     return docs
 
 
-def _train_parser() -> argparse.ArgumentParser:
-    """Every TrainConfig field becomes an option, its help text the field's docstring."""
+def add_dataclass_options(parser: argparse.ArgumentParser, cls, switches: dict | None = None,
+                          choices: dict | None = None) -> None:
+    """Every field of the dataclass ``cls`` becomes an option ``--field-name``, its type from
+    the annotation (int, float, else str), its help text the field's docstring. ``switches``
+    maps a boolean field to ``(flag, action)``: ``store_false`` for a field on by default,
+    ``store_true`` for one off by default. ``choices`` restricts fields to listed values."""
     import dataclasses
 
-    p = argparse.ArgumentParser(prog="gafrl-train",
-                                description="Train GA+TD (or FRL) balance agents on the biped.")
-    docs = field_docs(TrainConfig)
-    for f in dataclasses.fields(TrainConfig):
-        default = f.default
+    docs = field_docs(cls)
+    switches, choices = switches or {}, choices or {}
+    for f in dataclasses.fields(cls):
         help_text = docs[f.name].replace("%", "%%")
-        if f.name in FLAG_NAMES:
-            p.add_argument(FLAG_NAMES[f.name], dest=f.name, action="store_false",
-                           help=help_text)
+        if f.name in switches:
+            flag, action = switches[f.name]
+            parser.add_argument(flag, dest=f.name, action=action, help=help_text)
             continue
         kind = str(f.type)
         convert = int if kind.startswith("int") else float if kind.startswith("float") else str
-        p.add_argument("--" + f.name.replace("_", "-"), type=convert, default=default,
-                       choices=CHOICES.get(f.name), help=help_text)
+        parser.add_argument("--" + f.name.replace("_", "-"), type=convert, default=f.default,
+                            choices=choices.get(f.name), help=help_text)
+
+
+def _train_parser() -> argparse.ArgumentParser:
+    """Every TrainConfig field becomes an option, its help text the field's docstring."""
+    p = argparse.ArgumentParser(prog="gafrl-train",
+                                description="Train GA+TD (or FRL) balance agents on the biped.")
+    add_dataclass_options(p, TrainConfig,
+                          {name: (flag, "store_false") for name, flag in FLAG_NAMES.items()},
+                          CHOICES)
     p.add_argument("--resume", action="store_true",
                    help="continue the run checkpointed in --out (same options)")
     p.add_argument("--overwrite", action="store_true",

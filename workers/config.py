@@ -23,7 +23,13 @@ PROTOCOL_DEFAULTS = {
 mutation probability 0.1 at one site, U(−1, 1) gene-scale steps) with the near-clone start
 of the first build; ``robust`` gives the search the reach to move the expert's gains
 (about 6.6°/unit) to gains like (3, 1) within the budget, with longer windows than paper
-(README, "Learning")."""
+(docs/experiments/learning.md)."""
+NON_RESULT_FIELDS = frozenset({"workers", "address", "out", "max_generations",
+                               "max_sim_seconds", "reference_cache", "trace_digits"})
+"""TrainConfig fields that say where and how long a run executes, not what it computes."""
+FLAG_NAMES = {"stop_on_success": "--keep-going", "common_seeds": "--no-common-seeds",
+              "critics_learn_from_champion": "--no-critics-learn-from-champion"}
+"""Boolean fields whose command-line option switches them off (the field defaults to True)."""
 CHOICES = {"pairing": ("coevolution", "index"), "ranking": ("survival", "value", "tracking", "critic"),
            "champion": ("validated", "argmax"), "partner": ("best", "champion")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
@@ -34,9 +40,10 @@ class TrainConfig:
     """One training run (the ``gafrl-train`` CLI parses into this)."""
 
     agent: str = "gafrl-c"
-    """Agent type: garl, gafrl-a, gafrl-b, gafrl-c, frl-nn, frl-a, frl-b, frl-c or
+    """Agent type: garl, gafrl-a, gafrl-b, gafrl-c, frl-nn, frl-a, frl-b, frl-c,
     cmaes-fuzzy (the CMA-ES baseline: its σ0 is --init-noise, its λ --population; the GA's
-    crossover and mutation options do not apply)."""
+    crossover and mutation options do not apply) or ga-linear (the linear-law baseline: the
+    GA searches the two gains (k1, k2) per agent, from the expert's local gains)."""
     seed: int = 0
     """Run seed: every random stream of the run derives from it."""
     workers: int | None = None
@@ -71,7 +78,7 @@ class TrainConfig:
     sizes and directions); 0 keeps the task's timing; None: the protocol's (paper 0, robust
     2 s). The validation, champion and held-out walks always meet the task itself. Why:
     the task pushes every 4-8 s, so 8 s windows met one or two pushes and nearly every
-    genome survived them all (README, "Learning")."""
+    genome survived them all (docs/experiments/learning.md)."""
     window_push_scale: float | None = None
     """The push impulses of the GA's windows are this many times the task's (sizes drawn
     from the task's range, then scaled); None: the protocol's (paper 1, robust 1). Above 1
@@ -248,8 +255,6 @@ class TrainConfig:
 
     def command(self) -> list[str]:
         """The equivalent ``gafrl-train`` command line (every field that is not its default)."""
-        from .cli import FLAG_NAMES
-
         declared = {f.name: f.default for f in fields(TrainConfig)}
         resolved = TrainConfig(agent=self.agent, protocol=self.protocol)
         argv = ["gafrl-train"]
@@ -273,8 +278,6 @@ class TrainConfig:
     def result_affecting(self) -> dict:
         """The fields a resume must keep: all but where and how the run executes, and the
         generation limit (a stopped run may be resumed to go further)."""
-        from .run_folder import NON_RESULT_FIELDS
-
         return {k: v for k, v in self.to_dict().items() if k not in NON_RESULT_FIELDS}
 
 

@@ -65,7 +65,6 @@ def plot_figures(out: Path, protocols: tuple[str, ...] = ("paper", "robust")) ->
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import pandas as pd
 
     out = Path(out)
     written = []
@@ -139,20 +138,60 @@ def plot_figures(out: Path, protocols: tuple[str, ...] = ("paper", "robust")) ->
         folders = run_folders(out, "robust", agent)
         if not folders or not (folders[0] / "zmp_last.csv").exists():
             continue
-        trace = pd.read_csv(folders[0] / "zmp_last.csv")
-        window = trace[(trace["time_s"] >= 10) & (trace["time_s"] <= 16)]
-        if window.empty:
-            window = trace
-        fig, ax = plt.subplots(figsize=(8, 3.5))
-        ax.plot(window["time_s"], window["zmp_x_m"], label="measured ZMP")
-        ax.plot(window["time_s"], window["desired_x_m"], label="desired ZMP")
-        ax.fill_between(window["time_s"], window["support_x_min_m"], window["support_x_max_m"],
-                        color="grey", alpha=0.2, label="support area S_x")
-        ax.set(xlabel="time (s)", ylabel="x (m)",
-               title=f"Sagittal ZMP tracking, robust {label} champion ({folders[0].name})")
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        written.append(out / name)
-        fig.savefig(written[-1], dpi=110)
-        plt.close(fig)
+        written.append(plot_zmp_tracking(
+            folders[0] / "zmp_last.csv", out / name,
+            f"Sagittal ZMP tracking, robust {label} champion ({folders[0].name})"))
     return written
+
+
+def plot_zmp_tracking(trace_csv: Path, path: Path, title: str,
+                      window_s: tuple[float, float] = (10.0, 16.0)) -> Path:
+    """The measured and desired sagittal ZMP (m) of a champion's trace over ``window_s``
+    (s), with the support area; the whole trace if the walk ended before the window."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    trace = pd.read_csv(trace_csv)
+    window = trace[(trace["time_s"] >= window_s[0]) & (trace["time_s"] <= window_s[1])]
+    if window.empty:
+        window = trace
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.plot(window["time_s"], window["zmp_x_m"], label="measured ZMP")
+    ax.plot(window["time_s"], window["desired_x_m"], label="desired ZMP")
+    ax.fill_between(window["time_s"], window["support_x_min_m"], window["support_x_max_m"],
+                    color="grey", alpha=0.2, label="support area S_x")
+    ax.set(xlabel="time (s)", ylabel="x (m)", title=title)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
+def plot_learning_curve(run_folder: Path, path: Path) -> Path:
+    """One run's learning curve: its champion's validation seeds walked 120 s (robust) or
+    its champion's walk (paper), per simulated second."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    rows = pd.read_csv(Path(run_folder) / "generations.csv")
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    if "validation_successes" in rows:
+        ax.step(rows["sim_seconds_total"], rows["validation_successes"], where="post",
+                marker="o", label="champion")
+        ax.set(ylabel="validation seeds walked 120 s", ylim=(0, rows["validation_seeds"].max()
+                                                              + 0.5))
+    else:
+        ax.plot(rows["sim_seconds_total"], rows["champion_walk_time_s"], marker="o",
+                label="champion")
+        ax.set(ylabel="champion walk (s)")
+    ax.set(xlabel="simulated seconds of training", title=f"Learning curve ({Path(run_folder).name})")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)

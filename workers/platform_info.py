@@ -1,7 +1,7 @@
 """What machine a run ran on: the CPU and the SIMD level numpy and OpenBLAS dispatch to.
 
 These are information in ``config.json``, never a reason to refuse a resume: results are the
-same bits on every x86-64 CPU with AVX2 and FMA (README, "Reproducibility").
+same bits on every x86-64 CPU with AVX2 and FMA (docs/reproducibility.md).
 """
 
 from __future__ import annotations

@@ -40,8 +40,6 @@ from .evaluation import AGENTS, FITNESS_EPSILON
 from .pool import SequentialStream
 from .seeds import CHAMPION, RESET, derived_seed, scenario_seeds, validation_seeds
 
-PROTOCOLS = ("robust", "paper")
-"""Names accepted by ``--protocol``."""
 RACE_SEEDS = 2
 """Validation seeds walked per racing round (see ``RobustProtocol._race``)."""
 ROBUST_COLUMNS = [
@@ -407,10 +405,14 @@ class RobustProtocol:
         return walks_all, {k: (traces.get(k), records[k]) for _, k in fresh}
 
 
+PROTOCOLS = {"robust": RobustProtocol, "paper": PaperProtocol}
+"""The fitness protocols by ``--protocol`` name: a new protocol is a class with ``name``,
+``columns`` and ``generation(ctx, pops, critics)`` plus an entry here (and its defaults in
+``config.PROTOCOL_DEFAULTS``)."""
+
+
 def get_protocol(name: str):
-    """The protocol called ``name``."""
-    if name == "paper":
-        return PaperProtocol()
-    if name == "robust":
-        return RobustProtocol()
-    raise ValueError(f"unknown protocol {name!r}; expected one of {list(PROTOCOLS)}")
+    """A new instance of the protocol called ``name``."""
+    if name not in PROTOCOLS:
+        raise ValueError(f"unknown protocol {name!r}; expected one of {list(PROTOCOLS)}")
+    return PROTOCOLS[name]()

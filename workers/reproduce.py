@@ -1,9 +1,8 @@
 """Reproduce the paper's Table 5 and Figs. 10–14 over run seeds (``gafrl-reproduce``).
 
-``gafrl-reproduce --quick`` is the main job of a fresh clone: one robust gafrl-c run (run seed
-0, population 12, a budget of 12,000 simulated seconds, under 10 minutes on 2 cores), whose
-champion walks 10 held-out seeds beside the expert and the linear law. It writes
-``results/quick/`` (not committed) and promises no success.
+``gafrl-reproduce --quick`` is the main job of a fresh clone (``workers/quick.py``): a short
+robust gafrl-c run whose champion walks 20 held-out seeds beside the expert and the linear
+law, into ``results/quick/`` (not committed).
 
 Without ``--quick`` it runs, into ``--out`` (``results/paper``), one folder per run,
 ``<protocol>/<agent>-seed<k>``:
@@ -145,37 +144,6 @@ def plan_worst_case(runs: list[TrainConfig]) -> float:
         2 * count * walk for _, count, walk in reference_sets)
 
 
-QUICK = {"agent": "gafrl-c", "seed": 0, "population": 12, "max_sim_seconds": 12000.0,
-         "held_out_seeds": 10, "max_generations": 100}
-"""The quick main job: robust gafrl-c with a small population and budget."""
-
-
-def run_quick(out: Path, workers: int) -> dict:
-    """Train (or resume, or read) the quick job; print its champion against the references."""
-    from .pool import WorkerPool
-    from .run_folder import RunFolder
-    from .training import Trainer
-
-    config = TrainConfig(**QUICK, workers=workers, out=str(out))
-    folder = RunFolder(out)
-    if (out / "summary.json").exists():
-        print(f"{out} holds a finished quick run; showing it (delete the folder to train again)")
-        summary = json.loads((out / "summary.json").read_text())
-    else:
-        resume = (out / "checkpoint.json").exists()
-        saved = folder.open(config.result_affecting(), resume=resume, overwrite=not resume)
-        print(f"{'resuming' if resume else 'training'} robust gafrl-c (population "
-              f"{config.population}, budget {config.max_sim_seconds:.0f} simulated s) -> {out}",
-              flush=True)
-        with WorkerPool(config.env_config_dict(), workers=workers) as pool:
-            summary = Trainer(config, pool).run(folder=folder, saved=saved)
-    for row in summary["held_out"]:
-        print(f"{row['controller']:>9}: {row['successes']}/{row['seeds']} held-out seeds walked "
-              f"120 s (Wilson 95 % [{row['wilson_low']:.2f}, {row['wilson_high']:.2f}]), "
-              f"median walk {row['median_walk_s']:.1f} s")
-    return summary
-
-
 def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
     """Run (or skip, or resume) every planned run, then write the tables and figures.
     ``overrides`` replaces TrainConfig fields of every run (small smoke runs in the tests).
@@ -313,7 +281,7 @@ def write_tables(out: Path, records: list, by_type=None) -> tuple[list, list]:
               f"to success ({t['runs']} runs): p = {t['p_value']}")
     (out / "README.md").write_text(
         "# Table 5 over run seeds\n\nWritten by `gafrl-reproduce` from the finished runs; why "
-        "it reads as it does is in the main README (\"Results\").\n\n" + markdown(rows)
+        "it reads as it does is in docs/experiments/reproduction.md.\n\n" + markdown(rows)
         + "\n## What it shows\n\n" + reading(rows, tests)
         + "\n## The paper's ordering, pair by pair\n\nOne-sided exact Mann–Whitney test on "
         "simulated seconds to success; a run that never succeeded ranks last. No claim beyond "
@@ -332,25 +300,13 @@ FLAGS = {"frl": "--no-frl", "cmaes": "--no-cmaes", "report_only": "--report-only
 
 def main(argv: list[str] | None = None) -> int:
     """Console entry point of ``gafrl-reproduce``."""
-    from dataclasses import fields
-
-    from .cli import field_docs
+    from .cli import add_dataclass_options
 
     d = ReproduceArgs()
     p = argparse.ArgumentParser(prog="gafrl-reproduce", description=__doc__.splitlines()[0])
-    docs = field_docs(ReproduceArgs)
-    for f in fields(ReproduceArgs):
-        help_text = docs[f.name].replace("%", "%%")
-        if f.name in FLAGS:
-            p.add_argument(FLAGS[f.name], dest=f.name,
-                           action="store_true" if f.name in ("report_only", "quick")
-                           else "store_false",
-                           help=help_text)
-            continue
-        kind = str(f.type)
-        convert = int if kind.startswith("int") else float if kind.startswith("float") else str
-        p.add_argument("--" + f.name.replace("_", "-"), type=convert, default=f.default,
-                       help=help_text)
+    add_dataclass_options(p, ReproduceArgs, {
+        name: (flag, "store_true" if name in ("report_only", "quick") else "store_false")
+        for name, flag in FLAGS.items()})
     p.add_argument("--resume", action="store_true",
                    help="(kept for old scripts) checkpointed runs are always resumed")
     ns = p.parse_args(argv)
@@ -358,6 +314,7 @@ def main(argv: list[str] | None = None) -> int:
     args = replace(d, **values)
     if args.quick:
         out = Path(args.out if args.out != d.out else "results/quick")
+        from .quick import QUICK, run_quick
         from .run_folder import RunFolderError
         try:
             TrainConfig(**QUICK, workers=args.workers, out=str(out))

@@ -44,9 +44,6 @@ ADDED_FIELDS = {"window_push_scale": 1.0, "partner": "champion"}
 config saved without them computed; a saved config lacking one compares as that value."""
 
 
-NON_RESULT_FIELDS = frozenset({"workers", "address", "out", "max_generations",
-                               "max_sim_seconds", "reference_cache", "trace_digits"})
-"""TrainConfig fields that say where and how long a run executes, not what it computes."""
 
 
 def changed_fields(saved: dict, result_affecting: dict) -> list[str]:
@@ -222,6 +219,8 @@ class RunFolder:
     def finished_config_differs(self, result_affecting: dict) -> list[str]:
         """The result-affecting fields in which the finished run of this folder (its
         config.json) differs from ``result_affecting``; [] when it is the same run."""
+        from .config import NON_RESULT_FIELDS
+
         try:
             saved = json.loads((self.path / "config.json").read_text())["config"]
         except (OSError, ValueError, KeyError, TypeError):

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from biped_marl.agents.agent_types import (actor_from_genome, initial_actor, initial_critic,
-                                           initial_ga, search_from_dict)
+                                           initial_search, search_from_dict)
 from biped_marl.agents.critics import critic_from_dict
 
 from . import artifacts
@@ -79,7 +79,7 @@ class Trainer:
             critic = initial_critic(self.type, agent_rng(cfg.seed, _CRITIC, k))
             state.critics[agent] = critic.to_dict()
             if self.type.learning == "ga":
-                ga = initial_ga(self.type, cfg.ga_config(), agent_rng(cfg.seed, _GA, k))
+                ga = initial_search(self.type, cfg.ga_config(), agent_rng(cfg.seed, _GA, k))
                 state.ga[agent] = ga.to_dict()
                 state.champion[agent] = ga.population[0].copy()
             else:

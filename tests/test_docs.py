@@ -1,0 +1,36 @@
+"""The user's pages: a short README whose links resolve, and docs that name every option."""
+
+import dataclasses
+import re
+from pathlib import Path
+
+from biped_marl.workers.cli import FLAG_NAMES
+from biped_marl.workers.config import TrainConfig
+
+ROOT = Path(__file__).resolve().parent.parent
+LINK = re.compile(r"\]\(([^)#\s]+)(?:#[^)]*)?\)")
+
+
+def test_the_readme_is_short_and_its_links_resolve():
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) <= 300
+    for page in [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]:
+        for target in LINK.findall(page.read_text()):
+            if "://" in target:
+                continue
+            assert (page.parent / target).exists(), f"{page.relative_to(ROOT)} links {target}"
+
+
+def test_the_training_page_names_every_option():
+    text = (ROOT / "docs" / "training.md").read_text()
+    for f in dataclasses.fields(TrainConfig):
+        flag = FLAG_NAMES.get(f.name, "--" + f.name.replace("_", "-"))
+        assert f"`{flag}`" in text, f"docs/training.md does not describe {flag}"
+
+
+def test_every_doc_page_the_readme_promises_exists():
+    for name in ("environment", "learners", "training", "reproducibility", "performance",
+                 "calibration"):
+        assert (ROOT / "docs" / f"{name}.md").is_file()
+    assert (ROOT / "LICENSE").read_text().startswith("MIT License")
+    assert (ROOT / "CHANGELOG.md").is_file()

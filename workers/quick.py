@@ -1,0 +1,91 @@
+"""The main job of a fresh clone (``gafrl-reproduce --quick``): a short run that shows learning.
+
+One robust gafrl-c run with the default protocol (run seed 0) and a small budget of
+``QUICK_BUDGET_S`` simulated seconds; its champion then walks ``QUICK_HELD_OUT`` held-out
+seeds of 120 s beside the untrained expert (where the search started) and the linear law
+(3, 1). It prints the three side by side with Wilson 95 % intervals, says plainly whether the
+champion is clearly ahead of the expert (intervals apart) and where it stands against the
+law, and writes a learning curve and the champion's ZMP tracking as PNGs. About 15,000
+simulated seconds in all: under 10 minutes on 2 cores.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .config import TrainConfig
+
+QUICK_BUDGET_S = 8000.0
+"""Training budget of the quick job (simulated s): three or four generations of the default."""
+QUICK_HELD_OUT = 20
+"""Held-out seeds of the quick job (120 s each)."""
+QUICK = {"agent": "gafrl-c", "seed": 0, "max_sim_seconds": QUICK_BUDGET_S,
+         "held_out_seeds": QUICK_HELD_OUT}
+"""The quick job's TrainConfig fields; everything else is the default."""
+
+
+def verdict(rows: dict) -> list[str]:
+    """Plain sentences on the champion against the expert and the linear law, from their
+    held-out summaries (by controller name)."""
+    champion, expert, law = rows["champion"], rows["expert"], rows["linear"]
+    lines = []
+    if champion["wilson_low"] > expert["wilson_high"]:
+        lines.append("The champion walks clearly more held-out seeds than the untrained expert "
+                     "it started from (the Wilson intervals are apart).")
+    elif champion["successes"] > expert["successes"]:
+        lines.append("The champion walks more held-out seeds than the expert, but the "
+                     "intervals overlap: this short run does not show learning beyond doubt.")
+    else:
+        lines.append("The champion walks no more held-out seeds than the expert: this short "
+                     "run did not learn.")
+    if champion["wilson_high"] < law["wilson_low"]:
+        lines.append("It is still clearly behind the hand-tuned linear law (3, 1); full runs "
+                     "(60,000 simulated s) reach the law's rate: see the README's Results.")
+    elif champion["successes"] < law["successes"]:
+        lines.append(f"It walks fewer seeds than the hand-tuned linear law (3, 1) "
+                     f"({champion['successes']} against {law['successes']}), within the "
+                     f"intervals.")
+    else:
+        lines.append("It walks as many seeds as the hand-tuned linear law (3, 1) or more.")
+    return lines
+
+
+def run_quick(out: Path, workers: int) -> dict:
+    """Train (or resume, or read) the quick job; print and draw its champion against the
+    references."""
+    from .figures import plot_learning_curve, plot_zmp_tracking
+    from .pool import WorkerPool
+    from .run_folder import RunFolder
+    from .training import Trainer
+
+    config = TrainConfig(**QUICK, workers=workers, out=str(out))
+    folder = RunFolder(out)
+    if (out / "summary.json").exists():
+        print(f"{out} holds a finished quick run; showing it (delete the folder to train again)")
+        summary = json.loads((out / "summary.json").read_text())
+    else:
+        resume = (out / "checkpoint.json").exists()
+        saved = folder.open(config.result_affecting(), resume=resume, overwrite=not resume)
+        print(f"{'resuming' if resume else 'training'} robust gafrl-c (population "
+              f"{config.population}, budget {config.max_sim_seconds:.0f} simulated s) -> {out}",
+              flush=True)
+        with WorkerPool(config.env_config_dict(), workers=workers) as pool:
+            summary = Trainer(config, pool).run(folder=folder, saved=saved)
+    rows = {row["controller"]: row for row in summary["held_out"]}
+    print(f"\nheld-out seeds walked 120 s, of {QUICK_HELD_OUT} (Wilson 95 %), and balance "
+          "quality (chatter share x / y, RMS ZMP error x / y):")
+    for name, label in (("expert", "untrained expert"), ("champion", "trained champion"),
+                        ("linear", "linear law (3, 1)")):
+        r = rows[name]
+        print(f"  {label:>18}: {r['successes']:2d}/{r['seeds']} [{r['wilson_low']:.2f}, "
+              f"{r['wilson_high']:.2f}]  chatter {r['chatter_x_share']:.2f} / "
+              f"{r['chatter_y_share']:.2f}  RMS {100 * r['zmp_rms_x_m']:.1f} / "
+              f"{100 * r['zmp_rms_y_m']:.1f} cm")
+    for line in verdict(rows):
+        print(line)
+    curve = plot_learning_curve(out, out / "learning_curve.png")
+    tracking = plot_zmp_tracking(out / "zmp_last.csv", out / "zmp_tracking.png",
+                                 "Sagittal ZMP tracking of the quick job's champion")
+    print(f"wrote {curve} and {tracking}")
+    return summary
