@@ -14,7 +14,8 @@ from biped_marl.workers.cli import parse_train_args, train_main
 from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.evaluation import AGENTS, rollout
 from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.protocols import (GenerationContext, RobustProtocol, ranks, select_champion,
+from biped_marl.workers.protocols import (GenerationContext, RobustProtocol, ValidationWalk,
+                                          ranks, select_champion, smooth_enough, walk_record,
                                survival_key)
 from biped_marl.workers.seeds import validation_seeds
 from biped_marl.workers.training import Trainer
@@ -102,10 +103,14 @@ def test_robust_champion_is_the_validated_best(robust_generation):
     assert all(t[1]["max_time_s"] == config.max_walk_time_s for t in validation)
     records = memory["validation"]
     assert len(records) == len(validation) // len(seeds)  # every fresh candidate cached
-    best = max((sum(w[1] for w in r), sum(w[0] for w in r)) for r in records.values())
+    assert config.champion == "smooth"  # the default: most seeds, then the best tracking
+    index, successes, walked = select_champion(list(records.values()), "smooth")
+    assert successes == max(sum(w[1] for w in r) for r in records.values())
     assert (outcome.row["validation_successes"], outcome.row["validation_walk_time_s"]) == \
-        pytest.approx(best)
-    assert outcome.success == (outcome.row["validation_successes"] == len(seeds))
+        pytest.approx((successes, walked))
+    record = list(records.values())[index]
+    assert all(len(w) == 8 for w in record)  # walks keep their quality figures
+    assert outcome.success == (successes == len(seeds) and smooth_enough(record))
 
 
 def test_select_champion_needs_every_validation_seed_and_prefers_the_incumbent():
@@ -115,6 +120,23 @@ def test_select_champion_needs_every_validation_seed_and_prefers_the_incumbent()
     assert select_champion([walked_all, list(walked_all)])[0] == 0  # tie: the incumbent
     index, successes, _ = select_champion([one_fall, [[119.0, False], [120.0, True]]])
     assert (index, successes) == (1, 1)  # equal successes: the longer total walk (239 s)
+
+
+def test_the_smooth_champion_prefers_tracking_among_equal_records():
+    def walk(time_s, ok, rms, chatter=0.1):
+        return ValidationWalk(time_s, ok, 1.0, 1.0, rms, rms, chatter, chatter).to_list()
+
+    rough = [walk(120.0, True, 0.08, 0.9), walk(120.0, True, 0.08, 0.9)]
+    smooth = [walk(120.0, True, 0.03), walk(120.0, True, 0.04)]
+    falls = [walk(120.0, True, 0.01), walk(50.0, False, 0.01)]
+    assert select_champion([rough, smooth, falls], "smooth") == (1, 2, 240.0)
+    assert select_champion([rough, smooth, falls], "validated")[0] == 0  # the incumbent
+    assert smooth_enough(smooth) and not smooth_enough(rough)
+    legacy = [[120.0, True, 1.0, 1.0], [120.0, True, 1.0, 1.0]]  # written before quality
+    assert select_champion([legacy, smooth], "smooth")[0] == 1
+    assert select_champion([legacy, smooth], "validated")[0] == 0
+    assert ValidationWalk.from_list(legacy[0]).zmp_rms_x_m != \
+        ValidationWalk.from_list(legacy[0]).zmp_rms_x_m  # NaN: not measured
 
 
 def test_a_survivor_ranks_above_a_faller_whatever_the_critic_says():
@@ -150,7 +172,9 @@ def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_
     assert (resumed / "generations.csv").read_bytes() == reference
     rows = pd.read_csv(tmp_path / "w2" / "generations.csv")
     assert len(rows) == 3 and (rows["validation_seeds"] == 2).all()
-    assert (rows["success"] == (rows["validation_successes"] == 2)).all()
+    # a success walks every validation seed (and, under the smooth champion, balances
+    # smoothly on them: a record of 2 of 2 may still not be one)
+    assert (~rows["success"] | (rows["validation_successes"] == 2)).all()
 
 
 def test_partner_best_evolves_as_argmax_but_keeps_the_validated_champion(tmp_path):
@@ -158,11 +182,12 @@ def test_partner_best_evolves_as_argmax_but_keeps_the_validated_champion(tmp_pat
     under the argmax champion, so the two populations and critics evolve identically; the
     champion is still the validated best, whose record never gets worse."""
     base = [*TINY, "--max-generations", "4", "--keep-going", "--workers", "2",
-            "--validation-seeds", "4", "--max-walk-time-s", "3"]
-    train_main([*base, "--partner", "best", "--out", str(tmp_path / "best")])
+            "--validation-seeds", "4", "--max-walk-time-s", "3", "--ranking", "survival"]
+    train_main([*base, "--partner", "best", "--champion", "validated",
+                "--out", str(tmp_path / "best")])
     train_main([*base, "--champion", "argmax", "--out", str(tmp_path / "argmax")])
-    train_main([*base, "--partner", "best", "--validation-top-k", "0",
-                "--out", str(tmp_path / "pairs")])
+    train_main([*base, "--partner", "best", "--validation-top-k", "0", "--champion",
+                "validated", "--out", str(tmp_path / "pairs")])
     best = pd.read_csv(tmp_path / "best" / "generations.csv")
     argmax = pd.read_csv(tmp_path / "argmax" / "generations.csv")
     pairs = pd.read_csv(tmp_path / "pairs" / "generations.csv")
@@ -181,7 +206,8 @@ def test_partner_best_evolves_as_argmax_but_keeps_the_validated_champion(tmp_pat
 
 
 def test_partner_and_top_k_are_robust_options(capsys):
-    for bad in (["--partner", "best"], ["--validation-top-k", "0"]):
+    for bad in (["--partner", "best"], ["--validation-top-k", "0"], ["--ranking", "value"],
+                ["--champion", "smooth"]):
         with pytest.raises(SystemExit):
             parse_train_args(["--protocol", "paper", *bad])
         assert "robust-protocol options" in capsys.readouterr().err
@@ -297,8 +323,7 @@ def _round_by_round_race(ctx, fresh, seeds, critics, known):
         for j, (_, k) in enumerate(active):
             mine = walks[j * len(batch):(j + 1) * len(batch)]
             traces.setdefault(k, mine[0].trace)
-            records[k] += [[w.walk_time_s, bool(w.success), w.distance_m,
-                            w.planned_distance_m] for w in mine]
+            records[k] += [walk_record(w, ctx.config.champion) for w in mine]
         left = len(seeds) - start - len(batch)
         floor = max([floor] + [sum(w[1] for w in records[k]) for _, k in active])
         active = [(g, k) for g, k in active if sum(w[1] for w in records[k]) + left >= floor]

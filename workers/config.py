@@ -14,10 +14,12 @@ PROTOCOL_DEFAULTS = {
     "paper": {"population": POPULATION, "window_s": 6.0, "init_noise": 0.1,
               "mutation_range": MUTATION_RANGE, "mutation_probability": MUTATION_PROBABILITY,
               "window_push_interval_s": 0.0, "window_push_scale": 1.0,
-              "validation_top_k": 1, "partner": "champion"},
+              "validation_top_k": 1, "partner": "champion", "ranking": "survival",
+              "champion": "validated"},
     "robust": {"population": 20, "window_s": 8.0, "init_noise": 3.0, "mutation_range": 3.0,
                "mutation_probability": 0.8, "window_push_interval_s": 2.0,
-               "window_push_scale": 1.0, "validation_top_k": 0, "partner": "best"},
+               "window_push_scale": 1.0, "validation_top_k": 0, "partner": "best",
+               "ranking": "value", "champion": "smooth"},
 }
 """Per-protocol defaults of the options left as None. ``paper`` is §5.1 (population 100,
 mutation probability 0.1 at one site, U(−1, 1) gene-scale steps) with the near-clone start
@@ -30,8 +32,12 @@ NON_RESULT_FIELDS = frozenset({"workers", "address", "out", "max_generations",
 FLAG_NAMES = {"stop_on_success": "--keep-going", "common_seeds": "--no-common-seeds",
               "critics_learn_from_champion": "--no-critics-learn-from-champion"}
 """Boolean fields whose command-line option switches them off (the field defaults to True)."""
-CHOICES = {"pairing": ("coevolution", "index"), "ranking": ("survival", "value", "tracking", "critic"),
-           "champion": ("validated", "argmax"), "partner": ("best", "champion")}
+PAPER_FIXED = ("champion", 1, "survival", "validated")
+"""partner, validation_top_k, ranking and champion as paper-protocol configs record them (the
+options do not apply to paper)."""
+CHOICES = {"pairing": ("coevolution", "index"),
+           "ranking": ("value", "survival", "tracking", "critic"),
+           "champion": ("smooth", "validated", "argmax"), "partner": ("best", "champion")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
 
@@ -96,15 +102,20 @@ class TrainConfig:
     "index" (pair i of the two populations walks together, as in paper)."""
     common_seeds: bool = True
     """robust: every evaluation of a generation sees the same K seeds (else its own)."""
-    ranking: str = "survival"
-    """robust: "survival" (windows survived, time survived, then the critic's 1/|r̂|),
-    "value" (the same, then the critic's mean value of the states walked), "tracking" (the
-    same, then the measured Table 4 reinforcement: no critic) or "critic" (the paper's
-    per-window 1/|r̂| with the faller cap, averaged over the K windows);
-    ``protocols.ranking_key``."""
-    champion: str = "validated"
-    """robust: "validated" (best of the candidates on the M seeds) or "argmax" (the top
-    genome of each agent, validated only for the success test)."""
+    ranking: str | None = None
+    """robust: "value" (windows survived, time survived, then the critic's mean value v(x)
+    of the states walked: its estimate of the reinforcement they earn), "survival" (the
+    same, then the critic's 1/(mean|r̂| + ε)), "tracking" (the same, then the measured
+    Table 4 reinforcement: no critic) or "critic" (the paper's per-window 1/|r̂| with the
+    faller cap, averaged over the K windows); ``protocols.ranking_key``. None: the
+    protocol's (robust "value"; paper has no ranking and keeps "survival")."""
+    champion: str | None = None
+    """robust: "smooth" (the best of the candidates on the M validation seeds: most seeds
+    walked, then the smallest RMS ZMP tracking error of its walks, then the longest walk;
+    success also needs their chatter at most 0.25 in each plane), "validated" (most seeds
+    walked, then the longest walk; success is all M seeds) or "argmax" (the top genome of
+    each agent, validated only for the success test); None: the protocol's (robust
+    "smooth"; paper keeps "validated")."""
     partner: str | None = None
     """robust, coevolution: whom each genome walks with: "champion" (the other agent's
     validated champion) or "best" (the other agent's top genome of the previous generation,
@@ -195,10 +206,11 @@ class TrainConfig:
         if scale != 1 and self.protocol == "paper":
             raise ValueError("window_push_scale is a robust-protocol option; paper keeps "
                              "the task's push sizes (1)")
-        if self.protocol == "paper" and (self.partner, self.validation_top_k) != \
-                ("champion", 1):
-            raise ValueError("partner and validation_top_k are robust-protocol options; "
-                             "paper pairs by index and validates nothing")
+        if self.protocol == "paper" and (self.partner, self.validation_top_k, self.ranking,
+                                         self.champion) != PAPER_FIXED:
+            raise ValueError("partner, validation_top_k, ranking and champion are "
+                             "robust-protocol options; paper pairs by index, validates "
+                             "nothing and ranks by the critic alone")
         if not isinstance(self.max_generations, int) or self.max_generations < 1:
             raise ValueError(f"max_generations must be >= 1, got {self.max_generations!r}")
         if not isinstance(self.success_trials, int) or self.success_trials < 1:

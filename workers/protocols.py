@@ -29,6 +29,7 @@ Two ship:
 from __future__ import annotations
 
 import hashlib
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -177,17 +178,92 @@ def survival_key(windows: list) -> tuple[int, float]:
     return survived, walked
 
 
-def select_champion(records: list[list]) -> tuple[int, int, float]:
-    """The best candidate on validation: most seeds succeeded, then the longest total walk,
-    then the earliest in the list (the incumbent comes first). ``records[c]`` holds one
-    ``[walk_time_s, success, ...]`` per validation seed. Returns (index, successes, total
-    walk time in s)."""
+SMOOTH_CHATTER_SHARE = 0.25
+"""champion "smooth": a success also needs the champion's validation walks to chatter on at
+most this share of their steps in each plane (``workers.quality``)."""
+
+
+@dataclass(frozen=True)
+class ValidationWalk:
+    """One validation walk of a candidate, as the validation cache keeps it (a plain list in
+    the checkpoint: walk time, success, distance, planned distance, then the quality figures,
+    which records written before they were measured lack)."""
+
+    walk_time_s: float
+    success: bool
+    distance_m: float = math.nan
+    planned_distance_m: float = math.nan
+    zmp_rms_x_m: float = math.nan
+    zmp_rms_y_m: float = math.nan
+    chatter_x_share: float = math.nan
+    chatter_y_share: float = math.nan
+
+    @classmethod
+    def of(cls, walk) -> "ValidationWalk":
+        """From a rollout result."""
+        q = walk.quality
+        return cls(walk.walk_time_s, bool(walk.success), walk.distance_m,
+                   walk.planned_distance_m, q["zmp_rms_x_m"], q["zmp_rms_y_m"],
+                   q["chatter_x_share"], q["chatter_y_share"])
+
+    @classmethod
+    def from_list(cls, values: list) -> "ValidationWalk":
+        """From the cache's list form."""
+        return cls(float(values[0]), bool(values[1]), *map(float, values[2:]))
+
+    def to_list(self) -> list:
+        """The cache's list form."""
+        return [self.walk_time_s, self.success, self.distance_m, self.planned_distance_m,
+                self.zmp_rms_x_m, self.zmp_rms_y_m, self.chatter_x_share, self.chatter_y_share]
+
+
+def successes_of(record: list) -> int:
+    """Validation seeds walked 120 s in a cached record (a list of walk lists)."""
+    return sum(bool(w[1]) for w in record)
+
+
+def tracking_error_m(walks: list[ValidationWalk]) -> float:
+    """Mean over the walks of the sum of both planes' RMS ZMP errors (m); NaN-free records
+    only (a record without quality figures counts as +inf: never preferred for it)."""
+    values = [w.zmp_rms_x_m + w.zmp_rms_y_m for w in walks]
+    if not values or any(math.isnan(v) for v in values):
+        return math.inf
+    return fixed_order.mean(values)
+
+
+def select_champion(records: list[list], rule: str = "validated") -> tuple[int, int, float]:
+    """The best candidate on validation; ``records[c]`` holds one walk list per validation
+    seed (``ValidationWalk``'s list form). ``validated``: most seeds succeeded, then the
+    longest total walk, then the earliest in the list (the incumbent comes first);
+    ``smooth``: most seeds succeeded, then the smallest mean RMS ZMP tracking error of its
+    walks (both planes), then the longest total walk, then the earliest. Returns (index,
+    successes, total walk time in s)."""
     if not records:
         raise ValueError("select_champion needs at least one candidate")
-    keys = [(sum(bool(w[1]) for w in r), fixed_order.fsum([w[0] for w in r]), -n)
-            for n, r in enumerate(records)]
-    successes, walked, minus_index = max(keys)
-    return -minus_index, successes, walked
+    keys = []
+    for n, r in enumerate(records):
+        walks = [ValidationWalk.from_list(w) for w in r]
+        walked = fixed_order.fsum([w.walk_time_s for w in walks])
+        quality = (-tracking_error_m(walks),) if rule == "smooth" else ()
+        keys.append((successes_of(r), *quality, walked, -n))
+    best = max(keys)
+    return -best[-1], best[0], best[-2]
+
+
+def smooth_enough(record: list) -> bool:
+    """Whether a record's walks chatter on at most SMOOTH_CHATTER_SHARE of their steps in
+    each plane, on average."""
+    walks = [ValidationWalk.from_list(w) for w in record]
+    return all(fixed_order.mean([getattr(w, f"chatter_{p}_share") for w in walks])
+               <= SMOOTH_CHATTER_SHARE for p in ("x", "y"))
+
+
+def walk_record(walk, rule: str) -> list:
+    """A validation walk as the cache keeps it: with its quality figures under the
+    ``smooth`` champion rule, the first four fields alone otherwise (the bytes of runs
+    written before quality was measured)."""
+    record = ValidationWalk.of(walk).to_list()
+    return record if rule == "smooth" else record[:4]
 
 
 def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: float
@@ -317,19 +393,24 @@ class RobustProtocol:
         for _, k in fresh:
             cache[k] = traces[k][1]
         validation_s = time.perf_counter() - t0
-        best_index, successes, walked = select_champion([cache[k] for _, _, k in unique])
+        best_index, successes, walked = select_champion([cache[k] for _, _, k in unique],
+                                                        cfg.champion)
         source, champion, champion_key = unique[best_index]
         champion = {a: np.array(champion[a], dtype=float) for a in AGENTS}
         record = cache[champion_key]
+        success = successes == len(seeds) and (cfg.champion != "smooth"
+                                               or smooth_enough(record))
         row = {"best_fitness_x": critic_scores["agent_x"][order["agent_x"][0]],
                "best_fitness_y": critic_scores["agent_y"][order["agent_y"][0]],
                "mean_fitness_x": fixed_order.mean(critic_scores["agent_x"]),
                "mean_fitness_y": fixed_order.mean(critic_scores["agent_y"]),
                "champion_walk_time_s": walked / len(record),
-               "champion_distance_m": fixed_order.mean([w[2] for w in record]),
-               "champion_planned_distance_m": fixed_order.mean([w[3] for w in record]),
+               "champion_distance_m": fixed_order.mean(
+                   [ValidationWalk.from_list(w).distance_m for w in record]),
+               "champion_planned_distance_m": fixed_order.mean(
+                   [ValidationWalk.from_list(w).planned_distance_m for w in record]),
                "champion_fell": successes < len(seeds), "champion_successes": successes,
-               "success": successes == len(seeds),
+               "success": success,
                "mean_survived_x": fixed_order.mean(survived["agent_x"]) / cfg.scenarios,
                "mean_survived_y": fixed_order.mean(survived["agent_y"]) / cfg.scenarios,
                "best_survived_x": survived["agent_x"][order["agent_x"][0]] / cfg.scenarios,
@@ -364,7 +445,7 @@ class RobustProtocol:
         records = {k: [] for _, k in fresh}
         traces: dict = {}
         walks_all: list = []
-        floor = max((sum(bool(w[1]) for w in r) for r in known), default=0)
+        floor = max((successes_of(r) for r in known), default=0)
         active = list(range(len(fresh)))
         done: dict = {}
         with (ctx.stream() if ctx.stream is not None else SequentialStream(ctx.map)) as stream:
@@ -391,13 +472,11 @@ class RobustProtocol:
                     k = fresh[c][1]
                     if r == 0:
                         traces[k] = mine[0].trace
-                    records[k] += [[w.walk_time_s, bool(w.success), w.distance_m,
-                                    w.planned_distance_m] for w in mine]
+                    records[k] += [walk_record(w, ctx.config.champion) for w in mine]
                 left = len(seeds) - RACE_SEEDS * r - len(batch)
-                floor = max([floor] + [sum(w[1] for w in records[fresh[c][1]])
-                                       for c in active])
+                floor = max([floor] + [successes_of(records[fresh[c][1]]) for c in active])
                 active = [c for c in active
-                          if sum(w[1] for w in records[fresh[c][1]]) + left >= floor]
+                          if successes_of(records[fresh[c][1]]) + left >= floor]
                 kept = set(active)
                 stream.drop(lambda key: key[0] not in kept)
                 if active and r + 2 < len(rounds):

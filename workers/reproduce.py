@@ -156,14 +156,17 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
     runs = [replace(c, **overrides) if overrides else c for c in plan(args)]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    stale = {}  # run folder -> the fields in which a finished run differs from the plan
     for config in runs:  # before any training: a finished run must be this plan's
         run_dir = Path(config.out)
         if (run_dir / "summary.json").exists():
             changed = RunFolder(run_dir).finished_config_differs(config.result_affecting())
-            if changed:
+            if changed and not args.report_only:
                 raise RunFolderError(
                     f"{run_dir} holds a finished run of another config (it differs in "
                     f"{changed}); move it away or use another --out")
+            if changed:
+                stale[config.out] = changed
     remaining = plan_worst_case(runs)
     print(f"{len(runs)} runs, at most {remaining:,.0f} simulated s in all, about "
           f"{remaining / ASSUMED_SIM_S_PER_WALL_S / 3600:.1f} h at "
@@ -175,7 +178,10 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
         remaining -= worst_case_sim_seconds(config)
         if (run_dir / "summary.json").exists():
             summary = json.loads((run_dir / "summary.json").read_text())
-            print(f"[{k}/{len(runs)}] {name}: finished before, skipped ({run_dir})", flush=True)
+            note = (f"; STALE: its config differs from the current default in "
+                    f"{', '.join(stale[config.out])}" if config.out in stale else "")
+            print(f"[{k}/{len(runs)}] {name}: finished before, skipped ({run_dir}){note}",
+                  flush=True)
         elif args.report_only:
             print(f"[{k}/{len(runs)}] {name}: not finished, left out ({run_dir})", flush=True)
             continue
@@ -196,7 +202,7 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
                   f"held-out {summary['held_out_successes']}/{summary['held_out_seeds']}; "
                   f"ETA at most {remaining / rate / 3600:.1f} h ({rate:.0f} simulated s per "
                   f"wall s so far)", flush=True)
-        records.append(RunRecord.from_summary(summary))
+        records.append(RunRecord.from_summary(summary, stale.get(config.out, ())))
         costs.append(run_cost(config))
     if not records:
         print("no finished run to tabulate")

@@ -232,3 +232,30 @@ class RunFolder:
         """Atomically write the checkpoint, with the config it belongs to."""
         payload = {"format": 1, "config": result_affecting, "state": to_data(state)}
         atomic_write(self.path / CHECKPOINT, json.dumps(payload))
+
+
+def load_run(path: str | Path, need_state: bool = False) -> tuple:
+    """A run folder for readers: ``(TrainConfig, state)``, the config rebuilt from
+    config.json (fields added since the run was written take the values it computed with,
+    removed ones are dropped) and the checkpoint's state (None without a checkpoint, or
+    RunFolderError naming the folder when ``need_state``)."""
+    from dataclasses import fields
+
+    from .config import TrainConfig
+
+    folder = Path(path)
+    try:
+        record = json.loads((folder / "config.json").read_text())["config"]
+    except (OSError, ValueError, KeyError) as exc:
+        raise RunFolderError(f"{folder} is not a run folder (config.json: {exc})") from None
+    known = {f.name for f in fields(TrainConfig)}
+    values = {**ADDED_FIELDS, **{k: v for k, v in record.items()
+                                 if k in known and k not in REMOVED_FIELDS}}
+    config = TrainConfig(**values)
+    state = None
+    if (folder / CHECKPOINT).exists():
+        state = from_data(json.loads((folder / CHECKPOINT).read_text())["state"])
+    elif need_state:
+        raise RunFolderError(f"{folder} has no {CHECKPOINT} (finished runs in results/ keep "
+                             f"none; the history has them)")
+    return config, state

@@ -41,13 +41,17 @@ class RunRecord:
     sim_seconds_total: float
     reference_successes: dict = field(default_factory=dict)
     """Held-out successes of each reference on the run's held-out seeds, by name."""
+    stale: tuple = ()
+    """The config fields in which the run differs from the current default plan (a run
+    trained under an earlier default); empty when it is current."""
     quality: dict = field(default_factory=dict)
     """Balance quality (``workers.quality.QUALITY_COLUMNS``) of the champion and of each
     reference on the run's held-out seeds, by controller name."""
 
     @classmethod
-    def from_summary(cls, summary: dict) -> "RunRecord":
-        """The record of a run's summary.json."""
+    def from_summary(cls, summary: dict, stale=()) -> "RunRecord":
+        """The record of a run's summary.json (``stale``: the fields in which its config
+        differs from the current plan's)."""
         return cls(agent=summary["agent"], protocol=summary["protocol"], seed=summary["seed"],
                    iterations_to_success=summary["iterations_to_success"],
                    sim_seconds_to_success=summary["sim_seconds_to_success"],
@@ -57,6 +61,7 @@ class RunRecord:
                    reference_successes={row["controller"]: row["successes"]
                                         for row in summary.get("held_out", [])
                                         if row["controller"] != "champion"},
+                   stale=tuple(stale),
                    quality={row["controller"]: {c: row.get(c, math.nan)
                                                 for c in QUALITY_COLUMNS}
                             for row in summary.get("held_out", [])})
@@ -123,10 +128,21 @@ def table5_rows(records: list[RunRecord]) -> list[dict]:
                                           for r in runs),
             **{f"{name}_held_out": _pooled_reference(runs, name) for name in references},
             "sim_seconds_total": round(sum(r.sim_seconds_total for r in runs)),
+            "stale": _stale(runs),
             **_quality(runs, "champion"),
             **(_quality(runs, "linear") if "linear" in references else {}),
         })
     return rows
+
+
+def _stale(runs: list[RunRecord]) -> str:
+    """Which runs of a row were trained under an earlier default, and in what: "" when none;
+    "seeds 0,1: champion, ranking" otherwise."""
+    old = [r for r in runs if r.stale]
+    if not old:
+        return ""
+    fields = sorted({f for r in old for f in r.stale})
+    return f"seeds {','.join(str(r.seed) for r in old)}: {', '.join(fields)}"
 
 
 def _pooled_reference(runs: list[RunRecord], name: str) -> str | None:
