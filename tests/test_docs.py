@@ -4,7 +4,7 @@ import dataclasses
 import re
 from pathlib import Path
 
-from biped_marl.workers.cli import FLAG_NAMES
+from biped_marl.workers.cli import FLAG_NAMES, options_markdown
 from biped_marl.workers.config import TrainConfig
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -23,6 +23,7 @@ def test_the_readme_is_short_and_its_links_resolve():
 
 def test_the_training_page_names_every_option():
     text = (ROOT / "docs" / "training.md").read_text()
+    assert options_markdown() in text, "regenerate the table: cli.options_markdown()"
     for f in dataclasses.fields(TrainConfig):
         flag = FLAG_NAMES.get(f.name, "--" + f.name.replace("_", "-"))
         assert f"`{flag}`" in text, f"docs/training.md does not describe {flag}"

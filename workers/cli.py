@@ -143,14 +143,16 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
     """Replay a trained policy (or the untrained expert) on N seeds; return one row each."""
     from biped_marl.env import BipedWalkEnv
 
-    from . import artifacts
+    from . import artifacts, quality
     from .config import env_config_from_dict
-    from .controllers import expert_policy, load_policy
+    from .controllers import controller_policy, load_policy
     from .evaluation import AGENTS, rollout
     from .seeds import held_out_seeds
 
     p = argparse.ArgumentParser(prog="gafrl-eval", description=eval_main.__doc__)
-    p.add_argument("--policy", required=True, help="a run directory, or 'expert' (Table 3)")
+    p.add_argument("--policy", required=True,
+                   help="a run directory, 'expert' (Table 3), 'linear' (the law (3, 1)) or "
+                        "'linear:K1,K2'")
     p.add_argument("--seeds", type=int, default=10)
     p.add_argument("--run-seed", type=int, default=0)
     p.add_argument("--max-walk-time-s", type=float, default=120.0)
@@ -162,9 +164,13 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
     ns = p.parse_args(argv)
     if ns.seeds < 1:
         p.error(f"--seeds must be >= 1, got {ns.seeds}")
-    if ns.policy == "expert":
-        policy = expert_policy(TrainConfig(agent="gafrl-b").env_config_dict())
-        out = Path(ns.out or "results/expert_eval")
+    if ns.policy == "expert" or ns.policy == "linear" or ns.policy.startswith("linear:"):
+        try:
+            _, policy = controller_policy(ns.policy, TrainConfig(agent="gafrl-b")
+                                          .env_config_dict())
+        except ValueError as exc:
+            p.error(str(exc))
+        out = Path(ns.out or f"results/{ns.policy.replace(':', '_').replace(',', '_')}_eval")
     else:
         path = Path(ns.policy) / "policy.json"
         if not path.is_file():
@@ -193,11 +199,17 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
         env.close()
         artifacts.write_trace(out / f"eval_zmp_seed{k}.csv", r.trace)
         rows.append({"seed": seed, "walk_time_s": r.walk_time_s, "distance_m": r.distance_m,
-                     "success": r.success, "fell": r.fell})
+                     "success": r.success, "fell": r.fell, "steps": r.steps, **r.quality})
         print(f"seed {seed}: walked {r.walk_time_s:6.1f} s, {r.distance_m:5.2f} m, "
-              f"success={r.success}")
+              f"success={r.success}, chatter {r.quality['chatter_x_share']:.2f} / "
+              f"{r.quality['chatter_y_share']:.2f}")
     artifacts.write_table(out / "eval.csv", rows)
-    print(f"success {sum(r['success'] for r in rows)}/{len(rows)}; traces in {out}")
+    pooled = quality.pooled(rows)
+    print(f"success {sum(r['success'] for r in rows)}/{len(rows)}; chatter x / y "
+          f"{pooled['chatter_x_share']:.3f} / {pooled['chatter_y_share']:.3f}, RMS ZMP error "
+          f"{100 * pooled['zmp_rms_x_m']:.2f} / {100 * pooled['zmp_rms_y_m']:.2f} cm, Sm "
+          f"{pooled['smoothness_x_hz']:.1f} / {pooled['smoothness_y_hz']:.1f} Hz; traces in "
+          f"{out}")
     return rows
 
 
@@ -240,3 +252,25 @@ def eval_cli() -> int:
     """Console entry point of ``gafrl-eval`` (exit status 0)."""
     eval_main()
     return 0
+
+
+def options_markdown() -> str:
+    """Every ``gafrl-train`` option as a Markdown table (docs/training.md embeds it, and a
+    test checks that the page carries the current one)."""
+    import dataclasses
+
+    docs = field_docs(TrainConfig)
+    rows = ["| option | default | meaning |", "|---|---|---|"]
+    for f in dataclasses.fields(TrainConfig):
+        flag = FLAG_NAMES.get(f.name, "--" + f.name.replace("_", "-"))
+        default = "on" if f.name in FLAG_NAMES else (
+            "the protocol's" if f.default is None else f"`{f.default}`")
+        text = docs[f.name].replace("|", "\\|")
+        if f.name in CHOICES:
+            text += " Choices: " + ", ".join(f"`{c}`" for c in CHOICES[f.name]) + "."
+        rows.append(f"| `{flag}` | {default} | {text} |")
+    for flag, text in (("--resume", "continue the run checkpointed in --out (same options)"),
+                       ("--overwrite", "replace the run that --out already holds"),
+                       ("--quiet", "no progress bar")):
+        rows.append(f"| `{flag}` | off | {text} |")
+    return "\n".join(rows) + "\n"
