@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .fuzzy import memberships, partition_scalar, table_inference_scalar
+from biped_marl.fuzzy_sets import memberships, partition_scalar, table_inference_scalar
 from .policy import GenomePolicy
 from .paper import (INITIAL_INPUT_CENTRES, INITIAL_OUTPUT_CENTRES_DEG, TABLE3_RULES)
 

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .fuzzy import memberships, partition_scalar, table_inference_scalar
+from biped_marl.fuzzy_sets import memberships, partition_scalar, table_inference_scalar
 from .paper import (BETA, BETA_H, CRITIC_HIDDEN_UNITS, CRITIC_INIT_RANGE, EVAL_INPUT_CENTRES,
                     EVAL_OUTPUT_VALUES, GAMMA, TABLE4_RULES)
 

@@ -6,7 +6,14 @@ sit beside this package (``agents/``, ``workers/``), and an install puts them in
 that a checkout imported without installing still finds them, they are looked up there too.
 """
 
+from importlib import metadata as _metadata
 from pathlib import Path as _Path
+
+try:
+    __version__ = _metadata.version("biped_marl")
+    """The installed package's version (pyproject.toml)."""
+except _metadata.PackageNotFoundError:  # a source checkout imported without installing
+    __version__ = "0+unknown"
 
 _ROOT = _Path(__file__).resolve().parent.parent
 if not (_Path(__file__).resolve().parent / "agents").is_dir() and \

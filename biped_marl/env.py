@@ -484,11 +484,6 @@ class BipedWalkEnv(ParallelEnv):
                 and distance >= SUCCESS_DISTANCE_FRACTION * planned)
 
     @property
-    def last_joint_targets_rad(self) -> np.ndarray:
-        """The joint targets (2, 5) sent at the last step (rad)."""
-        return np.array(self._last_flat).reshape(len(SIDES), JOINTS_PER_LEG)
-
-    @property
     def walk_time_s(self) -> float:
         """Simulated time since reset (s)."""
         return self._index * self.config.physics.dt_s

@@ -243,8 +243,8 @@ def test_shims_are_the_ones_pettingzoo_ships():
     assert isinstance(raw, AECEnv) and not isinstance(raw, OrderEnforcingWrapper)
     assert isinstance(wrapped, OrderEnforcingWrapper)
     assert isinstance(biped_walk_v1.parallel_env(), ParallelEnv)
-    from biped_marl import biped_walk_v0
-    assert biped_walk_v0.parallel_env is biped_walk_v1.parallel_env
+    with pytest.raises(ImportError, match="biped_walk_v1"):  # v0 named another behaviour
+        from biped_marl import biped_walk_v0  # noqa: F401
 
 
 def test_aec_form_survives_a_rejected_action():

@@ -27,3 +27,11 @@ def test_the_env_module_loads_no_learner_and_no_worker(tmp_path):
     done = _run(code, tmp_path)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_the_package_knows_its_version():
+    from importlib import metadata
+
+    import biped_marl
+
+    assert biped_marl.__version__ == metadata.version("biped_marl")

@@ -293,17 +293,13 @@ def test_window_push_scale_scales_only_the_windows_impulses(capsys):
     assert "robust-protocol option" in capsys.readouterr().err
 
 
-def test_a_config_saved_before_a_field_was_added_compares_as_its_old_behaviour():
-    from biped_marl.workers.run_folder import ADDED_FIELDS, changed_fields
+def test_a_saved_config_lacking_a_field_differs_in_it():
+    from biped_marl.workers.run_folder import changed_fields
 
-    wanted = TrainConfig(agent="gafrl-c", partner="champion").result_affecting()
-    saved = {k: v for k, v in wanted.items() if k not in ADDED_FIELDS}
-    assert changed_fields(json.loads(json.dumps(saved)), wanted) == []
-    changed = dict(wanted, window_push_scale=2.0)
-    assert changed_fields(json.loads(json.dumps(saved)), changed) == ["window_push_scale"]
-    # a run saved before --partner existed walked with the champion: not today's default
-    today = TrainConfig(agent="gafrl-c").result_affecting()
-    assert "partner" in changed_fields(json.loads(json.dumps(saved)), today)
+    wanted = TrainConfig(agent="gafrl-c").result_affecting()
+    saved = {k: v for k, v in wanted.items() if k != "window_push_scale"}
+    assert changed_fields(json.loads(json.dumps(saved)), wanted) == ["window_push_scale"]
+    assert changed_fields(json.loads(json.dumps(wanted)), wanted) == []
 
 
 def _round_by_round_race(ctx, fresh, seeds, critics, known):

@@ -172,13 +172,9 @@ def test_gafrl_eval_never_writes_into_the_folder_it_reads(finished_run, tmp_path
     assert (tmp_path / "results" / "eval" / "run" / "eval.csv").exists()
 
 
-def test_resume_ignores_a_removed_dead_field_but_nothing_else(finished_run, tmp_path, capsys):
+def test_resume_refuses_a_checkpoint_with_an_unknown_field(finished_run, tmp_path, capsys):
     out = tmp_path / "R"
     shutil.copytree(finished_run, out)
-    payload = json.loads((out / "checkpoint.json").read_text())
-    payload["config"]["sam_sigma_deg"] = 1.0  # as an older version wrote it
-    (out / "checkpoint.json").write_text(json.dumps(payload))
-    train_main([*TINY, "--out", str(out), "--resume", "--max-generations", "2"])
     payload = json.loads((out / "checkpoint.json").read_text())
     payload["config"]["other_unknown_field"] = 1.0
     (out / "checkpoint.json").write_text(json.dumps(payload))

@@ -93,12 +93,6 @@ def write_config(out: Path, config_dict: dict, worker_platforms: list | None = N
     atomic_write(out / "config.json", json.dumps(payload, indent=2, sort_keys=True))
 
 
-def read_config(out: Path) -> dict | None:
-    """The config of an existing run directory, or None."""
-    path = out / "config.json"
-    return json.loads(path.read_text())["config"] if path.exists() else None
-
-
 TRACE_DIGITS = 6
 """Significant digits of a ZMP trace (µm at the foot's scale), what its figures need."""
 

@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass, fields
 from biped_marl.agents.agent_types import get_agent_type
 from biped_marl.agents.ga import GAConfig
 from biped_marl.agents.paper import (CROSSOVER_PROBABILITY, MUTATION_PROBABILITY, MUTATION_RANGE,
-                          POPULATION)
+                                     POPULATION, SUCCESS_WALK_TIME_S)
 
 PROTOCOL_DEFAULTS = {
     "paper": {"population": POPULATION, "window_s": 6.0, "init_noise": 0.1,
@@ -136,8 +136,8 @@ class TrainConfig:
     """Disturbance preset of the env: default, hard or none."""
     control_hz: int = 60
     """Env control rate (Hz)."""
-    max_walk_time_s: float = 120.0
-    """Length of a champion trial and the success criterion (s)."""
+    max_walk_time_s: float = SUCCESS_WALK_TIME_S
+    """Length of a champion trial and the success criterion (s; §5.3: 120)."""
     critics_learn_from_champion: bool = True
     """Whether the critics also learn from each champion trial."""
     success_trials: int = 1

@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 
 GA_TYPES = ("garl", "gafrl-a", "gafrl-b", "gafrl-c")
-FRL_OF = {"garl": "frl-nn", "gafrl-a": "frl-a", "gafrl-b": "frl-b", "gafrl-c": "frl-c"}
 
 
 def run_folders(out: Path, protocol: str, agent: str) -> list[Path]:
@@ -116,7 +115,7 @@ def plot_figures(out: Path, protocols: tuple[str, ...] = ("paper", "robust")) ->
 
     champions = run_folders(out, "robust", "gafrl-c")
     if champions and (champions[0] / "export_final.npz").exists():
-        from biped_marl.agents.fuzzy import memberships
+        from biped_marl.fuzzy_sets import memberships
         first = np.load(champions[0] / "export_initial.npz")
         last = np.load(champions[0] / "export_final.npz")
         fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)

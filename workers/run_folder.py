@@ -34,24 +34,13 @@ HELD_OUT_TIMING = "held_out_timing.json"
 timings.csv); information, not a result."""
 
 
-REMOVED_FIELDS = frozenset({"sam_sigma_deg"})
-"""Config fields that older checkpoints carry but that never affected a result (removed as
-dead config); a resume ignores them."""
-
-
-ADDED_FIELDS = {"window_push_scale": 1.0, "partner": "champion"}
-"""Config fields added after runs were committed, with the value that reproduces what a
-config saved without them computed; a saved config lacking one compares as that value."""
 
 
 
 
 def changed_fields(saved: dict, result_affecting: dict) -> list[str]:
     """Sorted names of the fields in which a saved config differs from ``result_affecting``
-    (fields in REMOVED_FIELDS are ignored; one of ADDED_FIELDS that is absent from ``saved``
-    compares as its value there)."""
-    saved = {**ADDED_FIELDS,
-             **{k: v for k, v in saved.items() if k not in REMOVED_FIELDS}}
+    (a field one of them lacks counts as a difference)."""
     wanted = json.loads(json.dumps(result_affecting))
     return sorted(k for k in set(saved) | set(wanted) if saved.get(k) != wanted.get(k))
 
@@ -236,9 +225,9 @@ class RunFolder:
 
 def load_run(path: str | Path, need_state: bool = False) -> tuple:
     """A run folder for readers: ``(TrainConfig, state)``, the config rebuilt from
-    config.json (fields added since the run was written take the values it computed with,
-    removed ones are dropped) and the checkpoint's state (None without a checkpoint, or
-    RunFolderError naming the folder when ``need_state``)."""
+    config.json and the checkpoint's state (None without a checkpoint, or RunFolderError
+    naming the folder when ``need_state``). RunFolderError when config.json is missing or
+    names fields this version does not know."""
     from dataclasses import fields
 
     from .config import TrainConfig
@@ -248,10 +237,11 @@ def load_run(path: str | Path, need_state: bool = False) -> tuple:
         record = json.loads((folder / "config.json").read_text())["config"]
     except (OSError, ValueError, KeyError) as exc:
         raise RunFolderError(f"{folder} is not a run folder (config.json: {exc})") from None
-    known = {f.name for f in fields(TrainConfig)}
-    values = {**ADDED_FIELDS, **{k: v for k, v in record.items()
-                                 if k in known and k not in REMOVED_FIELDS}}
-    config = TrainConfig(**values)
+    unknown = sorted(set(record) - {f.name for f in fields(TrainConfig)})
+    if unknown:
+        raise RunFolderError(f"{folder}/config.json has fields this version does not know: "
+                             f"{unknown}")
+    config = TrainConfig(**record)
     state = None
     if (folder / CHECKPOINT).exists():
         state = from_data(json.loads((folder / CHECKPOINT).read_text())["state"])
