@@ -1,0 +1,66 @@
+"""What a fitness protocol gets and gives in one generation, and the rollout task it builds.
+
+The training loop hands a protocol a :class:`GenerationContext` and takes back a
+:class:`GenerationOutcome`; neither knows how the other works (``workers.protocols``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class GenerationContext:
+    """What a protocol may use in one generation."""
+
+    config: object
+    """The run's TrainConfig."""
+    generation: int
+    """0-based generation index."""
+    actor_kind: str
+    """Actor kind of both agents' genomes."""
+    map: object
+    """Runs a list of pool tasks, returning results in task order."""
+    incumbent: dict
+    """The champion pair so far (agent -> genome)."""
+    memory: dict
+    """Protocol state carried across generations and checkpoints (plain data)."""
+    learn: object
+    """``learn(critic, transitions)``: TD updates in order."""
+    stream: object = None
+    """``stream()``: a pool TaskStream (context manager) for the validation race; None: a
+    SequentialStream on ``map``, one walk at a time."""
+
+
+@dataclass
+class GenerationOutcome:
+    """What a generation gives the training loop."""
+
+    fitness: dict
+    """agent -> (P,) fitness for ``GA.tell`` (higher is better)."""
+    champion: dict
+    """agent -> genome of the new champion pair."""
+    row: dict
+    """generations.csv fields of this generation (the loop adds the running totals)."""
+    success: bool
+    """Whether the run has succeeded this generation."""
+    steps: int
+    """Control steps simulated."""
+    episodes: int
+    """Walks started."""
+    trace: dict | None = None
+    """A ZMP trace of the champion, if one was recorded."""
+    timings: dict = field(default_factory=dict)
+    """Wall-time split (s)."""
+
+
+def rollout_task(ctx: GenerationContext, genomes: dict, critics: dict, seed: int,
+                  max_time_s: float, index: int, record: bool = False,
+                  disturbances: dict | None = None, keep_transitions: bool = True) -> tuple:
+    kwargs = {"actor_kind": ctx.actor_kind, "genomes": genomes, "critics": critics,
+              "seed": seed, "max_time_s": max_time_s, "index": index, "record": record}
+    if disturbances is not None:
+        kwargs["disturbances"] = disturbances
+    if not keep_transitions:  # a walk no critic learns from: do not ship its transitions
+        kwargs["keep_transitions"] = False
+    return ("rollout", kwargs)

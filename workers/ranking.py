@@ -1,0 +1,53 @@
+"""How the robust protocol ranks genomes: survival first, then one key between the failures.
+
+``ranking_key`` builds a genome's key from its K windows; ``ranks`` turns keys into the
+fitness values the GA is told (only their order matters: binary tournaments and CMA-ES
+weights by rank).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from biped_marl import fixed_order
+
+
+def survival_key(windows: list) -> tuple[int, float]:
+    """(windows survived, time survived in s): the first two keys of the robust ranking."""
+    survived = sum(not w.fell for w in windows)
+    walked = fixed_order.fsum([w.walk_time_s for w in windows])
+    return survived, walked
+
+
+def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: float
+                ) -> tuple:
+    """The robust ranking key of one genome from its K windows (higher is better).
+
+    - ``survival``: windows survived, time survived, then the critic's 1/(mean|r̂| + ε);
+    - ``value``: windows survived, time survived, then the critic's mean value v(x) over the
+      states walked: its estimate of the discounted reinforcement those states earn, which
+      under Table 4 penalises tracking error and its rate;
+    - ``tracking``: windows survived, time survived, then the measured Table 4
+      reinforcement, averaged (no critic: the ablation of ``value``);
+    - ``critic``: the paper's per-window 1/|r̂| with the faller cap, averaged.
+
+    Before ``critic_warmup_generations`` the critic's third key is 0 (ties).
+    """
+    if cfg.ranking == "critic":
+        return (fixed_order.mean([r.agents[agent].fitness for r in windows]),)
+    use_critic = generation >= cfg.critic_warmup_generations
+    if cfg.ranking == "survival":
+        third = critic_score if use_critic else 0.0
+    elif cfg.ranking == "value":
+        third = fixed_order.mean([r.agents[agent].mean_value for r in windows]) \
+            if use_critic else 0.0
+    else:  # tracking
+        third = fixed_order.mean([r.agents[agent].mean_tracking_reward for r in windows])
+    return (*survival_key(windows), third)
+
+
+def ranks(keys: list[tuple]) -> np.ndarray:
+    """Fitness values that order genomes as ``keys`` do (equal keys, equal fitness)."""
+    distinct = sorted(set(keys))
+    position = {k: i for i, k in enumerate(distinct)}
+    return np.array([float(position[k]) for k in keys])

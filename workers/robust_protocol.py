@@ -1,0 +1,233 @@
+"""The robust protocol (``--protocol robust``, the default): the paper's two populations and
+critics, made to generalise and to balance well.
+
+A generation, in four steps:
+
+1. **plan**: every genome walks the same K scenario seeds (common random numbers), with the
+   task's pushes packed closer in time, beside the other agent's partner (cooperative
+   coevolution, Potter & De Jong 1994: the best genome of the previous generation, or the
+   validated champion);
+2. **reduce**: one fitness per genome per agent (``workers.ranking``: windows survived, time
+   survived, then the agent's critic), and the critics learn from their own agent's windows;
+3. **candidates**: the incumbent, the generation's best pair (and with ``validation_top_k``
+   the top genomes with their partners) walk the M fixed validation seeds
+   (``workers.validation``), and the champion is chosen from their records;
+4. **row**: the generations.csv fields; success means all M seeds (and, under the ``smooth``
+   champion, smooth walks on them).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from biped_marl import fixed_order
+
+from .evaluation import AGENTS, FITNESS_EPSILON
+from .generation import GenerationContext, GenerationOutcome, rollout_task
+from .ranking import ranking_key, ranks
+from .seeds import scenario_seeds, validation_seeds
+from .validation import (ValidationWalk, pair_key, race, select_champion, smooth_enough)
+
+ROBUST_COLUMNS = [
+    "mean_survived_x", "mean_survived_y", "best_survived_x", "best_survived_y",
+    "validation_successes", "validation_seeds", "validation_walk_time_s",
+    "champion_source", "candidates_walked"]
+"""generations.csv columns the robust protocol adds after the pinned ones."""
+
+
+@dataclass
+class Scores:
+    """What the reduce step gives: per agent, by genome index."""
+
+    fitness: dict
+    """agent -> (P,) fitness for the GA (ranks of the ranking keys)."""
+    critic_scores: dict
+    """agent -> the critic's 1/(mean|r̂| + ε) per genome (logged as best/mean fitness)."""
+    survived: dict
+    """agent -> windows survived per genome."""
+    order: dict
+    """agent -> genome indices, best first (ties by index)."""
+
+
+@dataclass
+class Validation:
+    """What the candidates step gives."""
+
+    source: str
+    """Which candidate won: "incumbent", "x", "y" or "both"."""
+    champion: dict
+    """agent -> the champion's genome."""
+    record: list
+    """The champion's validation walks (list form)."""
+    successes: int
+    walked_s: float
+    fresh: int
+    """Candidates walked this generation (the others were cached)."""
+    walks: list
+    trace: dict | None
+
+
+class RobustProtocol:
+    """Common scenarios, survival first, coevolution, validated champion (module doc)."""
+
+    name = "robust"
+    columns = ROBUST_COLUMNS
+    _race = staticmethod(race)
+
+    def generation(self, ctx: GenerationContext, pops: dict, critics: dict
+                   ) -> GenerationOutcome:
+        frozen = {a: critics[a].to_dict() for a in AGENTS}
+        partner = self._partner(ctx)
+        jobs = self._plan(ctx, pops, partner)
+        window_ranges = ctx.config.window_disturbances_dict()
+        tasks = [rollout_task(ctx, genomes, frozen, seed, ctx.config.window_s, n,
+                              disturbances=window_ranges)
+                 for n, (_, _, genomes, seed) in enumerate(jobs)]
+        t0 = time.perf_counter()
+        results = ctx.map(tasks)
+        rollout_s = time.perf_counter() - t0
+        scores = self._reduce(ctx, jobs, results, pops[AGENTS[0]].shape[0])
+        t0 = time.perf_counter()
+        for (agent, _, _, _), r in zip(jobs, results):  # in task order
+            for a in self._scored(ctx, agent):
+                ctx.learn(critics[a], r.agents[a].transitions)
+        critic_s = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        chosen = self._candidates(ctx, pops, partner, scores, frozen)
+        validation_s = time.perf_counter() - t0
+        row = self._row(ctx, scores, chosen)
+        return GenerationOutcome(
+            fitness=scores.fitness, champion=chosen.champion, row=row, success=row["success"],
+            steps=sum(r.steps for r in results) + sum(w.steps for w in chosen.walks),
+            episodes=len(results) + len(chosen.walks), trace=chosen.trace,
+            timings={"rollout_s": rollout_s,
+                     "rollout_compute_s": sum(r.compute_s for r in results),
+                     "critic_update_s": critic_s, "champion_s": validation_s,
+                     "champion_compute_s": sum(w.compute_s for w in chosen.walks)})
+
+    # ------------------------------------------------------------------ 1. plan
+    @staticmethod
+    def _partner(ctx: GenerationContext) -> dict:
+        """Whom each genome walks with: last generation's best pair, or the champion."""
+        if ctx.config.partner == "best":
+            return ctx.memory.get("partner", ctx.incumbent)
+        return ctx.incumbent
+
+    @staticmethod
+    def _scored(ctx: GenerationContext, agent: str) -> tuple:
+        """The agents a window scores: its own under coevolution, both under index pairing."""
+        return AGENTS if ctx.config.pairing == "index" else (agent,)
+
+    @staticmethod
+    def _plan(ctx: GenerationContext, pops: dict, partner: dict) -> list[tuple]:
+        """The window rollouts: (agent whose genome is scored, index, genomes, seed)."""
+        cfg, g = ctx.config, ctx.generation
+        jobs = []
+        for agent_index, agent in enumerate(AGENTS):
+            if cfg.pairing == "index" and agent_index > 0:
+                break
+            for i in range(pops[agent].shape[0]):
+                if cfg.pairing == "coevolution":
+                    genomes = {a: (pops[a][i] if a == agent else partner[a]) for a in AGENTS}
+                    key = (agent_index, i)
+                else:
+                    genomes = {a: pops[a][i] for a in AGENTS}
+                    key = (i,)
+                seeds = (scenario_seeds(cfg.seed, g, cfg.scenarios) if cfg.common_seeds
+                         else scenario_seeds(cfg.seed, g, cfg.scenarios, *key))
+                jobs += [(agent, i, genomes, seed) for seed in seeds]
+        return jobs
+
+    # ------------------------------------------------------------------ 2. reduce
+    def _reduce(self, ctx: GenerationContext, jobs: list, results: list,
+                population: int) -> Scores:
+        """One fitness per genome per agent, from its K windows."""
+        windows = {a: [[] for _ in range(population)] for a in AGENTS}
+        for (agent, i, _, _), r in zip(jobs, results):
+            for a in self._scored(ctx, agent):
+                windows[a][i].append(r)
+        keys, critic_scores, survived = {}, {}, {}
+        for a in AGENTS:
+            keys[a], critic_scores[a], survived[a] = [], [], []
+            for w in windows[a]:
+                mean_abs = fixed_order.mean([r.agents[a].mean_abs_r_hat for r in w])
+                score = 1.0 / (mean_abs + FITNESS_EPSILON)
+                keys[a].append(ranking_key(ctx.config, ctx.generation, a, w, score))
+                critic_scores[a].append(score)
+                survived[a].append(sum(not r.fell for r in w))
+        fitness = {a: ranks(keys[a]) for a in AGENTS}
+        order = {a: sorted(range(population), key=lambda i, a=a: (-fitness[a][i], i))
+                 for a in AGENTS}
+        return Scores(fitness, critic_scores, survived, order)
+
+    # ------------------------------------------------------------------ 3. candidates
+    def _candidates(self, ctx: GenerationContext, pops: dict, partner: dict,
+                    scores: Scores, frozen: dict) -> Validation:
+        """Validate the candidates (cached walks are not walked again) and choose."""
+        cfg = ctx.config
+        best = {a: pops[a][scores.order[a][0]] for a in AGENTS}
+        candidates: list[tuple[str, dict]] = []
+        if cfg.champion == "argmax":
+            candidates.append(("both", dict(best)))
+        else:
+            candidates.append(("incumbent", dict(ctx.incumbent)))
+            x, y = AGENTS
+            for i in scores.order[x][:cfg.validation_top_k]:
+                candidates.append(("x", {x: pops[x][i], y: partner[y]}))
+            for i in scores.order[y][:cfg.validation_top_k]:
+                candidates.append(("y", {x: partner[x], y: pops[y][i]}))
+            candidates.append(("both", dict(best)))
+            if cfg.partner == "best":
+                ctx.memory["partner"] = {a: np.array(best[a], dtype=float) for a in AGENTS}
+        unique, seen = [], set()
+        for source, genomes in candidates:
+            k = pair_key(genomes)
+            if k not in seen:
+                seen.add(k)
+                unique.append((source, genomes, k))
+        cache = ctx.memory.setdefault("validation", {})
+        seeds = validation_seeds(cfg.seed, cfg.validation_seeds)
+        fresh = [(genomes, k) for _, genomes, k in unique if k not in cache]
+        walks, traces = self._race(ctx, fresh, seeds, frozen,
+                                   [cache[k] for _, _, k in unique if k in cache])
+        for _, k in fresh:
+            cache[k] = traces[k][1]
+        index, successes, walked = select_champion([cache[k] for _, _, k in unique],
+                                                   cfg.champion)
+        source, champion, key = unique[index]
+        return Validation(source=source,
+                          champion={a: np.array(champion[a], dtype=float) for a in AGENTS},
+                          record=cache[key], successes=successes, walked_s=walked,
+                          fresh=len(fresh), walks=walks,
+                          trace=traces[key][0] if key in traces else None)
+
+    # ------------------------------------------------------------------ 4. row
+    @staticmethod
+    def _row(ctx: GenerationContext, scores: Scores, chosen: Validation) -> dict:
+        """The generation's generations.csv fields."""
+        cfg, record = ctx.config, chosen.record
+        seeds = cfg.validation_seeds
+        walks = [ValidationWalk.from_list(w) for w in record]
+        success = chosen.successes == seeds and (cfg.champion != "smooth"
+                                                 or smooth_enough(record))
+        x, y = AGENTS
+        return {"best_fitness_x": scores.critic_scores[x][scores.order[x][0]],
+                "best_fitness_y": scores.critic_scores[y][scores.order[y][0]],
+                "mean_fitness_x": fixed_order.mean(scores.critic_scores[x]),
+                "mean_fitness_y": fixed_order.mean(scores.critic_scores[y]),
+                "champion_walk_time_s": chosen.walked_s / len(record),
+                "champion_distance_m": fixed_order.mean([w.distance_m for w in walks]),
+                "champion_planned_distance_m": fixed_order.mean(
+                    [w.planned_distance_m for w in walks]),
+                "champion_fell": chosen.successes < seeds,
+                "champion_successes": chosen.successes, "success": success,
+                "mean_survived_x": fixed_order.mean(scores.survived[x]) / cfg.scenarios,
+                "mean_survived_y": fixed_order.mean(scores.survived[y]) / cfg.scenarios,
+                "best_survived_x": scores.survived[x][scores.order[x][0]] / cfg.scenarios,
+                "best_survived_y": scores.survived[y][scores.order[y][0]] / cfg.scenarios,
+                "validation_successes": chosen.successes, "validation_seeds": seeds,
+                "validation_walk_time_s": chosen.walked_s, "champion_source": chosen.source,
+                "candidates_walked": chosen.fresh}

@@ -1,0 +1,175 @@
+"""The robust protocol's champion: validation walks, their records, the race and the choice.
+
+Each candidate pair walks the run's M fixed validation seeds (``validation_seeds``); the walks
+are cached per pair (:func:`pair_key`) as plain lists (:class:`ValidationWalk`), raced two
+seeds at a time (:func:`race`), and the champion is chosen from the records
+(:func:`select_champion`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from biped_marl import fixed_order
+
+from .evaluation import AGENTS
+from .generation import GenerationContext, rollout_task
+from .pool import SequentialStream
+
+RACE_SEEDS = 2
+"""Validation seeds walked per racing round (see :func:`race`)."""
+
+
+def pair_key(genomes: dict) -> str:
+    """A stable key of a genome pair (its float64 bytes), for the validation cache."""
+    h = hashlib.sha256()
+    for a in AGENTS:
+        h.update(np.asarray(genomes[a], dtype=np.float64).tobytes())
+    return h.hexdigest()[:32]
+
+
+SMOOTH_CHATTER_SHARE = 0.25
+"""champion "smooth": a success also needs the champion's validation walks to chatter on at
+most this share of their steps in each plane (``workers.quality``)."""
+
+
+@dataclass(frozen=True)
+class ValidationWalk:
+    """One validation walk of a candidate, as the validation cache keeps it (a plain list in
+    the checkpoint: walk time, success, distance, planned distance, then the quality figures,
+    which records written before they were measured lack)."""
+
+    walk_time_s: float
+    success: bool
+    distance_m: float = math.nan
+    planned_distance_m: float = math.nan
+    zmp_rms_x_m: float = math.nan
+    zmp_rms_y_m: float = math.nan
+    chatter_x_share: float = math.nan
+    chatter_y_share: float = math.nan
+
+    @classmethod
+    def of(cls, walk) -> "ValidationWalk":
+        """From a rollout result."""
+        q = walk.quality
+        return cls(walk.walk_time_s, bool(walk.success), walk.distance_m,
+                   walk.planned_distance_m, q["zmp_rms_x_m"], q["zmp_rms_y_m"],
+                   q["chatter_x_share"], q["chatter_y_share"])
+
+    @classmethod
+    def from_list(cls, values: list) -> "ValidationWalk":
+        """From the cache's list form."""
+        return cls(float(values[0]), bool(values[1]), *map(float, values[2:]))
+
+    def to_list(self) -> list:
+        """The cache's list form."""
+        return [self.walk_time_s, self.success, self.distance_m, self.planned_distance_m,
+                self.zmp_rms_x_m, self.zmp_rms_y_m, self.chatter_x_share, self.chatter_y_share]
+
+
+def successes_of(record: list) -> int:
+    """Validation seeds walked 120 s in a cached record (a list of walk lists)."""
+    return sum(bool(w[1]) for w in record)
+
+
+def tracking_error_m(walks: list[ValidationWalk]) -> float:
+    """Mean over the walks of the sum of both planes' RMS ZMP errors (m); NaN-free records
+    only (a record without quality figures counts as +inf: never preferred for it)."""
+    values = [w.zmp_rms_x_m + w.zmp_rms_y_m for w in walks]
+    if not values or any(math.isnan(v) for v in values):
+        return math.inf
+    return fixed_order.mean(values)
+
+
+def select_champion(records: list[list], rule: str = "validated") -> tuple[int, int, float]:
+    """The best candidate on validation; ``records[c]`` holds one walk list per validation
+    seed (``ValidationWalk``'s list form). ``validated``: most seeds succeeded, then the
+    longest total walk, then the earliest in the list (the incumbent comes first);
+    ``smooth``: most seeds succeeded, then the smallest mean RMS ZMP tracking error of its
+    walks (both planes), then the longest total walk, then the earliest. Returns (index,
+    successes, total walk time in s)."""
+    if not records:
+        raise ValueError("select_champion needs at least one candidate")
+    keys = []
+    for n, r in enumerate(records):
+        walks = [ValidationWalk.from_list(w) for w in r]
+        walked = fixed_order.fsum([w.walk_time_s for w in walks])
+        quality = (-tracking_error_m(walks),) if rule == "smooth" else ()
+        keys.append((successes_of(r), *quality, walked, -n))
+    best = max(keys)
+    return -best[-1], best[0], best[-2]
+
+
+def smooth_enough(record: list) -> bool:
+    """Whether a record's walks chatter on at most SMOOTH_CHATTER_SHARE of their steps in
+    each plane, on average."""
+    walks = [ValidationWalk.from_list(w) for w in record]
+    return all(fixed_order.mean([getattr(w, f"chatter_{p}_share") for w in walks])
+               <= SMOOTH_CHATTER_SHARE for p in ("x", "y"))
+
+
+def walk_record(walk, rule: str) -> list:
+    """A validation walk as the cache keeps it: with its quality figures under the
+    ``smooth`` champion rule, the first four fields alone otherwise (the bytes of runs
+    written before quality was measured)."""
+    record = ValidationWalk.of(walk).to_list()
+    return record if rule == "smooth" else record[:4]
+
+
+def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
+          known: list) -> tuple[list, dict]:
+    """Walk the fresh candidates on the validation seeds, RACE_SEEDS at a time, and drop
+    a candidate as soon as it cannot win: its successes plus the seeds left fall short of
+    the successes some candidate already has. Exact (a dropped candidate could never be
+    champion, now or later, as the champion's record never gets worse).
+
+    The next round's walks are queued while the current round finishes, so no worker
+    idles at a round's end; decisions use complete rounds only, so the records, the
+    walks counted and their order are those of a round-by-round race, and a queued walk
+    of a dropped candidate is discarded (wasted work, never counted). Returns the walks
+    and, per candidate key, (trace of its first walk, its record)."""
+    rounds = [seeds[s:s + RACE_SEEDS] for s in range(0, len(seeds), RACE_SEEDS)]
+    records = {k: [] for _, k in fresh}
+    traces: dict = {}
+    walks_all: list = []
+    floor = max((successes_of(r) for r in known), default=0)
+    active = list(range(len(fresh)))
+    done: dict = {}
+    with (ctx.stream() if ctx.stream is not None else SequentialStream(ctx.map)) as stream:
+        def queue_round(r: int) -> None:
+            for c in active:
+                for m, seed in enumerate(rounds[r]):
+                    stream.put((c, r, m), rollout_task(
+                        ctx, fresh[c][0], critics, seed, ctx.config.max_walk_time_s,
+                        len(done) + stream.pending, record=r == 0 and m == 0,
+                        keep_transitions=False))
+
+        for r in range(min(2, len(rounds))):
+            queue_round(r)
+        for r, batch in enumerate(rounds):
+            if not active:
+                break
+            need = [(c, r, m) for c in active for m in range(len(batch))]
+            while any(key not in done for key in need):
+                key, result = stream.next()
+                done[key] = result
+            for c in active:
+                mine = [done[(c, r, m)] for m in range(len(batch))]
+                walks_all += mine
+                k = fresh[c][1]
+                if r == 0:
+                    traces[k] = mine[0].trace
+                records[k] += [walk_record(w, ctx.config.champion) for w in mine]
+            left = len(seeds) - RACE_SEEDS * r - len(batch)
+            floor = max([floor] + [successes_of(records[fresh[c][1]]) for c in active])
+            active = [c for c in active
+                      if successes_of(records[fresh[c][1]]) + left >= floor]
+            kept = set(active)
+            stream.drop(lambda key: key[0] not in kept)
+            if active and r + 2 < len(rounds):
+                queue_round(r + 2)
+    return walks_all, {k: (traces.get(k), records[k]) for _, k in fresh}
