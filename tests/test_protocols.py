@@ -14,6 +14,7 @@ from biped_marl.workers.cli import parse_train_args, train_main
 from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.evaluation import AGENTS, rollout
 from biped_marl.workers.pool import WorkerPool
+from biped_marl.workers.validation import best_record
 from biped_marl.workers.protocols import (GenerationContext, RobustProtocol, ValidationWalk,
                                           ranks, select_champion, smooth_enough, walk_record,
                                survival_key)
@@ -104,8 +105,9 @@ def test_robust_champion_is_the_validated_best(robust_generation):
     records = memory["validation"]
     assert len(records) == len(validation) // len(seeds)  # every fresh candidate cached
     assert config.champion == "smooth"  # the default: most seeds, then the best tracking
-    index, successes, walked = select_champion(list(records.values()), "smooth")
-    assert successes == max(sum(w[1] for w in r) for r in records.values())
+    index, successes, walked = select_champion(list(records.values()), "smooth",
+                                               best_record(records))
+    assert successes >= max(sum(w[1] for w in r) for r in records.values()) - 1
     assert (outcome.row["validation_successes"], outcome.row["validation_walk_time_s"]) == \
         pytest.approx((successes, walked))
     record = list(records.values())[index]
@@ -122,17 +124,24 @@ def test_select_champion_needs_every_validation_seed_and_prefers_the_incumbent()
     assert (index, successes) == (1, 1)  # equal successes: the longer total walk (239 s)
 
 
-def test_the_smooth_champion_prefers_tracking_among_equal_records():
+def test_the_smooth_champion_prefers_tracking_among_alike_records():
     def walk(time_s, ok, rms, chatter=0.1):
         return ValidationWalk(time_s, ok, 1.0, 1.0, rms, rms, chatter, chatter).to_list()
 
-    rough = [walk(120.0, True, 0.08, 0.9), walk(120.0, True, 0.08, 0.9)]
-    smooth = [walk(120.0, True, 0.03), walk(120.0, True, 0.04)]
-    falls = [walk(120.0, True, 0.01), walk(50.0, False, 0.01)]
-    assert select_champion([rough, smooth, falls], "smooth") == (1, 2, 240.0)
-    assert select_champion([rough, smooth, falls], "validated")[0] == 0  # the incumbent
+    ok, fell = (120.0, True), (50.0, False)
+    rough = [walk(*ok, 0.08, 0.9)] * 4                     # 4 of 4, chatters
+    smooth = [walk(*ok, 0.04)] * 4                         # 4 of 4, tracks
+    close = [walk(*ok, 0.03)] * 3 + [walk(*fell, 0.03)]    # 3 of 4: within the slack
+    falls = [walk(*ok, 0.01)] * 2 + [walk(*fell, 0.01)] * 2  # 2 of 4: too far behind
+    records = [rough, smooth, close, falls]
+    assert select_champion(records, "smooth") == (2, 3, 410.0)  # best tracking within 1 seed
+    assert select_champion([rough, smooth, falls], "smooth")[0] == 1
+    assert select_champion(records, "validated")[0] == 0  # walks alone: the incumbent
+    # a better record seen earlier in the run raises the bar for everyone
+    assert select_champion([close, falls], "smooth", best_ever=4)[0] == 0
+    assert select_champion([falls, close], "smooth", best_ever=4)[0] == 1
     assert smooth_enough(smooth) and not smooth_enough(rough)
-    legacy = [[120.0, True, 1.0, 1.0], [120.0, True, 1.0, 1.0]]  # written before quality
+    legacy = [[120.0, True, 1.0, 1.0]] * 4  # written before quality was measured
     assert select_champion([legacy, smooth], "smooth")[0] == 1
     assert select_champion([legacy, smooth], "validated")[0] == 0
     assert ValidationWalk.from_list(legacy[0]).zmp_rms_x_m != \
@@ -322,7 +331,9 @@ def _round_by_round_race(ctx, fresh, seeds, critics, known):
             records[k] += [walk_record(w, ctx.config.champion) for w in mine]
         left = len(seeds) - start - len(batch)
         floor = max([floor] + [sum(w[1] for w in records[k]) for _, k in active])
-        active = [(g, k) for g, k in active if sum(w[1] for w in records[k]) + left >= floor]
+        margin = 1 if ctx.config.champion == "smooth" else 0
+        active = [(g, k) for g, k in active
+                  if sum(w[1] for w in records[k]) + left >= floor - margin]
         if not active:
             break
     return walks_all, {k: (traces.get(k), records[k]) for _, k in fresh}

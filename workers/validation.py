@@ -85,23 +85,50 @@ def tracking_error_m(walks: list[ValidationWalk]) -> float:
     return fixed_order.mean(values)
 
 
-def select_champion(records: list[list], rule: str = "validated") -> tuple[int, int, float]:
+SMOOTH_SLACK_SEEDS = 1
+"""champion "smooth": candidates within this many validation seeds of the best record the run
+has seen count as walking alike (1 of 16 lies well inside either's Wilson interval), and
+among them the best tracking wins."""
+
+
+def slack(rule: str) -> int:
+    """Validation seeds by which a candidate may trail the best record and still be chosen."""
+    return SMOOTH_SLACK_SEEDS if rule == "smooth" else 0
+
+
+def select_champion(records: list[list], rule: str = "validated",
+                    best_ever: int = 0) -> tuple[int, int, float]:
     """The best candidate on validation; ``records[c]`` holds one walk list per validation
-    seed (``ValidationWalk``'s list form). ``validated``: most seeds succeeded, then the
-    longest total walk, then the earliest in the list (the incumbent comes first);
-    ``smooth``: most seeds succeeded, then the smallest mean RMS ZMP tracking error of its
-    walks (both planes), then the longest total walk, then the earliest. Returns (index,
-    successes, total walk time in s)."""
+    seed (``ValidationWalk``'s list form).
+
+    - ``validated``: most seeds succeeded, then the longest total walk, then the earliest in
+      the list (the incumbent comes first);
+    - ``smooth``: of the candidates within SMOOTH_SLACK_SEEDS of the most seeds succeeded
+      (by any candidate here, or ``best_ever``, the best record of the run), the smallest
+      mean RMS ZMP tracking error of its walks (both planes), then the most seeds, then the
+      longest total walk, then the earliest.
+
+    Returns (index, successes, total walk time in s)."""
     if not records:
         raise ValueError("select_champion needs at least one candidate")
+    floor = max([best_ever] + [successes_of(r) for r in records]) - slack(rule)
     keys = []
     for n, r in enumerate(records):
         walks = [ValidationWalk.from_list(w) for w in r]
         walked = fixed_order.fsum([w.walk_time_s for w in walks])
-        quality = (-tracking_error_m(walks),) if rule == "smooth" else ()
-        keys.append((successes_of(r), *quality, walked, -n))
+        if rule == "smooth":
+            if successes_of(r) >= floor:
+                keys.append((-tracking_error_m(walks), successes_of(r), walked, -n))
+        else:
+            keys.append((successes_of(r), walked, -n))
     best = max(keys)
-    return -best[-1], best[0], best[-2]
+    index = -best[-1]
+    return index, successes_of(records[index]), best[-2]
+
+
+def best_record(cache: dict) -> int:
+    """The most validation seeds any candidate of the run walked (0 for an empty cache)."""
+    return max((successes_of(r) for r in cache.values()), default=0)
 
 
 def smooth_enough(record: list) -> bool:
@@ -121,11 +148,12 @@ def walk_record(walk, rule: str) -> list:
 
 
 def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
-          known: list) -> tuple[list, dict]:
+          known: list, best_ever: int = 0) -> tuple[list, dict]:
     """Walk the fresh candidates on the validation seeds, RACE_SEEDS at a time, and drop
     a candidate as soon as it cannot win: its successes plus the seeds left fall short of
-    the successes some candidate already has. Exact (a dropped candidate could never be
-    champion, now or later, as the champion's record never gets worse).
+    the successes some candidate already has (or ``best_ever``), less the rule's slack.
+    Exact (a dropped candidate could never be champion, now or later, as the best record
+    never gets worse).
 
     The next round's walks are queued while the current round finishes, so no worker
     idles at a round's end; decisions use complete rounds only, so the records, the
@@ -136,7 +164,8 @@ def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
     records = {k: [] for _, k in fresh}
     traces: dict = {}
     walks_all: list = []
-    floor = max((successes_of(r) for r in known), default=0)
+    margin = slack(ctx.config.champion)
+    floor = max([best_ever] + [successes_of(r) for r in known])
     active = list(range(len(fresh)))
     done: dict = {}
     with (ctx.stream() if ctx.stream is not None else SequentialStream(ctx.map)) as stream:
@@ -167,7 +196,7 @@ def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
             left = len(seeds) - RACE_SEEDS * r - len(batch)
             floor = max([floor] + [successes_of(records[fresh[c][1]]) for c in active])
             active = [c for c in active
-                      if successes_of(records[fresh[c][1]]) + left >= floor]
+                      if successes_of(records[fresh[c][1]]) + left >= floor - margin]
             kept = set(active)
             stream.drop(lambda key: key[0] not in kept)
             if active and r + 2 < len(rounds):
