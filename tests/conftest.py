@@ -112,7 +112,8 @@ def standing_robot(plan):
     robot.close()
 
 
-SLOW_CALLS = ("train_main(", "eval_main(", "WorkerPool(", "subprocess.", "run_all(",
+SLOW_CALLS = ("train_main(", "eval_main(", "WorkerPool(", "subprocess.", "run_all(", "_train(",
+              "_gafrl_train(", "_interrupt_and_refuse(",
               "reproduce.main(", ".main([", "ray.init(", "Popen(", "Trainer(")
 """Calls that start Ray, a training run or a subprocess: a test making one is ``slow`` and
 ``ray`` (``pytest -m "not slow"`` is the fast subset; CI runs everything)."""
