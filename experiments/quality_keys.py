@@ -20,7 +20,6 @@ quality has ρ < 0 against both when higher is better).
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
 import pandas as pd

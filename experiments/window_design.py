@@ -16,7 +16,7 @@ Controllers: the linear laws θ = −(k1·x1 + k2·x2) of a small grid, the untr
 with ``--run FOLDER`` that run's champion, plus the champion's planes each paired with the
 linear law (3, 1) in the other plane, which shows which plane limits it.
 
-    python benchmarks/window_design.py --seeds 30 --walk-seeds 20 --run results/paper/robust/gafrl-c-seed0
+    python experiments/window_design.py --seeds 30 --walk-seeds 20 --run results/paper/robust/gafrl-c-seed0
 """
 
 from __future__ import annotations

@@ -27,9 +27,9 @@ with β irrelevant is the untrained critic. The row "run" (with ``--run``) is th
 checkpointed critic. First a check: the offline r̂ of the critic the windows were walked
 with reproduces the rollouts' own mean|r̂|.
 
-    python benchmarks/critic_sweep.py --agent-type gafrl-c --seed 2 --out early.csv
-    python benchmarks/critic_sweep.py --run RUN_FOLDER --out late.csv
-    python benchmarks/critic_sweep.py --report early.csv late.csv   # the spread per table
+    python experiments/critic_sweep.py --agent-type gafrl-c --seed 2 --out early.csv
+    python experiments/critic_sweep.py --run RUN_FOLDER --out late.csv
+    python experiments/critic_sweep.py --report early.csv late.csv   # the spread per table
 """
 
 from __future__ import annotations

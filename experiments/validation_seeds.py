@@ -10,7 +10,7 @@ a summary per run seed beside the references' held-out rates (from the reference
 with the run seed's held-out seeds counted by how many of the runs' champions walk them
 ("n:count", from each run's held_out.csv).
 
-    python benchmarks/validation_seeds.py --run-seeds 0,1 \\
+    python experiments/validation_seeds.py --run-seeds 0,1 \\
         --runs "results/learning/partner-champion/*" --references results/paper/references
 """
 

@@ -6,7 +6,7 @@ critic only breaks ties between genomes that survived equally long. This instrum
 the two runs' final populations (genome by genome, per agent) and their champions: where
 they are identical, the critic never decided a selection in that agent's GA.
 
-    python benchmarks/critic_influence.py results/paper/robust/gafrl-a-seed0 \\
+    python experiments/critic_influence.py results/paper/robust/gafrl-a-seed0 \\
         results/paper/robust/gafrl-b-seed0
 """
 

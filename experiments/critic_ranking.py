@@ -10,7 +10,7 @@ It prints each genome's local gains beside these, then the Spearman ρ of each r
 against the long walk, and, among the genomes that survived every window (the ties that the
 critic decides), the ρ of the critic score against the genome's gains.
 
-    python benchmarks/critic_ranking.py results/paper/robust/gafrl-c-seed0 --agent agent_y
+    python experiments/critic_ranking.py results/paper/robust/gafrl-c-seed0 --agent agent_y
 """
 
 from __future__ import annotations
