@@ -31,6 +31,15 @@ IN_FLIGHT = 2
 """Chunks queued on each actor at once: one running, one ready to start."""
 POLL_S = 0.5
 """How often a wait for results wakes to check for a deferred Ctrl-C (s)."""
+STALL_S = 900.0
+"""Longest wait for any result (s): longer, and the pool gives up with an error naming what
+it waited for (a run stays resumable from its last checkpoint). A chunk of 120 s walks takes
+seconds; only a cluster that lost the CPUs the actors need waits this long."""
+RESUBMITS = 10
+"""How often one chunk is handed out again after its actor became unavailable (a lost node,
+an actor restarting elsewhere), on top of Ray's own task retries."""
+RESUBMIT_PAUSE_S = 1.0
+"""Pause before a chunk is handed out again (s): time for Ray to restart the actor."""
 _interrupt = {"requested": False}
 
 
@@ -53,14 +62,34 @@ def _check_interrupt() -> None:
         raise KeyboardInterrupt
 
 
-def _wait_one(refs: list) -> list:
+def _wait_one(refs: list, stall_s: float | None = None) -> list:
+    """The first of ``refs`` to finish; RuntimeError naming the wait after ``stall_s``."""
+    import time
+
     import ray
 
+    limit = STALL_S if stall_s is None else stall_s
+    started = time.monotonic()
     while True:
         _check_interrupt()
         ready, _ = ray.wait(refs, num_returns=1, timeout=POLL_S)
         if ready:
             return ready
+        if time.monotonic() - started > limit:
+            raise RuntimeError(
+                f"the worker pool waited {limit:.0f} s for any of {len(refs)} pending task "
+                f"chunks and none finished: the cluster has likely lost the CPUs its actors "
+                f"need (a node left and none replaced it). The last finished generation is "
+                f"checkpointed; continue with --resume once the cluster has the CPUs")
+
+
+def _unavailable_errors() -> tuple:
+    """The Ray errors after which a chunk is handed out again: its actor is restarting or
+    its node is gone."""
+    import ray.exceptions as e
+
+    return tuple(getattr(e, n) for n in ("ActorUnavailableError", "RayActorError",
+                                         "NodeDiedError") if hasattr(e, n))
 
 
 class _EvaluationActor:
@@ -136,6 +165,9 @@ class WorkerPool:
             check_address(self.address)
         self.batch_size = batch_size
         self.actors: list = []
+        self.events: list[str] = []
+        """What the pool lived through (actors unavailable, chunks handed out again), for
+        the progress line."""
         self._owns_ray = False
 
     def __enter__(self) -> "WorkerPool":
@@ -212,10 +244,24 @@ class WorkerPool:
         for _ in range(IN_FLIGHT):
             for actor in self.actors:
                 submit(actor)
+        resubmits = [0] * len(chunks)
         while pending:
             ready = _wait_one(list(pending))
             k, actor = pending.pop(ready[0])
-            for i, value in zip(chunks[k], ray.get(ready[0])):
+            try:
+                values = ray.get(ready[0])
+            except _unavailable_errors() as error:  # a lost node or a restarting actor
+                resubmits[k] += 1
+                if resubmits[k] > RESUBMITS:
+                    raise RuntimeError(f"a task chunk failed {RESUBMITS} times on unavailable "
+                                       f"actors; last error: {error}") from error
+                self.events.append(f"actor unavailable ({type(error).__name__}); chunk "
+                                   f"handed out again")
+                import time
+                time.sleep(RESUBMIT_PAUSE_S)
+                pending[actor.run.remote([tasks[i] for i in chunks[k]])] = (k, actor)
+                continue
+            for i, value in zip(chunks[k], values):
                 results[i] = value
             submit(actor)
         return results
@@ -267,7 +313,7 @@ class TaskStream(_TaskQueue):
     def __init__(self, actors: list) -> None:
         self.actors = list(actors)
         self.queue: list = []  # (key, task), first in first out
-        self.running: dict = {}  # ray ref -> (key, actor)
+        self.running: dict = {}  # ray ref -> (key, actor, task, times handed out again)
         self.load = {id(a): 0 for a in self.actors}
 
     def __enter__(self) -> "TaskStream":
@@ -295,10 +341,20 @@ class TaskStream(_TaskQueue):
 
         if not self.running:
             raise RuntimeError("TaskStream.next() with no task queued or running")
-        ready = _wait_one(list(self.running))
-        key, actor = self.running.pop(ready[0])
+        while True:
+            ready = _wait_one(list(self.running))
+            key, actor, task, tries = self.running.pop(ready[0])
+            try:
+                result = ray.get(ready[0])[0]
+                break
+            except _unavailable_errors() as error:  # a lost node or a restarting actor
+                if tries >= RESUBMITS:
+                    raise RuntimeError(f"a task failed {RESUBMITS} times on unavailable "
+                                       f"actors; last error: {error}") from error
+                import time
+                time.sleep(RESUBMIT_PAUSE_S)
+                self.running[actor.run.remote([task])] = (key, actor, task, tries + 1)
         self.load[id(actor)] -= 1
-        result = ray.get(ready[0])[0]
         self._fill()
         return key, result
 
@@ -307,7 +363,7 @@ class TaskStream(_TaskQueue):
             for actor in self.actors:
                 if self.queue and self.load[id(actor)] < IN_FLIGHT:
                     key, task = self.queue.pop(0)
-                    self.running[actor.run.remote([task])] = (key, actor)
+                    self.running[actor.run.remote([task])] = (key, actor, task, 0)
                     self.load[id(actor)] += 1
 
     def close(self) -> None:

@@ -253,6 +253,10 @@ class Trainer:
         share = max(state.generation / self.config.max_generations,
                     state.sim_seconds / self.config.max_sim_seconds)
         filled = int(width * min(share, 1.0))
+        events = getattr(self.pool, "events", [])
+        for event in events:  # a node left, an actor restarted: say so on its own line
+            print(f"\n{event}", file=sys.stderr, flush=True)
+        events.clear()
         print(f"\r[{'#' * filled}{'.' * (width - filled)}] gen {state.generation}  "
               f"{state.sim_seconds:.0f}/{self.config.max_sim_seconds:.0f} sim-s  "
               f"best fit x {row['best_fitness_x']:.3g} y {row['best_fitness_y']:.3g}  "
