@@ -13,7 +13,7 @@ from biped_marl.env import BipedWalkEnv
 from biped_marl.workers.cli import parse_train_args, train_main
 from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.evaluation import AGENTS, rollout
-from biped_marl.workers.pool import WorkerPool
+from biped_marl.workers.pool import InProcessPool, WorkerPool
 from biped_marl.workers.validation import best_record
 from biped_marl.workers.protocols import (GenerationContext, RobustProtocol, ValidationWalk,
                                           ranks, select_champion, smooth_enough, walk_record,
@@ -63,7 +63,7 @@ def robust_generation(tmp_path_factory):
             for a in AGENTS}
     critics = {a: initial_critic(agent_type, rng) for a in AGENTS}
     memory: dict = {}
-    with WorkerPool(config.env_config_dict(), workers=2) as pool:
+    with InProcessPool(config.env_config_dict()) as pool:  # Ray adds nothing here
         recorder = _Recorder(pool)
         ctx = GenerationContext(config=config, generation=0, actor_kind="fuzzy",
                                 map=recorder, incumbent={a: expert_genome() for a in AGENTS},
@@ -390,3 +390,15 @@ def test_the_cmaes_baseline_is_robust_gafrl_c_with_another_search(tmp_path, caps
     state = json.loads((out / "checkpoint.json").read_text())["state"]
     assert all(state["ga"][a]["kind"] == "cmaes" for a in AGENTS)
     assert not list(out.glob("*.pkl"))
+
+
+def test_an_in_process_pool_trains_the_same_bytes_as_ray(tmp_path):
+    """The seam for tests and scripts: a run on InProcessPool (no Ray) writes the
+    generations.csv that the same run writes on two Ray workers."""
+    argv = [*TINY, "--max-generations", "2", "--keep-going"]
+    train_main([*argv, "--workers", "2", "--out", str(tmp_path / "ray")])
+    config, _, _ = parse_train_args([*argv, "--out", str(tmp_path / "here")])
+    with InProcessPool(config.env_config_dict()) as pool:
+        Trainer(config, pool, progress=False).run()
+    assert (tmp_path / "here" / "generations.csv").read_bytes() == \
+        (tmp_path / "ray" / "generations.csv").read_bytes()

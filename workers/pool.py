@@ -405,3 +405,54 @@ class SequentialStream(_TaskQueue):
             raise RuntimeError("SequentialStream.next() with no task queued")
         key, task = self.queue.pop(0)
         return key, self.run_tasks([task])[0]
+
+
+class InProcessPool:
+    """The pool's interface (``map``, ``stream``, ``worker_platforms``, ``close``) on one env
+    in this process, with no Ray: for tests and small scripts where workers add nothing.
+    Results are the same bits as a WorkerPool's (every task is a pure function of its
+    inputs)."""
+
+    def __init__(self, env_config_dict: dict) -> None:
+        self.env_config_dict = env_config_dict
+        self._actor = None
+        self.events: list[str] = []
+
+    def __enter__(self) -> "InProcessPool":
+        self.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def start(self) -> None:
+        """Build the env."""
+        if self._actor is None:
+            self._actor = _EvaluationActor(self.env_config_dict)
+
+    @property
+    def size(self) -> int:
+        """One worker: this process."""
+        return 1
+
+    def map(self, tasks: list[tuple[str, dict]], chunk: int | None = None) -> list:
+        """Run every task here, in order."""
+        if self._actor is None:
+            raise RuntimeError("InProcessPool.map() needs start() first")
+        return self._actor.run(list(tasks))
+
+    def stream(self) -> "SequentialStream":
+        """A :class:`SequentialStream` on :meth:`map`."""
+        return SequentialStream(self.map)
+
+    def worker_platforms(self) -> list[dict]:
+        """This process's platform."""
+        from biped_marl.workers.platform_info import platform_info
+
+        return [platform_info()]
+
+    def close(self) -> None:
+        """Close the env."""
+        if self._actor is not None:
+            self._actor.env.close()
+            self._actor = None
