@@ -29,10 +29,10 @@ from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.evaluation import AGENTS, FITNESS_EPSILON
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.run_folder import from_data
-from biped_marl.workers.seeds import derived_seed
+from biped_marl.workers.seeds import CRITIC_RANKING, derived_seed
 from biped_marl.workers.statistics import spearman_rho
 
-PURPOSE = 1000
+PURPOSE = CRITIC_RANKING
 """Seed purpose of this instrument, apart from every training stream."""
 
 

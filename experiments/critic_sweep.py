@@ -49,10 +49,10 @@ from biped_marl.workers.evaluation import AGENTS, FALL_PENALTY, FITNESS_EPSILON
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.protocols import ranks, survival_key
 from biped_marl.workers.run_folder import from_data
-from biped_marl.workers.seeds import CRITIC, GA, agent_rng, derived_seed
+from biped_marl.workers.seeds import WINDOW_DESIGN, CRITIC, GA, agent_rng, derived_seed
 from biped_marl.workers.statistics import spearman_rho
 
-PURPOSE = 1001
+PURPOSE = WINDOW_DESIGN
 """Seed purpose of this instrument, apart from every training stream (and critic_ranking's)."""
 
 

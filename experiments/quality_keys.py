@@ -27,10 +27,10 @@ import pandas as pd
 from biped_marl.workers.evaluation import AGENTS, FITNESS_EPSILON
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.run_folder import load_run
-from biped_marl.workers.seeds import derived_seed
+from biped_marl.workers.seeds import QUALITY_KEYS, derived_seed
 from biped_marl.workers.statistics import spearman_rho
 
-PURPOSE = 1002
+PURPOSE = QUALITY_KEYS
 """Seed purpose of this instrument, apart from every training stream and instrument."""
 KEYS = ("critic_inverse_abs_r_hat", "critic_value", "tracking_reward", "window_rms_m",
         "window_chatter")

@@ -34,10 +34,10 @@ from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.evaluation import AGENTS
 from biped_marl.workers.held_out import reference_policy
 from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.seeds import derived_seed
+from biped_marl.workers.seeds import WINDOW_DESIGN, derived_seed
 from biped_marl.workers.statistics import spearman_rho
 
-PURPOSE = 1001
+PURPOSE = WINDOW_DESIGN
 """Seed purpose of this instrument, apart from every training stream."""
 GRID = [(3.0, 1.0), (1.5, 0.5), (4.5, 1.0), (6.0, 1.0), (9.0, 1.0), (3.0, 3.0), (3.0, 6.0),
         (2.0, 5.0), (6.0, 6.0)]

@@ -3,7 +3,8 @@ losing a whole worker node mid-run changes nothing (``ray.cluster_utils.Cluster`
 with no CPU and two 1-CPU worker nodes on this machine)."""
 
 import os
-import threading
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -37,6 +38,20 @@ def _generations(folder: Path) -> bytes:
     return (folder / "generations.csv").read_bytes()
 
 
+def _wait_for_rows(folder: Path, rows: int, process, timeout_s: float = 300.0) -> None:
+    """Wait until the run in ``folder`` has written ``rows`` generations (bounded)."""
+    deadline = time.time() + timeout_s
+    path = folder / "generations.csv"
+    while time.time() < deadline:
+        if path.exists() and len(path.read_text().splitlines()) > rows:
+            return
+        if process.poll() is not None:
+            raise AssertionError(f"the run ended (exit {process.returncode}) before "
+                                 f"generation {rows}")
+        time.sleep(0.2)
+    raise AssertionError(f"no generation {rows} in {timeout_s:.0f} s")
+
+
 def test_a_multi_node_run_and_a_lost_node_give_the_local_bytes(cluster, tmp_path):
     c, nodes = cluster
     local = tmp_path / "local"
@@ -45,16 +60,21 @@ def test_a_multi_node_run_and_a_lost_node_give_the_local_bytes(cluster, tmp_path
     train_main([*RUN, "--address", c.address, "--out", str(joined)])
     assert _generations(joined) == _generations(local)
 
-    def lose_a_node():  # mid-run: a worker node goes away at once, a fresh one joins
-        time.sleep(6.0)
+    # the same run in its own process; once its first generation is written, a worker
+    # node goes away at once (no graceful exit) and a fresh 1-CPU node joins
+    lost = tmp_path / "lost"
+    train = str(Path(sys.executable).parent / "gafrl-train")
+    process = subprocess.Popen([train, *RUN, "--address", c.address, "--out", str(lost)],
+                               env={**os.environ, "RAY_ADDRESS": ""},
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_for_rows(lost, 1, process)
+        assert process.poll() is None  # mid-run
         c.remove_node(nodes[1], allow_graceful=False)
         c.add_node(num_cpus=1)
-
-    killer = threading.Thread(target=lose_a_node)
-    killer.start()
-    lost = tmp_path / "lost"
-    try:
-        train_main([*RUN, "--address", c.address, "--out", str(lost)])
+        _, stderr = process.communicate(timeout=600)
     finally:
-        killer.join()
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 0, stderr[-2000:]
     assert _generations(lost) == _generations(local)

@@ -10,6 +10,10 @@ import numpy as np
 
 RESET, CHAMPION, GA, CRITIC, HELD_OUT, SAM, ACTOR, SCENARIO, VALIDATION = range(9)
 """Purposes of derived seeds (their values are part of every result: never renumber)."""
+CRITIC_RANKING, WINDOW_DESIGN, QUALITY_KEYS = 1000, 1001, 1002
+"""Purposes of the experiment instruments' seeds, apart from every training stream. The
+critic sweep shares 1001 with the window design: its published tables were drawn so, and a
+new number would change them (``experiments/critic_sweep.py``)."""
 
 
 def derived_seed(*key: int) -> int:
