@@ -25,13 +25,15 @@ pytestmark = [pytest.mark.slow, pytest.mark.ray]
 def cluster():
     from ray.cluster_utils import Cluster
 
-    temp_dir = str(Path(os.environ["RAY_TMPDIR"]) / "cluster")
-    c = Cluster(initialize_head=True, head_node_args={
-        "num_cpus": 0, "temp_dir": temp_dir, "include_dashboard": False})
-    nodes = [c.add_node(num_cpus=1) for _ in range(2)]
-    c.wait_for_nodes()
-    yield c, nodes
-    c.shutdown()
+    # the nodes keep their files under the suite's RAY_TMPDIR (Ray's default follows it)
+    c = Cluster(initialize_head=True, head_node_args={"num_cpus": 0,
+                                                      "include_dashboard": False})
+    try:
+        nodes = [c.add_node(num_cpus=1) for _ in range(2)]
+        c.wait_for_nodes()
+        yield c, nodes
+    finally:
+        c.shutdown()
 
 
 def _generations(folder: Path) -> bytes:
