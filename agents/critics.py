@@ -26,14 +26,16 @@ class TDCritic:
         """The predicted discounted reinforcement at state ``x``."""
         raise NotImplementedError
 
-    def td_error(self, x, r: float, x_next, start: bool = False, failed: bool = False) -> float:
+    def td_error(self, x, r: float, x_next, start: bool = False, failed: bool = False,
+                 value_x: float | None = None) -> float:
         """r̂[t+1] of Eq. 3, both v terms with the weights of time t; the critic is not
-        changed."""
+        changed. ``value_x``: ``value(x)`` when the caller has it already (the same bits)."""
         if start:
             return 0.0
+        v = self.value(x) if value_x is None else value_x
         if failed:
-            return float(r) - self.value(x)
-        return float(r) + self.gamma * self.value(x_next) - self.value(x)
+            return float(r) - v
+        return float(r) + self.gamma * self.value(x_next) - v
 
 
 def _sgn(v: float) -> float:

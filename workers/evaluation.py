@@ -122,10 +122,12 @@ def rollout(env, actor_kind: str | dict, genomes: dict, critics: dict, seed: int
         meter.step(infos, (actions["agent_x"][0], actions["agent_y"][0]))
         for a in AGENTS:
             x, x_next = obs[a], next_obs[a]
-            r_hat = frozen[a].td_error(x, rewards[a], x_next, start=False, failed=fell)
+            value_x = frozen[a].value(x)  # once: for r̂ and for the value ranking
+            r_hat = frozen[a].td_error(x, rewards[a], x_next, start=False, failed=fell,
+                                       value_x=value_x)
             if steps < window_steps:
                 abs_sum[a] += min(abs(r_hat), FALL_PENALTY)
-                value_sum[a] += frozen[a].value(x)
+                value_sum[a] += value_x
                 tracking_sum[a] += infos[a]["r_fuzzy"]
             if keep_transitions:
                 b = buffers[a]
