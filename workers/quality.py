@@ -21,6 +21,9 @@ import numpy as np
 
 CHATTER_JUMP_M = 0.04
 """A control step *chatters* in a plane when the measured ZMP there moves more than this (m)."""
+SMOOTH_CHATTER_SHARE = 0.25
+"""A walk is *smooth* in a plane when at most this share of its control steps chatter there:
+the robust protocol's smooth windows (ranking "smooth") and smooth champion."""
 PLANES = ("x", "y")
 """The two planes, in the agents' order (agent_x: sagittal x, agent_y: frontal y)."""
 

@@ -11,6 +11,8 @@ import numpy as np
 
 from biped_marl import fixed_order
 
+from .quality import PLANES, SMOOTH_CHATTER_SHARE
+
 
 def survival_key(windows: list) -> tuple[int, float]:
     """(windows survived, time survived in s): the first two keys of the robust ranking."""
@@ -29,6 +31,9 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
       under Table 4 penalises tracking error and its rate;
     - ``tracking``: windows survived, time survived, then the measured Table 4
       reinforcement, averaged (no critic: the ablation of ``value``);
+    - ``smooth``: windows survived, then windows survived *smoothly* (the ZMP in the agent's
+      plane chattering on at most ``SMOOTH_CHATTER_SHARE`` of the steps: a second failure
+      signal, for balance quality), then time survived, then the critic's mean value v(x);
     - ``critic``: the paper's per-window 1/|r̂| with the faller cap, averaged.
 
     Before ``critic_warmup_generations`` the critic's third key is 0 (ties).
@@ -41,9 +46,22 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
     elif cfg.ranking == "value":
         third = fixed_order.mean([r.agents[agent].mean_value for r in windows]) \
             if use_critic else 0.0
+    elif cfg.ranking == "smooth":
+        survived, walked = survival_key(windows)
+        value = fixed_order.mean([r.agents[agent].mean_value for r in windows]) \
+            if use_critic else 0.0
+        return survived, smooth_windows(windows, agent), walked, value
     else:  # tracking
         third = fixed_order.mean([r.agents[agent].mean_tracking_reward for r in windows])
     return (*survival_key(windows), third)
+
+
+def smooth_windows(windows: list, agent: str) -> int:
+    """Windows survived with the agent's plane chattering on at most SMOOTH_CHATTER_SHARE of
+    the control steps (``workers.quality``)."""
+    plane = PLANES[0] if agent == "agent_x" else PLANES[1]
+    return sum(not w.fell and w.quality[f"chatter_{plane}_share"] <= SMOOTH_CHATTER_SHARE
+               for w in windows)
 
 
 def ranks(keys: list[tuple]) -> np.ndarray:

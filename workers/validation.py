@@ -19,6 +19,7 @@ from biped_marl import fixed_order
 from .evaluation import AGENTS
 from .generation import GenerationContext, rollout_task
 from .pool import SequentialStream
+from .quality import SMOOTH_CHATTER_SHARE
 
 RACE_SEEDS = 2
 """Validation seeds walked per racing round (see :func:`race`)."""
@@ -31,10 +32,6 @@ def pair_key(genomes: dict) -> str:
         h.update(np.asarray(genomes[a], dtype=np.float64).tobytes())
     return h.hexdigest()[:32]
 
-
-SMOOTH_CHATTER_SHARE = 0.25
-"""champion "smooth": a success also needs the champion's validation walks to chatter on at
-most this share of their steps in each plane (``workers.quality``)."""
 
 
 @dataclass(frozen=True)
