@@ -66,7 +66,8 @@ def test_a_multi_node_run_and_a_lost_node_give_the_local_bytes(cluster, tmp_path
     # node goes away at once (no graceful exit) and a fresh 1-CPU node joins
     lost = tmp_path / "lost"
     train = str(Path(sys.executable).parent / "gafrl-train")
-    process = subprocess.Popen([train, *RUN, "--address", c.address, "--out", str(lost)],
+    loud = [a for a in RUN if a != "--quiet"]  # with the progress line
+    process = subprocess.Popen([train, *loud, "--address", c.address, "--out", str(lost)],
                                env={**os.environ, "RAY_ADDRESS": ""},
                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
@@ -80,3 +81,6 @@ def test_a_multi_node_run_and_a_lost_node_give_the_local_bytes(cluster, tmp_path
             process.kill()
     assert process.returncode == 0, stderr[-2000:]
     assert _generations(lost) == _generations(local)
+    # the progress line counts the workers alive and says that a node left
+    assert "workers 2/2 alive" in stderr
+    assert "left the cluster" in stderr, stderr[-2000:]

@@ -14,7 +14,7 @@ from biped_marl.workers.cli import parse_train_args, train_main
 from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.evaluation import AGENTS, rollout
 from biped_marl.workers.pool import InProcessPool, WorkerPool
-from biped_marl.workers.validation import best_record
+from biped_marl.workers.validation import best_record, lookahead
 from biped_marl.workers.protocols import (GenerationContext, RobustProtocol, ValidationWalk,
                                           ranks, select_champion, smooth_enough, walk_record,
                                survival_key)
@@ -340,9 +340,10 @@ def _round_by_round_race(ctx, fresh, seeds, critics, known):
 
 
 def test_racing_ahead_on_a_stream_matches_the_round_by_round_race():
-    """The race walks one round ahead; on the pool's TaskStream and on a SequentialStream
-    its records, counted walks and their order must be the round-by-round race's, with
-    some candidates dropped on the way."""
+    """The race walks rounds ahead (more of them for a larger pool); on the pool's
+    TaskStream and on a SequentialStream, told of 2 or of 64 workers, its records, counted
+    walks and their order must be the round-by-round race's, with some candidates dropped
+    on the way."""
     config, _, _ = parse_train_args([*TINY, "--validation-seeds", "6",
                                      "--max-walk-time-s", "3", "--out", "unused"])
     rng = np.random.default_rng(5)
@@ -358,11 +359,14 @@ def test_racing_ahead_on_a_stream_matches_the_round_by_round_race():
     with WorkerPool(config.env_config_dict(), workers=2) as pool:
         outcomes = []
         incumbent = [[3.0, True, 0.0, 0.0]] * 4  # an incumbent with 4 successes
-        for race, stream in ((_round_by_round_race, None), (RobustProtocol._race, None),
-                             (RobustProtocol._race, pool.stream)):
+        for race, stream, workers in ((_round_by_round_race, None, 2),
+                                      (RobustProtocol._race, None, 2),
+                                      (RobustProtocol._race, pool.stream, 2),
+                                      (RobustProtocol._race, None, 64),
+                                      (RobustProtocol._race, pool.stream, 64)):
             ctx = GenerationContext(config=config, generation=0, actor_kind="fuzzy",
                                     map=pool.map, incumbent={}, memory={},
-                                    learn=Trainer._learn, stream=stream)
+                                    learn=Trainer._learn, stream=stream, workers=workers)
             outcomes.append(race(ctx, fresh, seeds, critics, [incumbent]))
     (walks_a, records_a) = outcomes[0]
     for walks_b, records_b in outcomes[1:]:
@@ -372,6 +376,13 @@ def test_racing_ahead_on_a_stream_matches_the_round_by_round_race():
             {k: r for k, (_, r) in records_b.items()}
     lengths = sorted(len(r) for _, r in records_a.values())
     assert lengths[0] < len(seeds) == lengths[-1]  # someone was dropped, someone walked all
+
+
+def test_the_race_looks_ahead_far_enough_to_keep_a_large_pool_busy():
+    assert lookahead(1, 1) == lookahead(2, 1) == 2  # the pool's own two rounds ahead
+    assert lookahead(16, 1) == 16  # one candidate, 2 walks a round: 32 walks in flight
+    assert lookahead(64, 3) == 22
+    assert lookahead(2, 0) == 2
 
 
 def test_the_cmaes_baseline_is_robust_gafrl_c_with_another_search(tmp_path, capsys):

@@ -30,6 +30,9 @@ class GenerationContext:
     stream: object = None
     """``stream()``: a pool TaskStream (context manager) for the validation race; None: a
     SequentialStream on ``map``, one walk at a time."""
+    workers: int = 1
+    """Workers of the pool: how far ahead the validation race queues its walks (it changes
+    no result, only how busy the workers are kept)."""
 
 
 @dataclass

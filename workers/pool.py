@@ -38,6 +38,8 @@ seconds; only a cluster that lost the CPUs the actors need waits this long."""
 RESUBMITS = 10
 """How often one chunk is handed out again after its actor became unavailable (a lost node,
 an actor restarting elsewhere), on top of Ray's own task retries."""
+HEALTH_WAIT_S = 2.0
+"""How long :meth:`WorkerPool.health` waits for the idle actors to answer (s)."""
 RESUBMIT_PAUSE_S = 1.0
 """Pause before a chunk is handed out again (s): time for Ray to restart the actor."""
 _interrupt = {"requested": False}
@@ -169,6 +171,8 @@ class WorkerPool:
         """What the pool lived through (actors unavailable, chunks handed out again), for
         the progress line."""
         self._owns_ray = False
+        self._pids: list = []
+        self._nodes: set | None = None
 
     def __enter__(self) -> "WorkerPool":
         self.start()
@@ -191,7 +195,8 @@ class WorkerPool:
         remote = ray.remote(num_cpus=1, max_restarts=ACTOR_RESTARTS,
                             max_task_retries=TASK_RETRIES)(_EvaluationActor)
         self.actors = [remote.remote(self.env_config_dict) for _ in range(workers)]
-        ray.get([a.pid.remote() for a in self.actors])
+        self._pids = ray.get([a.pid.remote() for a in self.actors])
+        self._nodes = {n["NodeID"] for n in ray.nodes() if n.get("Alive")}
 
     @property
     def size(self) -> int:
@@ -203,6 +208,36 @@ class WorkerPool:
         import ray
 
         return ray.get([a.pid.remote() for a in self.actors])
+
+    def health(self, timeout_s: float = HEALTH_WAIT_S) -> str:
+        """"workers A/N alive" for the progress line; a node that left or joined the cluster
+        and an actor that came back with a new process since the last call go to
+        :attr:`events`. Call between pool calls (the actors are idle then)."""
+        import ray
+
+        nodes = {n["NodeID"] for n in ray.nodes() if n.get("Alive")}
+        if self._nodes is not None:
+            for node in sorted(self._nodes - nodes):
+                self.events.append(f"node {node[:8]} left the cluster")
+            for node in sorted(nodes - self._nodes):
+                self.events.append(f"node {node[:8]} joined the cluster")
+        self._nodes = nodes
+        refs = [a.pid.remote() for a in self.actors]
+        ready, _ = ray.wait(refs, num_returns=len(refs), timeout=timeout_s)
+        ready_set = set(ready)
+        alive = 0
+        for k, ref in enumerate(refs):
+            if ref not in ready_set:
+                continue
+            try:
+                pid = ray.get(ref)
+            except _unavailable_errors():
+                continue
+            alive += 1
+            if self._pids[k] is not None and pid != self._pids[k]:
+                self.events.append(f"worker {k} restarted (process {self._pids[k]} → {pid})")
+            self._pids[k] = pid
+        return f"workers {alive}/{len(refs)} alive"
 
     def worker_platforms(self) -> list[dict]:
         """Each distinct worker platform (CPU model, numpy SIMD level, dispatch variables)."""

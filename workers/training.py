@@ -165,7 +165,7 @@ class Trainer:
                                 actor_kind=self.type.actor, map=self._map,
                                 incumbent={a: np.asarray(state.champion[a]) for a in AGENTS},
                                 memory=state.memory, learn=self._learn,
-                                stream=self.pool.stream)
+                                stream=self.pool.stream, workers=self.pool.size)
         outcome = self.protocol.generation(ctx, pops, critics)
         t0 = time.perf_counter()
         for a in AGENTS:
@@ -253,6 +253,7 @@ class Trainer:
         share = max(state.generation / self.config.max_generations,
                     state.sim_seconds / self.config.max_sim_seconds)
         filled = int(width * min(share, 1.0))
+        health = self.pool.health() if hasattr(self.pool, "health") else ""
         events = getattr(self.pool, "events", [])
         for event in events:  # a node left, an actor restarted: say so on its own line
             print(f"\n{event}", file=sys.stderr, flush=True)
@@ -260,8 +261,8 @@ class Trainer:
         print(f"\r[{'#' * filled}{'.' * (width - filled)}] gen {state.generation}  "
               f"{state.sim_seconds:.0f}/{self.config.max_sim_seconds:.0f} sim-s  "
               f"best fit x {row['best_fitness_x']:.3g} y {row['best_fitness_y']:.3g}  "
-              f"champion {row['champion_walk_time_s']:.1f} s  ETA ≤ {eta:.0f} s", end="",
-              file=sys.stderr, flush=True)
+              f"champion {row['champion_walk_time_s']:.1f} s  {health}  ETA ≤ {eta:.0f} s",
+              end="", file=sys.stderr, flush=True)
 
     def _finish(self, state: RunState) -> dict:
         cfg = self.config

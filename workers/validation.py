@@ -18,7 +18,7 @@ from biped_marl import fixed_order
 
 from .evaluation import AGENTS
 from .generation import GenerationContext, rollout_task
-from .pool import SequentialStream
+from .pool import IN_FLIGHT, SequentialStream
 from .quality import SMOOTH_CHATTER_SHARE
 
 RACE_SEEDS = 2
@@ -144,6 +144,13 @@ def walk_record(walk, rule: str) -> list:
     return record if rule == "smooth" else record[:4]
 
 
+def lookahead(workers: int, candidates: int) -> int:
+    """Rounds of the race queued at once: two, or as many as it takes for ``candidates``
+    racing RACE_SEEDS walks per round to give each of ``workers`` actors IN_FLIGHT walks."""
+    per_round = max(1, candidates) * RACE_SEEDS
+    return max(2, math.ceil(IN_FLIGHT * workers / per_round))
+
+
 def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
           known: list, best_ever: int = 0) -> tuple[list, dict]:
     """Walk the fresh candidates on the validation seeds, RACE_SEEDS at a time, and drop
@@ -152,11 +159,12 @@ def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
     Exact (a dropped candidate could never be champion, now or later, as the best record
     never gets worse).
 
-    The next round's walks are queued while the current round finishes, so no worker
-    idles at a round's end; decisions use complete rounds only, so the records, the
-    walks counted and their order are those of a round-by-round race, and a queued walk
-    of a dropped candidate is discarded (wasted work, never counted). Returns the walks
-    and, per candidate key, (trace of its first walk, its record)."""
+    Later rounds' walks are queued while the current round finishes (``lookahead``
+    rounds, enough to keep every worker busy), so no worker idles at a round's end;
+    decisions use complete rounds only, so the records, the walks counted and their order
+    are those of a round-by-round race whatever the pool, and a queued walk of a dropped
+    candidate is discarded (wasted work, never counted). Returns the walks and, per
+    candidate key, (trace of its first walk, its record)."""
     rounds = [seeds[s:s + RACE_SEEDS] for s in range(0, len(seeds), RACE_SEEDS)]
     records = {k: [] for _, k in fresh}
     traces: dict = {}
@@ -174,8 +182,10 @@ def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
                         len(done) + stream.pending, record=r == 0 and m == 0,
                         keep_transitions=False))
 
-        for r in range(min(2, len(rounds))):
-            queue_round(r)
+        queued = 0
+        while queued < min(lookahead(ctx.workers, len(active)), len(rounds)):
+            queue_round(queued)
+            queued += 1
         for r, batch in enumerate(rounds):
             if not active:
                 break
@@ -196,6 +206,8 @@ def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
                       if successes_of(records[fresh[c][1]]) + left >= floor - margin]
             kept = set(active)
             stream.drop(lambda key: key[0] not in kept)
-            if active and r + 2 < len(rounds):
-                queue_round(r + 2)
+            while active and queued < min(r + 1 + lookahead(ctx.workers, len(active)),
+                                          len(rounds)):
+                queue_round(queued)
+                queued += 1
     return walks_all, {k: (traces.get(k), records[k]) for _, k in fresh}
