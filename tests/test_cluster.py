@@ -1,6 +1,6 @@
-"""Beyond one machine: a run on a multi-node Ray cluster gives the local run's bytes, and
-losing a whole worker node mid-run changes nothing (``ray.cluster_utils.Cluster``: a head
-with no CPU and two 1-CPU worker nodes on this machine)."""
+"""Beyond one machine: a run on a multi-node Ray cluster (``ray.cluster_utils.Cluster``: a
+head with no CPU and two 1-CPU worker nodes on this machine) and a run submitted as a Ray
+Job give the local run's bytes, and losing a whole worker node mid-run changes nothing."""
 
 import os
 import subprocess
@@ -84,3 +84,64 @@ def test_a_multi_node_run_and_a_lost_node_give_the_local_bytes(cluster, tmp_path
     # the progress line counts the workers alive and says that a node left
     assert "workers 2/2 alive" in stderr
     assert "left the cluster" in stderr, stderr[-2000:]
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _wait_for_http(url: str, head, timeout_s: float = 120.0) -> None:
+    """Wait until ``url`` answers (the head's job server), bounded."""
+    import urllib.error
+    import urllib.request
+
+    deadline = time.time() + timeout_s
+    while True:
+        try:
+            urllib.request.urlopen(url, timeout=2).close()
+            return
+        except urllib.error.HTTPError:  # it answers (it may ask the CLI for its token)
+            return
+        except OSError:
+            if time.time() > deadline or head.poll() is not None:
+                raise AssertionError(f"the head's job server at {url} did not come up")
+            time.sleep(0.5)
+
+
+def test_a_ray_job_writes_the_run_folder_with_the_local_bytes(tmp_path):
+    """``ray job submit -- gafrl-train …`` against a ``ray start --head``: the job joins the
+    head's cluster (RAY_ADDRESS, set by Ray for the job) and writes the run folder."""
+    local = tmp_path / "local"
+    train_main([*RUN, "--out", str(local)])
+    ray_bin = str(Path(sys.executable).parent / "ray")
+    port, dashboard = _free_port(), _free_port()
+    env = {**os.environ, "RAY_ADDRESS": ""}
+    temp_dir = Path(os.environ["RAY_TMPDIR"]) / "job-head"
+    # --block keeps the head in this child process: stopping it stops that head alone
+    head = subprocess.Popen([ray_bin, "start", "--head", "--block", "--node-ip-address=127.0.0.1",
+                             f"--port={port}", "--num-cpus=2", "--include-dashboard=true",
+                             f"--dashboard-port={dashboard}", f"--temp-dir={temp_dir}",
+                             "--disable-usage-stats"], env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    job = tmp_path / "job"
+    try:
+        _wait_for_http(f"http://127.0.0.1:{dashboard}/api/version", head)
+        submitted = subprocess.run(
+            [ray_bin, "job", "submit", "--address", f"http://127.0.0.1:{dashboard}", "--",
+             str(Path(sys.executable).parent / "gafrl-train"), *RUN, "--out", str(job)],
+            env=env, capture_output=True, text=True, timeout=600)
+    finally:
+        import signal
+        head.send_signal(signal.SIGTERM)
+        try:
+            head.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            os.killpg(head.pid, signal.SIGKILL)
+    log = submitted.stdout + submitted.stderr
+    assert submitted.returncode == 0, log[-2000:]
+    assert "succeeded" in log and "Connected to Ray cluster" in log, log[-2000:]
+    assert _generations(job) == _generations(local)
