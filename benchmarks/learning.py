@@ -91,13 +91,11 @@ def versus_linear(out: Path, cache: Path) -> str:
     """The champion against the linear law on the same held-out seeds: seeds only the law
     walks / seeds only the champion walks, and the exact McNemar p-value ("" when the law's
     walks of this code are not cached)."""
-    from biped_marl.workers.config import TrainConfig
     from biped_marl.workers.held_out import cached_reference_rows
+    from biped_marl.workers.run_folder import load_run
     from biped_marl.workers.statistics import mcnemar_exact
 
-    record = json.loads((out / "config.json").read_text())["config"]
-    config = TrainConfig(**{k: v for k, v in record.items()
-                            if k in TrainConfig.__dataclass_fields__})
+    config, _ = load_run(out)
     linear = cached_reference_rows("linear", config.env_config_dict(), config.seed,
                                    config.held_out_seeds, config.max_walk_time_s, cache)
     if linear is None:

@@ -13,18 +13,17 @@ they are identical, the critic never decided a selection in that agent's GA.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 
 from biped_marl.workers.evaluation import AGENTS
-from biped_marl.workers.run_folder import from_data
+from biped_marl.workers.run_folder import load_run
 
 
 def final_state(run: Path) -> dict:
     """The GA populations and the champion of a run's last checkpoint."""
-    state = from_data(json.loads((run / "checkpoint.json").read_text())["state"])
+    _, state = load_run(run, need_state=True)
     return {"generation": state["generation"],
             "population": {a: np.asarray(state["ga"][a]["population"]) for a in AGENTS},
             "champion": {a: np.asarray(state["champion"][a]) for a in AGENTS}}

@@ -16,8 +16,6 @@ critic decides), the ρ of the critic score against the genome's gains.
 from __future__ import annotations
 
 import argparse
-import json
-from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
@@ -25,10 +23,9 @@ import pandas as pd
 
 from biped_marl.agents.agent_types import actor_from_genome, get_agent_type
 from biped_marl.agents.linear_law import local_gains
-from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.evaluation import AGENTS, FITNESS_EPSILON
 from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.run_folder import from_data
+from biped_marl.workers.run_folder import load_run
 from biped_marl.workers.seeds import CRITIC_RANKING, derived_seed
 from biped_marl.workers.statistics import spearman_rho
 
@@ -47,10 +44,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     p.add_argument("--workers", type=int, default=2)
     ns = p.parse_args(argv)
     run = Path(ns.run)
-    record = json.loads((run / "config.json").read_text())["config"]
-    state = from_data(json.loads((run / "checkpoint.json").read_text())["state"])
-    known = {f.name for f in fields(TrainConfig)}
-    config = TrainConfig(**{k: v for k, v in record.items() if k in known})
+    config, state = load_run(run, need_state=True)
     kind = get_agent_type(config.agent).actor
     agent = ns.agent
     other = AGENTS[1 - AGENTS.index(agent)]

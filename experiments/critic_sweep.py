@@ -35,7 +35,6 @@ with reproduces the rollouts' own mean|r̂|.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
@@ -48,7 +47,7 @@ from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.evaluation import AGENTS, FALL_PENALTY, FITNESS_EPSILON
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.protocols import ranks, survival_key
-from biped_marl.workers.run_folder import from_data
+from biped_marl.workers.run_folder import load_run
 from biped_marl.workers.seeds import WINDOW_DESIGN, CRITIC, GA, agent_rng, derived_seed
 from biped_marl.workers.statistics import spearman_rho
 
@@ -142,10 +141,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
                          f"{ns.train_generations}], got {ns.warmups!r}")
     if ns.run:
         run = Path(ns.run)
-        record = json.loads((run / "config.json").read_text())["config"]
-        state = from_data(json.loads((run / "checkpoint.json").read_text())["state"])
-        config = TrainConfig(**{k: v for k, v in record.items()
-                                if k in TrainConfig.__dataclass_fields__})
+        config, state = load_run(run, need_state=True)
         populations = {a: np.asarray(state["ga"][a]["population"]) for a in AGENTS}
         partners = {a: np.asarray(state["champion"][a]) for a in AGENTS}
         run_critics = state["critics"]

@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import glob
-import json
 from pathlib import Path
 
 import numpy as np
@@ -28,32 +27,30 @@ import pandas as pd
 from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.held_out import cached_reference_rows, evaluate_policy, reference_policy
 from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.run_folder import from_data
+from biped_marl.workers.run_folder import load_run
 from biped_marl.workers.seeds import validation_seeds
 
 
 def candidate_survival(run: Path, count: int) -> tuple[int, np.ndarray] | None:
     """(run seed, per-seed share of fully validated candidates that walked it) of a run."""
-    config = json.loads((run / "config.json").read_text())["config"]
-    checkpoint = run / "checkpoint.json"
-    if config.get("protocol") != "robust" or not checkpoint.exists():
+    config, state = load_run(run)
+    if config.protocol != "robust" or state is None:
         return None
-    state = from_data(json.loads(checkpoint.read_text())["state"])
     full = [r for r in state["memory"].get("validation", {}).values() if len(r) == count]
     if not full:
         return None
     walked = np.array([[bool(w[1]) for w in r] for r in full], dtype=float)
-    return int(config["seed"]), walked.mean(axis=0)
+    return config.seed, walked.mean(axis=0)
 
 
 def held_out_successes(run: Path) -> tuple[int, dict] | None:
     """(run seed, held-out seed -> walked 120 s) of a finished run's champion."""
-    config = json.loads((run / "config.json").read_text())["config"]
+    config, _ = load_run(run)
     path = run / "held_out.csv"
-    if config.get("protocol") != "robust" or not path.exists():
+    if config.protocol != "robust" or not path.exists():
         return None
     frame = pd.read_csv(path)
-    return int(config["seed"]), dict(zip(frame["seed"], frame["success"].astype(bool)))
+    return config.seed, dict(zip(frame["seed"], frame["success"].astype(bool)))
 
 
 def main(argv: list[str] | None = None) -> pd.DataFrame:
