@@ -413,3 +413,35 @@ def test_an_in_process_pool_trains_the_same_bytes_as_ray(tmp_path):
         Trainer(config, pool, progress=False).run()
     assert (tmp_path / "here" / "generations.csv").read_bytes() == \
         (tmp_path / "ray" / "generations.csv").read_bytes()
+
+
+def test_loggers_see_every_generation_and_the_end_and_change_nothing(tmp_path):
+    """The Trainer's logger hooks: called after each generation with the state so far and
+    once at the end; the progress line writes to its stream; the bytes do not change."""
+    import io
+
+    from biped_marl.workers.progress import ProgressLine
+
+    class Seen:
+        def __init__(self):
+            self.generations, self.finished = [], 0
+
+        def generation(self, state, config):
+            self.generations.append((state.generation, len(state.rows)))
+
+        def finish(self):
+            self.finished += 1
+
+    argv = [*TINY, "--max-generations", "2", "--keep-going"]
+    outputs = []
+    for name, loggers in (("plain", []), ("logged", None)):
+        config, _, _ = parse_train_args([*argv, "--out", str(tmp_path / name)])
+        with InProcessPool(config.env_config_dict()) as pool:
+            seen, line = Seen(), io.StringIO()
+            Trainer(config, pool, progress=False,
+                    loggers=loggers if loggers is not None else [seen, ProgressLine(pool, line)]
+                    ).run()
+        outputs.append((tmp_path / name / "generations.csv").read_bytes())
+    assert seen.generations == [(1, 1), (2, 2)] and seen.finished == 1
+    assert "gen 2" in line.getvalue() and line.getvalue().endswith("\n")
+    assert outputs[0] == outputs[1]

@@ -16,7 +16,6 @@ depend on which worker ran what.
 from __future__ import annotations
 
 import json
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,6 +31,7 @@ from .config import TrainConfig
 from .evaluation import AGENTS
 from .held_out import REFERENCES, evaluate_policy, reference_rows, summarise
 from .pool import WorkerPool
+from .progress import ProgressLine
 from .run_folder import HELD_OUT_TIMING, RunFolder, atomic_write
 from .protocols import GenerationContext, get_protocol
 from .seeds import ACTOR as _ACTOR, CHAMPION as _CHAMPION, CRITIC as _CRITIC, GA as _GA
@@ -60,12 +60,15 @@ class RunState:
 class Trainer:
     """Runs one TrainConfig on a WorkerPool and writes its outputs."""
 
-    def __init__(self, config: TrainConfig, pool: WorkerPool, progress: bool = True) -> None:
+    def __init__(self, config: TrainConfig, pool: WorkerPool, progress: bool = True,
+                 loggers: list | None = None) -> None:
+        """``progress``: the CLI's progress line on stderr; ``loggers``: more loggers
+        (``workers.progress.Logger``), called after every generation and at the end."""
         self.config = config
         self.pool = pool
         self.type = config.agent_type
         self.out = Path(config.out)
-        self.progress = progress
+        self.loggers = list(loggers or []) + ([ProgressLine(pool)] if progress else [])
         self.control_hz = config.control_hz
         self.protocol = get_protocol(config.protocol)
         self.wall_split: dict = {}
@@ -128,8 +131,6 @@ class Trainer:
             artifacts.write_config(self.out, cfg.to_dict(), self.pool.worker_platforms(),
                                    cfg.command())
             artifacts.write_exports(self.out / "export_initial.npz", self._exports(state))
-        started = time.perf_counter()
-        done_before = state.generation
         split = {"generations_s": 0.0, "checkpoint_io_s": 0.0, "held_out_s": 0.0}
         while (state.generation < cfg.max_generations
                and state.sim_seconds < cfg.max_sim_seconds
@@ -146,7 +147,8 @@ class Trainer:
             t0 = time.perf_counter()
             folder.save_checkpoint(cfg.result_affecting(), vars(state))
             self._write_tables(state)
-            self._report(state, started, done_before)
+            for logger in self.loggers:
+                logger.generation(state, cfg)
             split["checkpoint_io_s"] += time.perf_counter() - t0
         t0 = time.perf_counter()
         summary = self._finish(state)
@@ -236,38 +238,10 @@ class Trainer:
                               artifacts.GENERATION_COLUMNS + self.protocol.columns)
         artifacts.write_table(self.out / "timings.csv", state.timings)
 
-    def _report(self, state: RunState, started: float, done_before: int) -> None:
-        if not self.progress:
-            return
-        row = state.rows[-1]
-        done = state.generation - done_before
-        wall = time.perf_counter() - started
-        per = wall / max(done, 1)
-        eta = per * (self.config.max_generations - state.generation)
-        budget_left = max(self.config.max_sim_seconds - state.sim_seconds, 0.0)
-        spent = state.sim_seconds - (state.rows[-1 - done]["sim_seconds_total"]
-                                     if len(state.rows) > done else 0.0)
-        if spent > 0:  # whichever ends the run first: the generations or the budget
-            eta = min(eta, budget_left * wall / spent)
-        width = 20
-        share = max(state.generation / self.config.max_generations,
-                    state.sim_seconds / self.config.max_sim_seconds)
-        filled = int(width * min(share, 1.0))
-        health = self.pool.health() if hasattr(self.pool, "health") else ""
-        events = getattr(self.pool, "events", [])
-        for event in events:  # a node left, an actor restarted: say so on its own line
-            print(f"\n{event}", file=sys.stderr, flush=True)
-        events.clear()
-        print(f"\r[{'#' * filled}{'.' * (width - filled)}] gen {state.generation}  "
-              f"{state.sim_seconds:.0f}/{self.config.max_sim_seconds:.0f} sim-s  "
-              f"best fit x {row['best_fitness_x']:.3g} y {row['best_fitness_y']:.3g}  "
-              f"champion {row['champion_walk_time_s']:.1f} s  {health}  ETA ≤ {eta:.0f} s",
-              end="", file=sys.stderr, flush=True)
-
     def _finish(self, state: RunState) -> dict:
         cfg = self.config
-        if self.progress:
-            print(file=sys.stderr)
+        for logger in self.loggers:
+            logger.finish()
         first, last = self.out / "zmp_first_success.csv", self.out / "zmp_last.csv"
         if first.exists() and last.exists() and first.read_bytes() == last.read_bytes():
             first.unlink()  # the first success was the last walk: keep no byte copy
