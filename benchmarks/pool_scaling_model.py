@@ -198,9 +198,9 @@ class SimulatedStream(_TaskQueue):
 
     def _fill(self) -> None:
         now = self.pool.clock
-        for _ in range(IN_FLIGHT):
+        for level in range(IN_FLIGHT):  # as TaskStream._fill: idle actors first
             for actor in range(self.pool.size):
-                if self.queue and self.load[actor] < IN_FLIGHT:
+                if self.queue and self.load[actor] <= level:
                     key, task = self.queue.pop(0)
                     start = max(now, self.actor_free[actor])
                     self.actor_free[actor] = start + self._duration(task)

@@ -76,6 +76,9 @@ def _train_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true",
                    help="replace the run that --out already holds")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--size-for-workers", type=int, default=None, metavar="N",
+                   help="robust: set --population and --scenarios for a pool of N workers "
+                        "(workers.scaling; the config records the numbers)")
     return p
 
 
@@ -90,8 +93,11 @@ def _parse_train_args(argv):
 
     parser = _train_parser()
     ns = parser.parse_args(argv)
-    values = {k: v for k, v in vars(ns).items() if k not in ("resume", "quiet", "overwrite")}
+    values = {k: v for k, v in vars(ns).items()
+              if k not in ("resume", "quiet", "overwrite", "size_for_workers")}
     try:
+        if ns.size_for_workers is not None:
+            values.update(_sized(ns, parser))
         config = TrainConfig(**values)
         RunFolder.check_path(config.out)
         if config.address:
@@ -102,6 +108,19 @@ def _parse_train_args(argv):
     if ns.resume and ns.overwrite:
         parser.error("--resume and --overwrite contradict each other; choose one")
     return config, ns.resume, ns.quiet, ns.overwrite
+
+
+def _sized(ns, parser) -> dict:
+    """--size-for-workers: the population and scenarios it sets (workers.scaling)."""
+    from .scaling import sized_for
+
+    if ns.population is not None or ns.scenarios != TrainConfig.scenarios:
+        parser.error("--size-for-workers sets --population and --scenarios; give either it "
+                     "or them")
+    if ns.protocol == "paper":
+        parser.error("--size-for-workers sizes the robust protocol; paper keeps §5.1's sizes")
+    population, scenarios = sized_for(ns.size_for_workers)
+    return {"population": population, "scenarios": scenarios}
 
 
 def train_main(argv: list[str] | None = None) -> dict:
@@ -269,8 +288,10 @@ def options_markdown() -> str:
         if f.name in CHOICES:
             text += " Choices: " + ", ".join(f"`{c}`" for c in CHOICES[f.name]) + "."
         rows.append(f"| `{flag}` | {default} | {text} |")
-    for flag, text in (("--resume", "continue the run checkpointed in --out (same options)"),
-                       ("--overwrite", "replace the run that --out already holds"),
-                       ("--quiet", "no progress bar")):
-        rows.append(f"| `{flag}` | off | {text} |")
+    names = {f.name for f in dataclasses.fields(TrainConfig)}
+    for action in _train_parser()._actions:  # the options that are not config fields
+        if action.dest in names or action.dest == "help":
+            continue
+        default = "off" if action.const is True else "none"
+        rows.append(f"| `{action.option_strings[0]}` | {default} | {action.help} |")
     return "\n".join(rows) + "\n"

@@ -394,9 +394,11 @@ class TaskStream(_TaskQueue):
         return key, result
 
     def _fill(self) -> None:
-        for _ in range(IN_FLIGHT):
+        """Hand queued tasks out: first one to every idle actor, then the second slots (so
+        tasks put one at a time spread over the pool instead of filling the first actor)."""
+        for level in range(IN_FLIGHT):
             for actor in self.actors:
-                if self.queue and self.load[id(actor)] < IN_FLIGHT:
+                if self.queue and self.load[id(actor)] <= level:
                     key, task = self.queue.pop(0)
                     self.running[actor.run.remote([task])] = (key, actor, task, 0)
                     self.load[id(actor)] += 1

@@ -1,0 +1,85 @@
+"""Sizing for a cluster: the knobs that follow the worker count, and the scaling model's
+virtual pool (``benchmarks/pool_scaling_model.py``) scheduling as the real pool does."""
+
+import importlib.util
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from biped_marl.workers.cli import parse_train_args
+from biped_marl.workers.scaling import BASE_WORKERS, WINDOWS_PER_WORKER, sized_for
+
+MODEL = Path(__file__).resolve().parents[1] / "benchmarks" / "pool_scaling_model.py"
+
+
+def _model():
+    spec = importlib.util.spec_from_file_location("pool_scaling_model", MODEL)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_search_grows_with_the_pool_beyond_the_base():
+    assert sized_for(1) == sized_for(BASE_WORKERS) == (20, 6)
+    previous = 0
+    for workers in (17, 32, 64, 128, 1000):
+        population, scenarios = sized_for(workers)
+        windows = 2 * population * scenarios
+        assert windows >= WINDOWS_PER_WORKER * workers and population % 2 == 0
+        assert population >= previous
+        previous = population
+    with pytest.raises(ValueError, match="size-for-workers"):
+        sized_for(0)
+
+
+def test_size_for_workers_is_recorded_in_the_config_and_refuses_a_clash(capsys):
+    config, _, _ = parse_train_args(["--size-for-workers", "64", "--out", "x"])
+    assert (config.population, config.scenarios) == sized_for(64)
+    command = config.command()
+    assert command[command.index("--population") + 1] == str(sized_for(64)[0])
+    for clash in (["--population", "30"], ["--scenarios", "4"], ["--protocol", "paper"]):
+        with pytest.raises(SystemExit):
+            parse_train_args(["--size-for-workers", "64", *clash, "--out", "x"])
+        assert "size-for-workers" in capsys.readouterr().err
+
+
+@dataclass
+class _Result:
+    index: int
+    compute_s: float
+
+
+def test_the_virtual_pool_schedules_maps_on_demand_and_streams_in_finish_order():
+    model = _model()
+    tasks = [("rollout", {"seed": k, "index": k}) for k in range(6)]
+    durations = [3.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+    results = {model.task_key(t): _Result(99, d) for t, d in zip(tasks, durations)}
+    pool = model.SimulatedPool(2, results)
+    out = pool.map(tasks)
+    assert [r.index for r in out] == list(range(6))  # the task's index, in task order
+    assert pool.split["windows_s"] == pytest.approx(4.0)  # 3 | 1+1+1+1 (+ nothing)
+    with pool.stream() as stream:
+        for key, task in enumerate(tasks[:3]):
+            stream.put(key, task)
+        # tasks put one at a time go to the idle worker first: 0 on worker 0 (0–3 s),
+        # 1 on worker 1 (0–1 s), 2 second on worker 0 (3–4 s)
+        first, _ = stream.next()
+        assert first == 1
+        assert stream.drop(lambda key: key == 2) == 0  # handed to worker 0 already
+        assert [stream.next()[0], stream.next()[0]] == [0, 2]
+    assert pool.split["race_s"] == pytest.approx(4.0, abs=0.05)
+
+
+def test_the_virtual_pool_estimates_a_walk_it_never_saw():
+    model = _model()
+    seen = ("rollout", {"seed": 1, "index": 0})
+    unseen = ("rollout", {"seed": 2, "index": 1})
+    pool = model.SimulatedPool(1, {model.task_key(seen): _Result(0, 2.0)})
+    with pool.stream() as stream:
+        stream.put("a", seen)
+        stream.put("b", unseen)
+        assert stream.next()[0] == "a"
+        key, result = stream.next()
+    assert key == "b" and result is None and pool.estimated_walks == 1
+    assert pool.split["race_s"] == pytest.approx(4.0, abs=0.05)  # 2 s + the median, 2 s
