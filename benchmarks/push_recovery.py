@@ -36,6 +36,7 @@ from biped_marl.workers.controllers import controller_policy
 from biped_marl.workers.evaluation import AGENTS
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.seeds import held_out_seeds
+from biped_marl.workers.generation import make_rollout_task
 
 DIRECTIONS_DEG = {"forward": 0.0, "backward": 180.0, "left": 90.0, "right": -90.0}
 """Push directions (degrees, 0 = +x, 90 = +y, as ``DisturbanceConfig.push_direction_deg``)."""
@@ -93,13 +94,12 @@ def walk_grid(pool, policy: dict, grid: PushGrid, cycle_s: float) -> list[dict]:
                 for impulse in (0.0, *grid.impulses_ns):
                     cells.append({"seed_index": s, "seed": seed, "phase": p, "push_at_s": at,
                                   "direction": name, "impulse_ns": impulse})
-                    tasks.append(("rollout", {
-                        "actor_kind": policy["actor_kind"],
-                        "genomes": {a: policy["agents"][a]["genome"] for a in AGENTS},
-                        "critics": policy["critics"], "seed": seed,
-                        "max_time_s": at + grid.watch_s, "index": len(tasks),
-                        "disturbances": push_ranges(grid, impulse, deg, at),
-                        "keep_transitions": False}))
+                    tasks.append(make_rollout_task(
+                        policy["actor_kind"],
+                        {a: policy["agents"][a]["genome"] for a in AGENTS},
+                        policy["critics"], seed, at + grid.watch_s, len(tasks),
+                        disturbances=push_ranges(grid, impulse, deg, at),
+                        keep_transitions=False))
     results = pool.map(tasks)
     return [{**c, "survived": not r.fell} for c, r in zip(cells, results)]
 

@@ -28,6 +28,7 @@ from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.run_folder import load_run
 from biped_marl.workers.seeds import CRITIC_RANKING, derived_seed
 from biped_marl.workers.statistics import spearman_rho
+from biped_marl.workers.generation import make_rollout_task
 
 PURPOSE = CRITIC_RANKING
 """Seed purpose of this instrument, apart from every training stream."""
@@ -55,13 +56,9 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     def tasks(seeds, seconds, disturbances=None):
         out = []
         for n, (g, s) in enumerate((g, s) for g in population for s in seeds):
-            kwargs = {"actor_kind": kind,
-                      "genomes": {agent: g, other: np.asarray(state["champion"][other])},
-                      "critics": state["critics"], "seed": s, "max_time_s": seconds,
-                      "index": n}
-            if disturbances is not None:
-                kwargs["disturbances"] = disturbances
-            out.append(("rollout", kwargs))
+            out.append(make_rollout_task(
+                kind, {agent: g, other: np.asarray(state["champion"][other])},
+                state["critics"], s, seconds, n, disturbances=disturbances))
         return out
 
     with WorkerPool(config.env_config_dict(), workers=ns.workers) as pool:

@@ -50,6 +50,7 @@ from biped_marl.workers.protocols import ranks, survival_key
 from biped_marl.workers.run_folder import load_run
 from biped_marl.workers.seeds import WINDOW_DESIGN, CRITIC, GA, agent_rng, derived_seed
 from biped_marl.workers.statistics import spearman_rho
+from biped_marl.workers.generation import make_rollout_task
 
 PURPOSE = WINDOW_DESIGN
 """Seed purpose of this instrument, apart from every training stream (and critic_ranking's)."""
@@ -167,13 +168,10 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
             for genome in populations[agent]:
                 for seeds in sets:
                     for s in seeds:
-                        kwargs = {"actor_kind": agent_type.actor,
-                                  "genomes": {agent: genome, other: partners[other]},
-                                  "critics": walked_with, "seed": s, "max_time_s": seconds,
-                                  "index": len(out), "keep_transitions": keep}
-                        if disturbances is not None:
-                            kwargs["disturbances"] = disturbances
-                        out.append(("rollout", kwargs))
+                        out.append(make_rollout_task(
+                            agent_type.actor, {agent: genome, other: partners[other]},
+                            walked_with, s, seconds, len(out), disturbances=disturbances,
+                            keep_transitions=keep))
         return out
 
     sets = [[derived_seed(config.seed, PURPOSE, stream, k) for k in range(ns.windows)]

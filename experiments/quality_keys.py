@@ -29,6 +29,7 @@ from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.run_folder import load_run
 from biped_marl.workers.seeds import QUALITY_KEYS, derived_seed
 from biped_marl.workers.statistics import spearman_rho
+from biped_marl.workers.generation import make_rollout_task
 
 PURPOSE = QUALITY_KEYS
 """Seed purpose of this instrument, apart from every training stream and instrument."""
@@ -58,12 +59,10 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
         out = []
         for g in population:
             for s in seeds:
-                kwargs = {"actor_kind": kind, "genomes": {agent: g, other: np.asarray(
-                    state["champion"][other])}, "critics": state["critics"], "seed": s,
-                    "max_time_s": seconds, "index": len(out), "keep_transitions": False}
-                if disturbances is not None:
-                    kwargs["disturbances"] = disturbances
-                out.append(("rollout", kwargs))
+                out.append(make_rollout_task(
+                    kind, {agent: g, other: np.asarray(state["champion"][other])},
+                    state["critics"], s, seconds, len(out), disturbances=disturbances,
+                    keep_transitions=False))
         return out
 
     with WorkerPool(config.env_config_dict(), workers=ns.workers) as pool:

@@ -36,6 +36,7 @@ from biped_marl.workers.held_out import reference_policy
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.seeds import WINDOW_DESIGN, derived_seed
 from biped_marl.workers.statistics import spearman_rho
+from biped_marl.workers.generation import make_rollout_task
 
 PURPOSE = WINDOW_DESIGN
 """Seed purpose of this instrument, apart from every training stream."""
@@ -96,11 +97,8 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     for name, (actor_kinds, genomes) in table.items():
         for label, seeds, seconds, ranges in kinds:
             for seed in seeds:
-                kwargs = {"actor_kind": actor_kinds, "genomes": genomes, "critics": critics,
-                          "seed": seed, "max_time_s": seconds, "index": len(tasks)}
-                if ranges is not None:
-                    kwargs["disturbances"] = ranges
-                tasks.append(("rollout", kwargs))
+                tasks.append(make_rollout_task(actor_kinds, genomes, critics, seed, seconds,
+                                               len(tasks), disturbances=ranges))
                 keys.append((name, label))
     with WorkerPool(config.env_config_dict(), workers=ns.workers) as pool:
         results = pool.map(tasks, chunk=1)

@@ -25,6 +25,7 @@ from .evaluation import AGENTS
 from .quality import QUALITY_COLUMNS
 from .seeds import held_out_seeds
 from .statistics import wilson_interval
+from .generation import make_rollout_task
 
 def evaluate_policy(pool, policy: dict, run_seed: int, count: int, max_time_s: float,
                     record: bool = False, seeds: list[int] | None = None) -> list[dict]:
@@ -32,10 +33,8 @@ def evaluate_policy(pool, policy: dict, run_seed: int, count: int, max_time_s: f
     given); one row per seed."""
     seeds = held_out_seeds(run_seed, count) if seeds is None else list(seeds)
     genomes = {a: np.asarray(policy["agents"][a]["genome"]) for a in AGENTS}
-    results = pool.map([("rollout", {"actor_kind": policy["actor_kind"], "genomes": genomes,
-                                     "critics": policy["critics"], "seed": s,
-                                     "max_time_s": max_time_s, "index": k, "record": record,
-                                     "keep_transitions": False})
+    results = pool.map([make_rollout_task(policy["actor_kind"], genomes, policy["critics"], s,
+                                          max_time_s, k, record, keep_transitions=False)
                         for k, s in enumerate(seeds)], chunk=1)
     control_hz = policy["env"]["control_hz"]
     rows = []
