@@ -21,7 +21,7 @@ from biped_marl.workers.training import Trainer
 def one_generation(workers: int, population: int, window_s: float) -> dict:
     """Time generation 1 (after a warm-up generation 0) with ``workers`` actors."""
     with tempfile.TemporaryDirectory() as out:
-        config = TrainConfig(agent="gafrl-c", protocol="paper", seed=0, workers=workers,
+        config = TrainConfig(agent_type="gafrl-c", protocol="paper", seed=0, workers=workers,
                              population=population,
                              window_s=window_s, out=out, max_walk_time_s=2.0,
                              critics_learn_from_champion=False)

@@ -275,7 +275,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
                    help="also measure the 2-worker time and check the model against both")
     ns = p.parse_args(argv)
     with tempfile.TemporaryDirectory() as out:
-        config = TrainConfig(agent=ns.agent, seed=ns.seed, population=ns.population,
+        config = TrainConfig(agent_type=ns.agent, seed=ns.seed, population=ns.population,
                              scenarios=ns.scenarios, validation_seeds=ns.validation_seeds,
                              window_s=ns.window_s, max_walk_time_s=ns.max_walk_time_s,
                              out=out)
@@ -291,7 +291,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
 def report(config: TrainConfig, generations: int, rows: list, measured: dict) -> None:
     """Print the predictions (module doc, step 3)."""
     base = rows[0]["generation_s"]
-    print(f"{config.agent}, population {config.population}, K {config.scenarios}, windows "
+    print(f"{config.agent_type}, population {config.population}, K {config.scenarios}, windows "
           f"{config.window_s} s, {config.validation_seeds} validation seeds of "
           f"{config.max_walk_time_s} s; mean of {generations} generations")
     print("workers  generation s  speedup  efficiency   windows s  race s  driver s  "

@@ -187,7 +187,7 @@ def main(argv: list[str] | None = None) -> dict:
         p.error("--seeds and --phases must be >= 1 and --impulses positive numbers (N·s)")
     grid = PushGrid(impulses_ns=impulses, phases=ns.phases, seeds=ns.seeds,
                     disturbances=ns.disturbances)
-    env = TrainConfig(agent="gafrl-c", disturbances=ns.disturbances).env_config_dict()
+    env = TrainConfig(agent_type="gafrl-c", disturbances=ns.disturbances).env_config_dict()
     try:
         controllers = [controller_policy(spec, env) for spec in ns.controller]
     except ValueError as exc:

@@ -51,7 +51,7 @@ def one_run(workers: int, generations: int, held_out: int, seed: int) -> dict:
     """Train the fixed config with ``workers`` actors; return its figures."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
-        config = TrainConfig(agent="gafrl-c", seed=seed, workers=workers, out=str(out),
+        config = TrainConfig(agent_type="gafrl-c", seed=seed, workers=workers, out=str(out),
                              max_generations=generations, held_out_seeds=held_out,
                              stop_on_success=False)
         with WorkerPool(config.env_config_dict(), workers=workers) as pool:

@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     ns = p.parse_args(argv)
     run = Path(ns.run)
     config, state = load_run(run, need_state=True)
-    kind = get_agent_type(config.agent).actor
+    kind = get_agent_type(config.agent_type).actor
     agent = ns.agent
     other = AGENTS[1 - AGENTS.index(agent)]
     population = state["ga"][agent]["population"]

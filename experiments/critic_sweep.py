@@ -148,16 +148,16 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
         run_critics = state["critics"]
         label = f"{run}, generation {state['generation']}"
     else:
-        config = TrainConfig(agent=ns.agent_type, seed=ns.seed)
+        config = TrainConfig(agent_type=ns.agent_type, seed=ns.seed)
         populations, partners, run_critics = {}, {}, {}
         for k, a in enumerate(AGENTS):
-            ga = initial_search(config.agent_type, config.ga_config(), agent_rng(config.seed, GA, k))
+            ga = initial_search(config.agent_spec, config.ga_config(), agent_rng(config.seed, GA, k))
             partners[a] = ga.population[0].copy()
             populations[a] = ga.ask()
-            run_critics[a] = initial_critic(config.agent_type,
+            run_critics[a] = initial_critic(config.agent_spec,
                                             agent_rng(config.seed, CRITIC, k)).to_dict()
-        label = f"{config.agent} run seed {config.seed}, generation 0"
-    agent_type = get_agent_type(config.agent)
+        label = f"{config.agent_type} run seed {config.seed}, generation 0"
+    agent_type = get_agent_type(config.agent_type)
     walked_with = {a: run_critics[a] for a in AGENTS}
     window_steps = int(round(config.window_s * config.control_hz))
 

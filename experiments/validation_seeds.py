@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
                    help="walk nothing: only read the runs (candidates and held-out seeds)")
     ns = p.parse_args(argv)
     run_seeds = [int(s) for s in ns.run_seeds.split(",")]
-    config = TrainConfig(agent="gafrl-c")
+    config = TrainConfig(agent_type="gafrl-c")
     env = config.env_config_dict()
     shares: dict[int, list[np.ndarray]] = {s: [] for s in run_seeds}
     held: dict[int, list[dict]] = {s: [] for s in run_seeds}

@@ -92,7 +92,7 @@ def test_ga_linear_searches_two_gains_from_the_experts_local_gains():
     expert = FuzzyActionNetwork.from_genome(expert_genome())
     assert np.allclose(expert_linear_gains(), local_gains(expert))
     agent_type = get_agent_type("ga-linear")
-    config = TrainConfig(agent="ga-linear")
+    config = TrainConfig(agent_type="ga-linear")
     ga = initial_search(agent_type, config.ga_config(), agent_rng(0, GA, 0))
     assert ga.population.shape == (config.population, 2)
     assert np.array_equal(ga.population[0], expert_linear_gains())

@@ -29,14 +29,15 @@ def test_every_train_config_field_has_a_documented_option():
     import dataclasses
 
     from biped_marl.workers.cli import FLAG_NAMES, _train_parser
-    from biped_marl.workers.config import TrainConfig
+    from biped_marl.workers.config import TrainConfig, option_name
     actions = {a.dest: a for a in _train_parser()._actions}
     for field in dataclasses.fields(TrainConfig):
         assert field.name in actions, f"no option for TrainConfig.{field.name}"
         assert len(actions[field.name].help or "") > 10, field.name
-        expected = FLAG_NAMES.get(field.name, "--" + field.name.replace("_", "-"))
+        expected = FLAG_NAMES.get(field.name, option_name(field.name))
         assert expected in actions[field.name].option_strings
     parsed = _train_parser().parse_args(["--frl-learning-rate", "0.05", "--keep-going",
                                          "--no-common-seeds"])
     assert parsed.frl_learning_rate == 0.05 and parsed.stop_on_success is False
     assert parsed.common_seeds is False
+    assert _train_parser().parse_args(["--agent", "garl"]).agent_type == "garl"

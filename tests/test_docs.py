@@ -5,6 +5,7 @@ import re
 from pathlib import Path
 
 from biped_marl.workers.cli import FLAG_NAMES, options_markdown
+from biped_marl.workers.config import option_name
 from biped_marl.workers.config import TrainConfig
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -25,7 +26,7 @@ def test_the_training_page_names_every_option():
     text = (ROOT / "docs" / "training.md").read_text()
     assert options_markdown() in text, "regenerate the table: cli.options_markdown()"
     for f in dataclasses.fields(TrainConfig):
-        flag = FLAG_NAMES.get(f.name, "--" + f.name.replace("_", "-"))
+        flag = FLAG_NAMES.get(f.name, option_name(f.name))
         assert f"`{flag}`" in text, f"docs/training.md does not describe {flag}"
 
 

@@ -442,7 +442,7 @@ def test_the_reproduction_plan_runs_either_half_or_both():
     from biped_marl.workers.reproduce import ReproduceArgs, plan
 
     def halves(protocols):
-        return {(c.protocol, c.agent_type.learning) for c in plan(
+        return {(c.protocol, c.agent_spec.learning) for c in plan(
             ReproduceArgs(protocols=protocols, run_seeds="0", robust_run_seeds="0"))}
     assert {p for p, _ in halves("paper")} == {"paper"}
     assert ("paper", "frl") in halves("paper")

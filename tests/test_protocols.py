@@ -56,7 +56,7 @@ class _Recorder:
 @pytest.fixture(scope="module")
 def robust_generation(tmp_path_factory):
     config, _, _ = parse_train_args([*TINY, "--out", str(tmp_path_factory.mktemp("g"))])
-    agent_type = get_agent_type(config.agent)
+    agent_type = get_agent_type(config.agent_type)
     rng = np.random.default_rng(0)
     pops = {a: expert_genome() + rng.normal(0, 1.0, (3, 17)) * np.r_[np.full(10, 0.1),
                                                                      np.ones(7)]
@@ -305,7 +305,7 @@ def test_window_push_scale_scales_only_the_windows_impulses(capsys):
 def test_a_saved_config_lacking_a_field_differs_in_it():
     from biped_marl.workers.run_folder import changed_fields
 
-    wanted = TrainConfig(agent="gafrl-c").result_affecting()
+    wanted = TrainConfig(agent_type="gafrl-c").result_affecting()
     saved = {k: v for k, v in wanted.items() if k != "window_push_scale"}
     assert changed_fields(json.loads(json.dumps(saved)), wanted) == ["window_push_scale"]
     assert changed_fields(json.loads(json.dumps(wanted)), wanted) == []
@@ -353,7 +353,7 @@ def test_racing_ahead_on_a_stream_matches_the_round_by_round_race():
         spread = 0.05 if n < 2 else 25.0
         genomes = {a: expert + rng.normal(0, spread, 17) for a in AGENTS}
         fresh.append((genomes, f"candidate{n}"))
-    critic = initial_critic(get_agent_type(config.agent), rng).to_dict()
+    critic = initial_critic(get_agent_type(config.agent_type), rng).to_dict()
     critics = {a: critic for a in AGENTS}
     seeds = validation_seeds(config.seed, config.validation_seeds)
     with WorkerPool(config.env_config_dict(), workers=2) as pool:

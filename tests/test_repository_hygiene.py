@@ -16,7 +16,7 @@ SESSION_WORDS = re.compile(
 SYSTEM_ROOTS = ("usr", "etc", "dev", "proc", "sys", "bin", "lib", "opt")
 """Standard system locations a file may name."""
 ABSOLUTE_PATH = re.compile(
-    r"(?<![\w.\-~:/\\])/(?!(?:%s)/)[A-Za-z_][\w.-]*/[\w.-]+" % "|".join(SYSTEM_ROOTS))
+    r"(?<![\w.\-~:/\\}])/(?!(?:%s)/)[A-Za-z_][\w.-]*/[\w.-]+" % "|".join(SYSTEM_ROOTS))
 """A path from the filesystem root (two components at least) outside the system locations;
 URLs (``://``) and relative paths do not match."""
 RESULTS_LIMIT_BYTES = 10 * 1024 * 1024
@@ -69,6 +69,7 @@ def test_the_patterns_catch_what_they_are_for():
     assert ABSOLUTE_PATH.search("--out /tmp/pfx/c0")
     assert not ABSOLUTE_PATH.search("see https://example.org/a/b and results/paper/robust")
     assert not ABSOLUTE_PATH.search("/usr/bin/env bash, 40 m/s, 1 / |r|")
+    assert not ABSOLUTE_PATH.search("f\"{base}/api/version\"")  # an f-string continuation
 
 
 def test_results_stay_curated():

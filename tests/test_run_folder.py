@@ -180,3 +180,21 @@ def test_resume_refuses_a_checkpoint_with_an_unknown_field(finished_run, tmp_pat
     (out / "checkpoint.json").write_text(json.dumps(payload))
     assert "other_unknown_field" in _refused([*TINY, "--out", str(out), "--resume",
                                               "--max-generations", "3"], capsys)
+
+
+def test_a_folder_written_under_a_renamed_field_still_loads_and_resumes(finished_run,
+                                                                       tmp_path):
+    """config.json and checkpoints written when ``agent_type`` was called ``agent`` read
+    under the current name (``config.RENAMED_FIELDS``)."""
+    from biped_marl.workers.run_folder import load_run
+
+    out = tmp_path / "old"
+    shutil.copytree(finished_run, out)
+    for name in ("config.json", "checkpoint.json"):
+        payload = json.loads((out / name).read_text())
+        payload["config"]["agent"] = payload["config"].pop("agent_type")
+        (out / name).write_text(json.dumps(payload))
+    config, state = load_run(out, need_state=True)
+    assert config.agent_type == "gafrl-a" and state["generation"] == 1
+    summary = train_main([*TINY, "--out", str(out), "--resume", "--max-generations", "2"])
+    assert summary["iterations"] == 2

@@ -17,7 +17,7 @@ from biped_marl.tasks import PRESETS
 from .config import CHOICES as ROBUST_CHOICES
 from .config import PROTOCOL_DEFAULTS
 from .config import FLAG_NAMES  # noqa: F401  (re-exported: the CLI's boolean flags)
-from .config import TrainConfig
+from .config import OPTION_NAMES, TrainConfig, option_name
 
 
 CHOICES = {"protocol": tuple(PROTOCOL_DEFAULTS), "feedback": FEEDBACKS, **ROBUST_CHOICES,
@@ -43,11 +43,12 @@ def field_docs(cls) -> dict[str, str]:
 
 
 def add_dataclass_options(parser: argparse.ArgumentParser, cls, switches: dict | None = None,
-                          choices: dict | None = None) -> None:
+                          choices: dict | None = None, names: dict | None = None) -> None:
     """Every field of the dataclass ``cls`` becomes an option ``--field-name``, its type from
     the annotation (int, float, else str), its help text the field's docstring. ``switches``
     maps a boolean field to ``(flag, action)``: ``store_false`` for a field on by default,
-    ``store_true`` for one off by default. ``choices`` restricts fields to listed values."""
+    ``store_true`` for one off by default. ``choices`` restricts fields to listed values;
+    ``names`` gives a field another option name."""
     import dataclasses
 
     docs = field_docs(cls)
@@ -60,7 +61,8 @@ def add_dataclass_options(parser: argparse.ArgumentParser, cls, switches: dict |
             continue
         kind = str(f.type)
         convert = int if kind.startswith("int") else float if kind.startswith("float") else str
-        parser.add_argument("--" + f.name.replace("_", "-"), type=convert, default=f.default,
+        flag = (names or {}).get(f.name, "--" + f.name.replace("_", "-"))
+        parser.add_argument(flag, dest=f.name, type=convert, default=f.default,
                             choices=choices.get(f.name), help=help_text)
 
 
@@ -70,7 +72,7 @@ def _train_parser() -> argparse.ArgumentParser:
                                 description="Train GA+TD (or FRL) balance agents on the biped.")
     add_dataclass_options(p, TrainConfig,
                           {name: (flag, "store_false") for name, flag in FLAG_NAMES.items()},
-                          CHOICES)
+                          CHOICES, OPTION_NAMES)
     p.add_argument("--resume", action="store_true",
                    help="continue the run checkpointed in --out (same options)")
     p.add_argument("--overwrite", action="store_true",
@@ -185,7 +187,7 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
         p.error(f"--seeds must be >= 1, got {ns.seeds}")
     if ns.policy == "expert" or ns.policy == "linear" or ns.policy.startswith("linear:"):
         try:
-            _, policy = controller_policy(ns.policy, TrainConfig(agent="gafrl-b")
+            _, policy = controller_policy(ns.policy, TrainConfig(agent_type="gafrl-b")
                                           .env_config_dict())
         except ValueError as exc:
             p.error(str(exc))
@@ -281,7 +283,7 @@ def options_markdown() -> str:
     docs = field_docs(TrainConfig)
     rows = ["| option | default | meaning |", "|---|---|---|"]
     for f in dataclasses.fields(TrainConfig):
-        flag = FLAG_NAMES.get(f.name, "--" + f.name.replace("_", "-"))
+        flag = FLAG_NAMES.get(f.name, option_name(f.name))
         default = "on" if f.name in FLAG_NAMES else (
             "the protocol's" if f.default is None else f"`{f.default}`")
         text = docs[f.name].replace("|", "\\|")

@@ -29,6 +29,11 @@ of the first build; ``robust`` gives the search the reach to move the expert's g
 NON_RESULT_FIELDS = frozenset({"workers", "address", "out", "max_generations",
                                "max_sim_seconds", "reference_cache", "trace_digits"})
 """TrainConfig fields that say where and how long a run executes, not what it computes."""
+OPTION_NAMES = {"agent_type": "--agent"}
+"""Fields whose command-line option is not ``--field-name``."""
+RENAMED_FIELDS = {"agent": "agent_type"}
+"""Older names of TrainConfig fields, as config.json and checkpoints written before the
+rename hold them (``current_fields`` reads them under the current names)."""
 FLAG_NAMES = {"stop_on_success": "--keep-going", "common_seeds": "--no-common-seeds",
               "critics_learn_from_champion": "--no-critics-learn-from-champion"}
 """Boolean fields whose command-line option switches them off (the field defaults to True)."""
@@ -41,12 +46,22 @@ CHOICES = {"pairing": ("coevolution", "index"),
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
 
+def current_fields(record: dict) -> dict:
+    """A saved config's fields under their current names (``RENAMED_FIELDS``)."""
+    return {RENAMED_FIELDS.get(k, k): v for k, v in record.items()}
+
+
+def option_name(field_name: str) -> str:
+    """The ``gafrl-train`` option of a TrainConfig field."""
+    return OPTION_NAMES.get(field_name, "--" + field_name.replace("_", "-"))
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """One training run (the ``gafrl-train`` CLI parses into this)."""
 
-    agent: str = "gafrl-c"
-    """Agent type: garl, gafrl-a, gafrl-b, gafrl-c, frl-nn, frl-a, frl-b, frl-c,
+    agent_type: str = "gafrl-c"
+    """Agent type (option ``--agent``): garl, gafrl-a, gafrl-b, gafrl-c, frl-nn, frl-a, frl-b, frl-c,
     cmaes-fuzzy (the CMA-ES baseline: its σ0 is --init-noise, its λ --population; the GA's
     crossover and mutation options do not apply) or ga-linear (the linear-law baseline: the
     GA searches the two gains (k1, k2) per agent, from the expert's local gains)."""
@@ -154,7 +169,7 @@ class TrainConfig:
     """η of the FRL actor update."""
 
     def __post_init__(self) -> None:
-        agent_type = get_agent_type(self.agent)  # raises on an unknown type
+        agent_type = get_agent_type(self.agent_type)  # raises on an unknown type
         if self.protocol is None:
             object.__setattr__(self, "protocol",
                                "paper" if agent_type.learning == "frl" else "robust")
@@ -162,10 +177,10 @@ class TrainConfig:
             raise ValueError(f"protocol must be one of {sorted(PROTOCOL_DEFAULTS)}, got "
                              f"{self.protocol!r}")
         if agent_type.learning == "frl" and self.protocol != "paper":
-            raise ValueError(f"agent type {self.agent!r} learns online and accepts only "
+            raise ValueError(f"agent type {self.agent_type!r} learns online and accepts only "
                              f"--protocol paper, got {self.protocol!r}")
         if agent_type.search == "cmaes" and self.protocol != "robust":
-            raise ValueError(f"agent type {self.agent!r} is the robust protocol's CMA-ES "
+            raise ValueError(f"agent type {self.agent_type!r} is the robust protocol's CMA-ES "
                              f"baseline and accepts only --protocol robust, got "
                              f"{self.protocol!r}")
         for name, value in PROTOCOL_DEFAULTS[self.protocol].items():
@@ -188,7 +203,7 @@ class TrainConfig:
             raise ValueError(f"max_sim_seconds must be > 0, got {self.max_sim_seconds!r}")
         if self.feedback is not None and self.feedback != agent_type.feedback:
             raise ValueError(f"--feedback {self.feedback!r} contradicts agent type "
-                             f"{self.agent!r}, whose feedback is {agent_type.feedback!r}")
+                             f"{self.agent_type!r}, whose feedback is {agent_type.feedback!r}")
         if self.workers is not None and (not isinstance(self.workers, int) or self.workers < 1):
             raise ValueError(f"workers must be an integer >= 1, got {self.workers!r}")
         if not (isinstance(self.window_s, (int, float)) and math.isfinite(self.window_s)
@@ -230,9 +245,9 @@ class TrainConfig:
         env_config_from_dict(self.env_config_dict())  # the env the workers will build
 
     @property
-    def agent_type(self):
-        """The AgentType named by ``agent``."""
-        return get_agent_type(self.agent)
+    def agent_spec(self):
+        """The AgentType named by ``agent_type`` (actor, critic, search, feedback)."""
+        return get_agent_type(self.agent_type)
 
     def ga_config(self) -> GAConfig:
         """The GA's parameters (validated by GAConfig)."""
@@ -244,7 +259,7 @@ class TrainConfig:
     def env_config_dict(self) -> dict:
         """Plain dict from which every worker builds the same env."""
         from biped_marl.tasks import PRESETS
-        return {"feedback": self.agent_type.feedback,
+        return {"feedback": self.agent_spec.feedback,
                 "disturbances": PRESETS[self.disturbances].to_dict(),
                 "control_hz": self.control_hz, "max_walk_time_s": self.max_walk_time_s}
 
@@ -270,7 +285,7 @@ class TrainConfig:
     def command(self) -> list[str]:
         """The equivalent ``gafrl-train`` command line (every field that is not its default)."""
         declared = {f.name: f.default for f in fields(TrainConfig)}
-        resolved = TrainConfig(agent=self.agent, protocol=self.protocol)
+        resolved = TrainConfig(agent_type=self.agent_type, protocol=self.protocol)
         argv = ["gafrl-train"]
         for name, value in self.to_dict().items():
             if name in FLAG_NAMES:
@@ -278,9 +293,9 @@ class TrainConfig:
                     argv.append(FLAG_NAMES[name])
                 continue
             if value is None or value == declared[name] or value == getattr(resolved, name):
-                if name not in ("agent", "protocol", "seed", "out"):
+                if name not in ("agent_type", "protocol", "seed", "out"):
                     continue
-            argv += ["--" + name.replace("_", "-"), str(value)]
+            argv += [option_name(name), str(value)]
         return argv
 
     def pool_workers(self) -> int | None:

@@ -20,7 +20,7 @@ QUICK_BUDGET_S = 8000.0
 """Training budget of the quick job (simulated s): three or four generations of the default."""
 QUICK_HELD_OUT = 20
 """Held-out seeds of the quick job (120 s each)."""
-QUICK = {"agent": "gafrl-c", "seed": 0, "max_sim_seconds": QUICK_BUDGET_S,
+QUICK = {"agent_type": "gafrl-c", "seed": 0, "max_sim_seconds": QUICK_BUDGET_S,
          "held_out_seeds": QUICK_HELD_OUT}
 """The quick job's TrainConfig fields; everything else is the default."""
 

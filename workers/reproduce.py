@@ -107,7 +107,7 @@ def plan(args: ReproduceArgs) -> list[TrainConfig]:
     for seed in parse_seeds(args.run_seeds) if "paper" in halves else []:
         for agent in paper_types:
             runs.append(TrainConfig(
-                agent=agent, protocol="paper", seed=seed, workers=args.workers,
+                agent_type=agent, protocol="paper", seed=seed, workers=args.workers,
                 population=args.population, max_generations=args.max_generations,
                 success_trials=args.success_trials, held_out_seeds=args.paper_held_out_seeds,
                 out=str(out / "paper" / f"{agent}-seed{seed}"),
@@ -115,7 +115,7 @@ def plan(args: ReproduceArgs) -> list[TrainConfig]:
     for seed in parse_seeds(args.robust_run_seeds) if "robust" in halves else []:
         for agent in robust_types:
             runs.append(TrainConfig(
-                agent=agent, protocol="robust", seed=seed, workers=args.workers,
+                agent_type=agent, protocol="robust", seed=seed, workers=args.workers,
                 max_sim_seconds=args.max_sim_seconds, max_generations=1000,
                 held_out_seeds=args.robust_held_out_seeds,
                 out=str(out / "robust" / f"{agent}-seed{seed}"),
@@ -129,7 +129,7 @@ def worst_case_sim_seconds(config: TrainConfig) -> float:
     held_out = config.held_out_seeds * config.max_walk_time_s
     if config.protocol == "robust":
         return config.max_sim_seconds + 5000.0 + held_out
-    if config.agent_type.learning == "frl":
+    if config.agent_spec.learning == "frl":
         return config.max_generations * config.max_walk_time_s + held_out
     per_generation = config.population * config.window_s \
         + config.success_trials * config.max_walk_time_s
@@ -174,7 +174,7 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
     records, costs, simulated, wall = [], [], 0.0, 0.0
     for k, config in enumerate(runs, 1):
         run_dir = Path(config.out)
-        name = f"{config.protocol} {config.agent} seed {config.seed}"
+        name = f"{config.protocol} {config.agent_type} seed {config.seed}"
         remaining -= worst_case_sim_seconds(config)
         if (run_dir / "summary.json").exists():
             summary = json.loads((run_dir / "summary.json").read_text())
@@ -225,7 +225,7 @@ def run_cost(config: TrainConfig) -> dict:
     timing = run_dir / HELD_OUT_TIMING
     held_out_wall = (json.loads(timing.read_text())["held_out_wall_s"]
                      if timing.exists() else None)
-    return {"agent": config.agent, "protocol": config.protocol, "seed": config.seed,
+    return {"agent": config.agent_type, "protocol": config.protocol, "seed": config.seed,
             "training_sim_s": summary["sim_seconds_total"],
             "training_wall_s": float(pd.read_csv(run_dir / "timings.csv")["total_s"].sum()),
             "held_out_sim_s": _held_out_sim_seconds(run_dir),

@@ -41,6 +41,9 @@ timings.csv); information, not a result."""
 def changed_fields(saved: dict, result_affecting: dict) -> list[str]:
     """Sorted names of the fields in which a saved config differs from ``result_affecting``
     (a field one of them lacks counts as a difference)."""
+    from .config import current_fields
+
+    saved = current_fields(saved)
     wanted = json.loads(json.dumps(result_affecting))
     return sorted(k for k in set(saved) | set(wanted) if saved.get(k) != wanted.get(k))
 
@@ -230,11 +233,11 @@ def load_run(path: str | Path, need_state: bool = False) -> tuple:
     names fields this version does not know."""
     from dataclasses import fields
 
-    from .config import TrainConfig
+    from .config import TrainConfig, current_fields
 
     folder = Path(path)
     try:
-        record = json.loads((folder / "config.json").read_text())["config"]
+        record = current_fields(json.loads((folder / "config.json").read_text())["config"])
     except (OSError, ValueError, KeyError) as exc:
         raise RunFolderError(f"{folder} is not a run folder (config.json: {exc})") from None
     unknown = sorted(set(record) - {f.name for f in fields(TrainConfig)})

@@ -66,7 +66,7 @@ class Trainer:
         (``workers.progress.Logger``), called after every generation and at the end."""
         self.config = config
         self.pool = pool
-        self.type = config.agent_type
+        self.type = config.agent_spec
         self.out = Path(config.out)
         self.loggers = list(loggers or []) + ([ProgressLine(pool)] if progress else [])
         self.control_hz = config.control_hz
@@ -246,7 +246,7 @@ class Trainer:
         if first.exists() and last.exists() and first.read_bytes() == last.read_bytes():
             first.unlink()  # the first success was the last walk: keep no byte copy
         artifacts.write_exports(self.out / "export_final.npz", self._exports(state))
-        policy = {"agent": cfg.agent, "actor_kind": self.type.actor,
+        policy = {"agent": cfg.agent_type, "actor_kind": self.type.actor,
                   "agents": {a: {"genome": np.asarray(state.champion[a])} for a in AGENTS},
                   "critics": state.critics, "env": cfg.env_config_dict()}
         artifacts.write_policy(self.out / "policy.json", policy)
@@ -262,7 +262,7 @@ class Trainer:
             controllers.append(summarise(name, rows, _reference(name, cfg)))
         artifacts.write_table(self.out / "held_out_summary.csv", controllers)
         champion = controllers[0]
-        summary = {"agent": cfg.agent, "protocol": cfg.protocol, "seed": cfg.seed,
+        summary = {"agent": cfg.agent_type, "protocol": cfg.protocol, "seed": cfg.seed,
                    "iterations": state.generation,
                    "iterations_to_success": state.first_success,
                    "sim_seconds_to_success": state.sim_seconds_to_success,
