@@ -65,6 +65,10 @@ AGENT_TYPES: dict[str, AgentType] = {t.name: t for t in (
     AgentType("ga-linear", "linear", "fuzzy", "fuzzy", "ga", "IV (linear law)"),
 )}
 """Every agent type by name."""
+GA_TYPES = ("garl", "gafrl-a", "gafrl-b", "gafrl-c")
+"""The paper's GA types (Table 5, cases I–IV), in its order."""
+FRL_TYPES = tuple(t.name for t in AGENT_TYPES.values() if t.learning == "frl")
+"""The FRL baselines of the same four cases."""
 
 
 def get_agent_type(name: str) -> AgentType:

@@ -38,7 +38,8 @@ from pathlib import Path
 
 import pandas as pd
 
-AGENTS = ("gafrl-a", "gafrl-b", "gafrl-c", "garl")
+TARGET_TYPES = ("gafrl-a", "gafrl-b", "gafrl-c", "garl")
+"""The agent types of the targets (the GA types, GAFRL first)."""
 RUN_SEEDS = (0, 1)
 TARGETS = {"gafrl-a": 45, "gafrl-b": 45, "gafrl-c": 45, "garl": 40}
 """Held-out successes of 50 each final champion must reach (the learning issue)."""
@@ -148,7 +149,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     p.add_argument("--ablate", action="store_true", help="the ablation table instead")
     p.add_argument("--ablation-dir", default="results/learning/ablation",
                    help="where the ablation runs go, one folder per removed component")
-    p.add_argument("--agents", default=",".join(AGENTS))
+    p.add_argument("--agents", default=",".join(TARGET_TYPES))
     p.add_argument("--seeds", default=",".join(map(str, RUN_SEEDS)))
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--max-sim-seconds", type=float, default=None,

@@ -33,7 +33,7 @@ from biped_marl.geometry import DEFAULT_GEOMETRY, GRAVITY_M_S2
 from biped_marl.tasks import PRESETS
 from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.controllers import controller_policy
-from biped_marl.workers.evaluation import AGENTS
+from biped_marl.env import AGENTS
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.seeds import held_out_seeds
 from biped_marl.workers.generation import make_rollout_task

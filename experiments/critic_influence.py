@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from biped_marl.workers.evaluation import AGENTS
+from biped_marl.env import AGENTS
 from biped_marl.workers.run_folder import load_run
 
 

@@ -23,7 +23,8 @@ import pandas as pd
 
 from biped_marl.agents.agent_types import actor_from_genome, get_agent_type
 from biped_marl.agents.linear_law import local_gains
-from biped_marl.workers.evaluation import AGENTS, FITNESS_EPSILON
+from biped_marl.env import AGENTS
+from biped_marl.workers.evaluation import FITNESS_EPSILON
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.run_folder import load_run
 from biped_marl.workers.seeds import CRITIC_RANKING, derived_seed

@@ -44,7 +44,8 @@ from biped_marl.agents.agent_types import get_agent_type, initial_critic, initia
 from biped_marl.agents.critics import AHCCritic, FuzzyCritic, critic_from_dict
 from biped_marl.agents.paper import BETA, GAMMA
 from biped_marl.workers.config import TrainConfig
-from biped_marl.workers.evaluation import AGENTS, FALL_PENALTY, FITNESS_EPSILON
+from biped_marl.env import AGENTS
+from biped_marl.workers.evaluation import FALL_PENALTY, FITNESS_EPSILON
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.protocols import ranks, survival_key
 from biped_marl.workers.run_folder import load_run

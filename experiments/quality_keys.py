@@ -24,7 +24,8 @@ import argparse
 import numpy as np
 import pandas as pd
 
-from biped_marl.workers.evaluation import AGENTS, FITNESS_EPSILON
+from biped_marl.env import AGENTS
+from biped_marl.workers.evaluation import FITNESS_EPSILON
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.run_folder import load_run
 from biped_marl.workers.seeds import QUALITY_KEYS, derived_seed

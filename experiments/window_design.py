@@ -31,7 +31,7 @@ import pandas as pd
 from biped_marl.agents.asn import expert_genome
 from biped_marl.agents.linear_law import REFERENCE_GAINS
 from biped_marl.workers.config import TrainConfig
-from biped_marl.workers.evaluation import AGENTS
+from biped_marl.env import AGENTS
 from biped_marl.workers.held_out import reference_policy
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.seeds import WINDOW_DESIGN, derived_seed

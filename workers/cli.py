@@ -167,7 +167,9 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
     from . import artifacts, quality
     from .config import env_config_from_dict
     from .controllers import controller_policy, load_policy
-    from .evaluation import AGENTS, rollout
+    from biped_marl.env import AGENTS
+
+    from .evaluation import rollout
     from .seeds import held_out_seeds
 
     p = argparse.ArgumentParser(prog="gafrl-eval", description=eval_main.__doc__)
@@ -237,7 +239,7 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
 def _record(env, policy: dict, seed: int, max_time_s: float, every: int = 4) -> list:
     from biped_marl.agents.agent_types import actor_from_genome
 
-    from .evaluation import AGENTS
+    from biped_marl.env import AGENTS
 
     actors = {a: actor_from_genome(policy["actor_kind"], policy["agents"][a]["genome"])
               for a in AGENTS}

@@ -16,7 +16,7 @@ from biped_marl.agents.agent_types import get_agent_type, initial_critic
 from biped_marl.agents.asn import expert_genome
 from biped_marl.agents.linear_law import REFERENCE_GAINS
 
-from .evaluation import AGENTS
+from biped_marl.env import AGENTS
 
 REFERENCES = ("expert", "linear")
 """The reference controllers: Table 3 untrained, and θ = −(3·x1 + 1·x2)."""

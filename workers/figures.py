@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-GA_TYPES = ("garl", "gafrl-a", "gafrl-b", "gafrl-c")
+from biped_marl.agents.agent_types import GA_TYPES
 
 
 def run_folders(out: Path, protocol: str, agent: str) -> list[Path]:

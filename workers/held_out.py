@@ -21,7 +21,7 @@ from biped_marl.agents.linear_law import local_gains
 
 from . import artifacts, quality
 from .controllers import REFERENCES, reference_policy  # noqa: F401  (re-exported)
-from .evaluation import AGENTS
+from biped_marl.env import AGENTS
 from .quality import QUALITY_COLUMNS
 from .seeds import held_out_seeds
 from .statistics import wilson_interval

@@ -14,7 +14,7 @@ import numpy as np
 
 from biped_marl import fixed_order
 
-from .evaluation import AGENTS
+from biped_marl.env import AGENTS
 from .generation import GenerationContext, GenerationOutcome, rollout_task
 from .seeds import CHAMPION, RESET, derived_seed
 

@@ -27,13 +27,13 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from biped_marl.agents.agent_types import FRL_TYPES, GA_TYPES
+
 from .config import TrainConfig
 
 if TYPE_CHECKING:
     import pandas as pd
 
-GA_TYPES = ("garl", "gafrl-a", "gafrl-b", "gafrl-c")
-FRL_TYPES = ("frl-nn", "frl-a", "frl-b", "frl-c")
 CMAES_TYPE = "cmaes-fuzzy"
 ASSUMED_SIM_S_PER_WALL_S = 36.0
 """Throughput assumed for the first ETA, before any run has been measured (2 workers)."""

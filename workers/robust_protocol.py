@@ -25,7 +25,9 @@ import numpy as np
 
 from biped_marl import fixed_order
 
-from .evaluation import AGENTS, FITNESS_EPSILON
+from biped_marl.env import AGENTS
+
+from .evaluation import FITNESS_EPSILON
 from .generation import GenerationContext, GenerationOutcome, rollout_task
 from .ranking import ranking_key, ranks
 from .seeds import scenario_seeds, validation_seeds

@@ -28,7 +28,7 @@ from biped_marl.agents.critics import critic_from_dict
 
 from . import artifacts
 from .config import TrainConfig
-from .evaluation import AGENTS
+from biped_marl.env import AGENTS
 from .held_out import REFERENCES, evaluate_policy, reference_rows, summarise
 from .pool import WorkerPool
 from .progress import ProgressLine

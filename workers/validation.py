@@ -16,7 +16,7 @@ import numpy as np
 
 from biped_marl import fixed_order
 
-from .evaluation import AGENTS
+from biped_marl.env import AGENTS
 from .generation import GenerationContext, rollout_task
 from .pool import IN_FLIGHT, SequentialStream
 from .quality import SMOOTH_CHATTER_SHARE
