@@ -23,7 +23,7 @@ from .geometry import (DEFAULT_GEOMETRY, GRAVITY_M_S2, JOINTS_PER_LEG, LEG_JOINT
                        SENSORS_PER_FOOT, SIDES)
 from .robot import BipedRobot, PhysicsConfig
 from .tasks import DEFAULT_DISTURBANCES
-from .zmp import LOADED_THRESHOLD_N, ModelZmp
+from .zmp import LOADED_THRESHOLD_N, ModelZmp, cop_xy, support_box
 
 AGENTS = ("agent_x", "agent_y")
 """agent_x balances the sagittal plane (x), agent_y the frontal plane (y)."""
@@ -383,19 +383,12 @@ class BipedWalkEnv(ParallelEnv):
         """Update ZMPs, support area and filtered errors from one reading."""
         forces = reading.foot_forces_n.tolist()
         points = reading.sensor_xy_m.tolist()
-        total = sum(forces)
-        if total > 1e-9:
-            self.zmp_m = (sum(f * p[0] for f, p in zip(forces, points)) / total,
-                          sum(f * p[1] for f, p in zip(forces, points)) / total)
+        cop = cop_xy(forces, points)
+        if cop is not None:
+            self.zmp_m = cop
         elif self._index == 0 or not hasattr(self, "zmp_m"):
             self.zmp_m = (reading.com_m[0], reading.com_m[1])
-        loaded = [p for f, p in zip(forces, points) if f > LOADED_THRESHOLD_N]
-        if loaded:
-            xs = [p[0] for p in loaded]
-            ys = [p[1] for p in loaded]
-            self.support = (min(xs), max(xs), min(ys), max(ys))
-        else:
-            self.support = (math.nan,) * 4
+        self.support = support_box(forces, points)
         self.zmp_model_m = self._model_zmp.update(reading.com_m, reading.com_velocity_m_s)
         i = self._index
         w = self._weight_left[i]

@@ -26,30 +26,47 @@ MODEL_ZMP_TIME_CONSTANT_S = 0.05
 """Time constant of the first-order low-pass on the model ZMP (s)."""
 
 
-def centre_of_pressure(forces_n: np.ndarray, points_xy_m: np.ndarray) -> np.ndarray:
-    """CoP (x, y) in m of normal forces (N,) at points (N, 2); NaN when nothing is loaded."""
-    forces = np.asarray(forces_n, dtype=float).reshape(-1).tolist()
-    points = np.asarray(points_xy_m, dtype=float).reshape(-1, 2).tolist()
+def cop_xy(forces: list, points: list) -> tuple[float, float] | None:
+    """CoP (x, y) in m of normal forces (N) at sensor points ((x, y) in m), as plain lists
+    (the env's step calls this every control step); None when nothing is loaded. The sums
+    run in sensor order, so the bits never depend on a vectorised reduction."""
     total = 0.0
-    for f in forces:  # a fixed order, as in the env's step
+    for f in forces:
         total += f
     if total <= 1e-9:
-        return np.full(2, np.nan)
+        return None
     x = y = 0.0
     for f, (px, py) in zip(forces, points):
         x += f * px
         y += f * py
-    return np.array([x / total, y / total])
+    return x / total, y / total
+
+
+def support_box(forces: list, points: list, threshold_n: float = LOADED_THRESHOLD_N
+                ) -> tuple[float, float, float, float]:
+    """(x_min, x_max, y_min, y_max) in m of the loaded sensor points (plain lists); NaN when
+    no sensor carries more than ``threshold_n``."""
+    loaded = [p for f, p in zip(forces, points) if f > threshold_n]
+    if not loaded:
+        return (math.nan,) * 4
+    xs = [p[0] for p in loaded]
+    ys = [p[1] for p in loaded]
+    return min(xs), max(xs), min(ys), max(ys)
+
+
+def centre_of_pressure(forces_n: np.ndarray, points_xy_m: np.ndarray) -> np.ndarray:
+    """CoP (x, y) in m of normal forces (N,) at points (N, 2); NaN when nothing is loaded."""
+    cop = cop_xy(np.asarray(forces_n, dtype=float).reshape(-1).tolist(),
+                 np.asarray(points_xy_m, dtype=float).reshape(-1, 2).tolist())
+    return np.full(2, np.nan) if cop is None else np.array(cop)
 
 
 def support_extents(forces_n: np.ndarray, points_xy_m: np.ndarray,
                     threshold_n: float = LOADED_THRESHOLD_N) -> np.ndarray:
     """(x_min, x_max, y_min, y_max) of S in m; NaN when no sensor is loaded."""
-    loaded = np.asarray(forces_n) > threshold_n
-    if not loaded.any():
-        return np.full(4, np.nan)
-    pts = np.asarray(points_xy_m)[loaded]
-    return np.array([pts[:, 0].min(), pts[:, 0].max(), pts[:, 1].min(), pts[:, 1].max()])
+    return np.array(support_box(np.asarray(forces_n, dtype=float).reshape(-1).tolist(),
+                                np.asarray(points_xy_m, dtype=float).reshape(-1, 2).tolist(),
+                                threshold_n))
 
 
 def support_polygon(forces_n: np.ndarray, points_xy_m: np.ndarray,
