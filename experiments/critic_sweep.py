@@ -45,13 +45,15 @@ from biped_marl.agents.critics import AHCCritic, FuzzyCritic, critic_from_dict
 from biped_marl.agents.paper import BETA, GAMMA
 from biped_marl.workers.config import TrainConfig
 from biped_marl.env import AGENTS
-from biped_marl.workers.evaluation import FALL_PENALTY, FITNESS_EPSILON
+from biped_marl.workers.evaluation import (FALL_PENALTY, FITNESS_EPSILON, capped_mean_abs,
+                                           missing_steps)
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.protocols import ranks, survival_key
 from biped_marl.workers.run_folder import load_run
 from biped_marl.workers.seeds import WINDOW_DESIGN, CRITIC, GA, agent_rng, derived_seed
 from biped_marl.workers.statistics import spearman_rho
 from biped_marl.workers.generation import make_rollout_task
+from biped_marl.workers.training import Trainer
 
 PURPOSE = WINDOW_DESIGN
 """Seed purpose of this instrument, apart from every training stream (and critic_ranking's)."""
@@ -71,9 +73,9 @@ def window_mean_abs(critic, window, agent: str, window_steps: int) -> float:
     """A window's mean|r̂| as the rollout scores it: |r̂| saturated at 1, and 1 for every
     step after a fall."""
     r_hat = td_errors(critic, window.agents[agent].transitions)
-    missing = max(window_steps - window.steps, 0) if window.fell else 0
     total = float(np.minimum(np.abs(r_hat[:window_steps]), FALL_PENALTY).sum())
-    return (total + FALL_PENALTY * missing) / max(window_steps, 1)
+    return capped_mean_abs(total, missing_steps(window.steps, window_steps, window.fell),
+                           window_steps)
 
 
 def starting_critic(agent_type, seed: int, k: int, gamma: float, beta: float):
@@ -85,12 +87,9 @@ def starting_critic(agent_type, seed: int, k: int, gamma: float, beta: float):
 
 
 def learn(critic, windows: list, agent: str) -> None:
-    """TD updates over the windows' transitions in task order (as the training loop does)."""
+    """TD updates over the windows' transitions in task order (the training loop's)."""
     for w in windows:
-        t = w.agents[agent].transitions
-        for k in range(len(t["r"])):
-            critic.update(t["x"][k], float(t["r"][k]), t["x_next"][k], start=False,
-                          failed=bool(t["failed"][k]))
+        Trainer._learn(critic, w.agents[agent].transitions)
 
 
 def report(paths: list[str]) -> pd.DataFrame:

@@ -87,6 +87,17 @@ def _trace_row(trace: dict, infos: dict) -> None:
         trace.setdefault(key, []).append(value)
 
 
+def missing_steps(steps: int, window_steps: int, fell: bool) -> int:
+    """Control steps of the window a fall cut off (each scores as FALL_PENALTY)."""
+    return max(window_steps - steps, 0) if fell else 0
+
+
+def capped_mean_abs(abs_sum: float, missing: int, window_steps: int) -> float:
+    """A window's mean|r̂|: the sum of the steps' |r̂| (each saturated at FALL_PENALTY),
+    FALL_PENALTY for every step a fall cut off, over the window's steps."""
+    return (abs_sum + FALL_PENALTY * missing) / max(window_steps, 1)
+
+
 def rollout(env, actor_kind: str | dict, genomes: dict, critics: dict, seed: int, max_time_s: float,
             index: int = 0, record: bool = False,
             disturbances: dict | None = None, keep_transitions: bool = True) -> RolloutResult:
@@ -139,11 +150,10 @@ def rollout(env, actor_kind: str | dict, genomes: dict, critics: dict, seed: int
             _trace_row(trace, infos)
         obs = next_obs
         steps += 1
-    missing = max(window_steps - steps, 0) if fell else 0
+    missing = missing_steps(steps, window_steps, fell)
     outcomes = {}
     for a in AGENTS:
-        total = abs_sum[a] + FALL_PENALTY * missing
-        mean = total / max(window_steps, 1)
+        mean = capped_mean_abs(abs_sum[a], missing, window_steps)
         fitness = 1.0 / (mean + FITNESS_EPSILON)
         if fell and steps < window_steps:
             fitness = min(fitness, steps / window_steps / (FALL_PENALTY + FITNESS_EPSILON))
