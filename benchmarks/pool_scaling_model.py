@@ -21,7 +21,7 @@
 Run on a machine with nothing else running (the measurement is wall time):
 
     python benchmarks/pool_scaling_model.py --measure
-    python benchmarks/pool_scaling_model.py --population 100 --scenarios 12 --generations 1
+    python benchmarks/pool_scaling_model.py --size-for-workers 64 --generations 1 --record-workers 2
 """
 
 from __future__ import annotations
@@ -37,10 +37,13 @@ import time
 
 from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.pool import IN_FLIGHT, WorkerPool, _TaskQueue
+from biped_marl.workers.scaling import sized_for
 from biped_marl.workers.training import Trainer
 
 WORKER_COUNTS = (1, 2, 4, 8, 16, 32, 64)
 """The pool sizes the model predicts."""
+EFFICIENCY_GOALS = {16: 0.8, 64: 0.6}
+"""Goal: predicted efficiency (speedup over workers) at these pool sizes."""
 TOLERANCE = 0.10
 """Goal: the predicted 1- and 2-worker generation times within this share of the measured."""
 
@@ -268,32 +271,45 @@ def main(argv: list[str] | None = None) -> list[dict]:
     p.add_argument("--generations", type=int, default=2)
     p.add_argument("--population", type=int, default=None, help="None: the protocol's")
     p.add_argument("--scenarios", type=int, default=6)
+    p.add_argument("--size-for-workers", type=int, default=None, metavar="N",
+                   help="population and scenarios of gafrl-train --size-for-workers N")
+    p.add_argument("--record-workers", type=int, default=1,
+                   help="workers of the recording run (1: the task durations of a lone "
+                        "worker; more: of busy cores, as on a cluster node)")
     p.add_argument("--validation-seeds", type=int, default=16)
     p.add_argument("--window-s", type=float, default=None)
     p.add_argument("--max-walk-time-s", type=float, default=120.0)
     p.add_argument("--measure", action="store_true",
                    help="also measure the 2-worker time and check the model against both")
     ns = p.parse_args(argv)
+    if ns.size_for_workers is not None:
+        ns.population, ns.scenarios = sized_for(ns.size_for_workers)
     with tempfile.TemporaryDirectory() as out:
         config = TrainConfig(agent_type=ns.agent, seed=ns.seed, population=ns.population,
                              scenarios=ns.scenarios, validation_seeds=ns.validation_seeds,
                              window_s=ns.window_s, max_walk_time_s=ns.max_walk_time_s,
                              out=out)
         measured = {}
-        measured[1], results = measure(config, ns.generations, 1, record=True)
+        wall, results = measure(config, ns.generations, ns.record_workers, record=True)
+        measured[ns.record_workers] = wall
         if ns.measure:
-            measured[2], _ = measure(config, ns.generations, 2, record=False)
+            for workers in (1, 2):
+                if workers not in measured:
+                    measured[workers], _ = measure(config, ns.generations, workers,
+                                                   record=False)
         rows = [simulate(config, results, ns.generations, n) for n in WORKER_COUNTS]
-    report(config, ns.generations, rows, measured)
+    report(config, ns.generations, rows, measured, ns.record_workers)
     return rows
 
 
-def report(config: TrainConfig, generations: int, rows: list, measured: dict) -> None:
+def report(config: TrainConfig, generations: int, rows: list, measured: dict,
+           recorded: int) -> None:
     """Print the predictions (module doc, step 3)."""
     base = rows[0]["generation_s"]
-    print(f"{config.agent_type}, population {config.population}, K {config.scenarios}, windows "
-          f"{config.window_s} s, {config.validation_seeds} validation seeds of "
-          f"{config.max_walk_time_s} s; mean of {generations} generations")
+    print(f"{config.agent_type}, population {config.population}, K {config.scenarios}, "
+          f"windows {config.window_s} s, {config.validation_seeds} validation seeds of "
+          f"{config.max_walk_time_s} s; mean of {generations} generation(s); task durations "
+          f"recorded on {recorded} worker(s)")
     print("workers  generation s  speedup  efficiency   windows s  race s  driver s  "
           "estimated walks")
     for r in rows:
@@ -301,7 +317,12 @@ def report(config: TrainConfig, generations: int, rows: list, measured: dict) ->
         print(f"{r['workers']:7d}  {r['generation_s']:12.2f}  {speedup:7.2f}  "
               f"{speedup / r['workers']:10.2f}  {r['windows_s']:10.2f}  {r['race_s']:6.2f}  "
               f"{r['driver_s']:8.2f}  {r['estimated_walks']:15.1f}")
-    for n, wall in measured.items():
+    for n, goal in EFFICIENCY_GOALS.items():
+        row = next(r for r in rows if r["workers"] == n)
+        efficiency = base / row["generation_s"] / n
+        print(f"efficiency at {n} workers: {efficiency:.2f} (goal >= {goal}: "
+              f"{'met' if efficiency >= goal else 'NOT met'})")
+    for n, wall in sorted(measured.items()):
         predicted = next(r["generation_s"] for r in rows if r["workers"] == n)
         error = predicted / wall - 1
         verdict = "within" if abs(error) <= TOLERANCE else "OUTSIDE"
