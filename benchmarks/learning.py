@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import json
 import shlex
 import sys
 from pathlib import Path
@@ -63,13 +62,13 @@ ABLATIONS = {
 def run(out: Path, agent: str, seed: int, extra: list[str], cache: Path,
         workers: int | None, budget: float | None, held_out: int | None = None,
         train: bool = True) -> tuple[dict, str]:
-    """Train (or resume, or read) one run; return its summary and how it was obtained.
+    """Train (or resume, or read) one run through the reproduction's runner
+    (``reproduce.train_or_read``); return its summary and how it was obtained.
     FileNotFoundError for an unfinished run when ``train`` is False."""
-    from biped_marl.workers.cli import train_main
+    from biped_marl.workers.cli import parse_train_args
+    from biped_marl.workers.reproduce import train_or_read
 
-    if (out / "summary.json").exists():
-        return json.loads((out / "summary.json").read_text()), "read"
-    if not train:
+    if not train and not (out / "summary.json").exists():
         raise FileNotFoundError(out)
     argv = ["--agent", agent, "--seed", str(seed), "--out", str(out), "--quiet",
             "--reference-cache", str(cache), *extra]
@@ -79,13 +78,11 @@ def run(out: Path, agent: str, seed: int, extra: list[str], cache: Path,
         argv += ["--max-sim-seconds", str(budget)]
     if held_out:
         argv += ["--held-out-seeds", str(held_out)]
-    how = "trained"
-    if (out / "checkpoint.json").exists():
-        argv.append("--resume")
-        how = "resumed"
-    print(f"--- {how[:-2]}ing {agent} seed {seed} {' '.join(extra)} -> {out}", file=sys.stderr,
-          flush=True)
-    return train_main(argv), how
+    config, _, _ = parse_train_args(argv)
+    if not (out / "summary.json").exists():
+        print(f"--- {agent} seed {seed} {' '.join(extra)} -> {out}", file=sys.stderr,
+              flush=True)
+    return train_or_read(config)
 
 
 def versus_linear(out: Path, cache: Path) -> str:
