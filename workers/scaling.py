@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 
-BASE_WORKERS = 16
+BASE_WORKERS = 8
 """Up to this many workers the robust defaults (P 20, K 6) are kept."""
 WINDOWS_PER_WORKER = 36
 """Beyond BASE_WORKERS: window rollouts per worker and generation that the sizing keeps."""
