@@ -1,10 +1,11 @@
 """Pool scaling model: measured task durations, the pool's scheduling replayed for 1–64 workers.
 
-1. **Measure.** Real generations of a training config run on a real local Ray pool with 1
-   and then 2 workers (``--measure``), timed on the driver. The 1-worker run records every
-   task's result and its own compute time (``RolloutResult.compute_s``): window rollouts,
-   validation walks, champion walks. The driver's own work between the pool calls (critic
-   TD updates, ranking, the GA) is measured in the replay below.
+1. **Measure.** Real generations of a training config run on a real local Ray pool,
+   timed on the driver. The recording run (1 worker, or ``--record-workers``) keeps every
+   task's result and its own compute time (``RolloutResult.compute_s``): window rollouts
+   and validation walks. With ``--measure`` the same generations also run on 1 and 2
+   workers, the times the model is checked against. The driver's own work between the
+   pool calls (critic TD updates, ranking, the GA) is measured in the replay below.
 2. **Replay.** The same generations run again through the real training code
    (``Trainer._ga_iteration``, the real protocol and validation race), on a
    :class:`SimulatedPool` of N virtual workers: a pool call hands out the recorded results and
