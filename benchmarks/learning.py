@@ -46,6 +46,7 @@ ABLATIONS = {
     "robust (default)": [],
     "no common seeds": ["--no-common-seeds"],
     "critic-only ranking": ["--ranking", "critic"],
+    "value ranking (no smooth windows)": ["--ranking", "value"],
     "inverse r-hat ranking (the earlier default)": ["--ranking", "survival"],
     "tracking ranking (no critic)": ["--ranking", "tracking"],
     "champion by walks alone": ["--champion", "validated"],

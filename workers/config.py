@@ -19,7 +19,7 @@ PROTOCOL_DEFAULTS = {
     "robust": {"population": 20, "window_s": 8.0, "init_noise": 3.0, "mutation_range": 3.0,
                "mutation_probability": 0.8, "window_push_interval_s": 2.0,
                "window_push_scale": 1.0, "validation_top_k": 0, "partner": "best",
-               "ranking": "value", "champion": "smooth"},
+               "ranking": "smooth", "champion": "smooth"},
 }
 """Per-protocol defaults of the options left as None. ``paper`` is §5.1 (population 100,
 mutation probability 0.1 at one site, U(−1, 1) gene-scale steps) with the near-clone start
@@ -41,7 +41,7 @@ PAPER_FIXED = ("champion", 1, "survival", "validated")
 """partner, validation_top_k, ranking and champion as paper-protocol configs record them (the
 options do not apply to paper)."""
 CHOICES = {"pairing": ("coevolution", "index"),
-           "ranking": ("value", "smooth", "survival", "tracking", "critic"),
+           "ranking": ("smooth", "value", "survival", "tracking", "critic"),
            "champion": ("smooth", "validated", "argmax"), "partner": ("best", "champion")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
@@ -118,14 +118,14 @@ class TrainConfig:
     common_seeds: bool = True
     """robust: every evaluation of a generation sees the same K seeds (else its own)."""
     ranking: str | None = None
-    """robust: "value" (windows survived, time survived, then the critic's mean value v(x)
-    of the states walked: its estimate of the reinforcement they earn), "survival" (the
-    same, then the critic's 1/(mean|r̂| + ε)), "tracking" (the same, then the measured
-    Table 4 reinforcement: no critic), "smooth" (windows survived, then windows survived
-    with the agent's plane chattering on at most 25 % of the steps, then time survived,
-    then the critic's mean value) or "critic" (the paper's per-window 1/|r̂| with the
-    faller cap, averaged over the K windows); ``protocols.ranking_key``. None: the
-    protocol's (robust "value"; paper has no ranking and keeps "survival")."""
+    """robust: "smooth" (windows survived, then windows survived with the agent's plane
+    chattering on at most 25 % of the steps, then time survived, then the critic's mean
+    value v(x) of the states walked: its estimate of the reinforcement they earn), "value"
+    (windows survived, time survived, then the critic's mean value), "survival" (the same,
+    then the critic's 1/(mean|r̂| + ε)), "tracking" (the same, then the measured Table 4
+    reinforcement: no critic) or "critic" (the paper's per-window 1/|r̂| with the faller
+    cap, averaged over the K windows); ``ranking.ranking_key``. None: the protocol's
+    (robust "smooth"; paper has no ranking and keeps "survival")."""
     champion: str | None = None
     """robust: "smooth" (the best of the candidates on the M validation seeds: most seeds
     walked, then the smallest RMS ZMP tracking error of its walks, then the longest walk;
