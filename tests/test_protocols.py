@@ -14,7 +14,7 @@ from biped_marl.workers.cli import parse_train_args, train_main
 from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.evaluation import AGENTS, rollout
 from biped_marl.workers.pool import InProcessPool, WorkerPool
-from biped_marl.workers.validation import best_record, lookahead
+from biped_marl.workers.validation import best_record, lookahead, successes_of
 from biped_marl.workers.protocols import (GenerationContext, RobustProtocol, ValidationWalk,
                                           ranks, select_champion, smooth_enough, walk_record,
                                survival_key)
@@ -146,6 +146,23 @@ def test_the_smooth_champion_prefers_tracking_among_alike_records():
     assert select_champion([legacy, smooth], "validated")[0] == 0
     assert ValidationWalk.from_list(legacy[0]).zmp_rms_x_m != \
         ValidationWalk.from_list(legacy[0]).zmp_rms_x_m  # NaN: not measured
+
+
+def test_the_calm_champion_counts_only_smooth_walks():
+    def walk(ok, chatter_x, chatter_y=0.1, rms=0.04):
+        return ValidationWalk(120.0 if ok else 50.0, ok, 1.0, 1.0, rms, rms, chatter_x,
+                              chatter_y).to_list()
+
+    rough = [walk(True, 0.9, rms=0.03)] * 4                 # walks all 4, chatters in x
+    half = [walk(True, 0.1), walk(True, 0.1), walk(True, 0.4), walk(False, 0.1)]
+    calm = [walk(True, 0.1)] * 3 + [walk(False, 0.1)]       # 3 smooth successes
+    assert [successes_of(r, "calm") for r in (rough, half, calm)] == [0, 2, 3]
+    assert successes_of(rough) == 4 and successes_of(rough, "smooth") == 4
+    assert select_champion([rough, calm], "smooth")[0] == 0  # 4 of 4 sets the bar
+    assert select_champion([rough, calm], "calm") == (1, 3, 410.0)
+    assert select_champion([rough, half, calm], "calm", best_ever=4)[0] == 2  # within 1
+    assert best_record({"a": rough, "b": calm}, "calm") == 3
+    assert successes_of([[120.0, True, 1.0, 1.0]], "calm") == 0  # no quality figures
 
 
 def test_a_survivor_ranks_above_a_faller_whatever_the_critic_says():

@@ -42,7 +42,7 @@ PAPER_FIXED = ("champion", 1, "survival", "validated")
 options do not apply to paper)."""
 CHOICES = {"pairing": ("coevolution", "index"),
            "ranking": ("smooth", "value", "survival", "tracking", "critic"),
-           "champion": ("smooth", "validated", "argmax"), "partner": ("best", "champion")}
+           "champion": ("smooth", "calm", "validated", "argmax"), "partner": ("best", "champion")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
 
@@ -129,7 +129,9 @@ class TrainConfig:
     champion: str | None = None
     """robust: "smooth" (the best of the candidates on the M validation seeds: most seeds
     walked, then the smallest RMS ZMP tracking error of its walks, then the longest walk;
-    success also needs their chatter at most 0.25 in each plane), "validated" (most seeds
+    success also needs their chatter at most 0.25 in each plane), "calm" (as "smooth", with
+    a seed counted only when its walk is also smooth: chatter at most 0.25 in each plane),
+    "validated" (most seeds
     walked, then the longest walk; success is all M seeds) or "argmax" (the top genome of
     each agent, validated only for the success test); None: the protocol's (robust
     "smooth"; paper keeps "validated")."""

@@ -31,8 +31,8 @@ from .evaluation import FITNESS_EPSILON
 from .generation import GenerationContext, GenerationOutcome, rollout_task
 from .ranking import ranking_key, ranks
 from .seeds import scenario_seeds, validation_seeds
-from .validation import (ValidationWalk, best_record, pair_key, race, select_champion,
-                         smooth_enough)
+from .validation import (QUALITY_RULES, ValidationWalk, best_record, pair_key, race,
+                         select_champion, smooth_enough)
 
 ROBUST_COLUMNS = [
     "mean_survived_x", "mean_survived_y", "best_survived_x", "best_survived_y",
@@ -194,15 +194,15 @@ class RobustProtocol:
         cache = ctx.memory.setdefault("validation", {})
         seeds = validation_seeds(cfg.seed, cfg.validation_seeds)
         fresh = [(genomes, k) for _, genomes, k in unique if k not in cache]
-        smooth = cfg.champion == "smooth"  # quality counts within a slack of the best record
+        smooth = cfg.champion in QUALITY_RULES  # quality counts within a slack of the best
         walks, traces = self._race(ctx, fresh, seeds, frozen,
                                    [cache[k] for _, _, k in unique if k in cache],
-                                   best_record(cache) if smooth else 0)
+                                   best_record(cache, cfg.champion) if smooth else 0)
         for _, k in fresh:
             cache[k] = traces[k][1]
         index, successes, walked = select_champion([cache[k] for _, _, k in unique],
                                                    cfg.champion,
-                                                   best_record(cache) if smooth else 0)
+                                                   best_record(cache, cfg.champion) if smooth else 0)
         source, champion, key = unique[index]
         return Validation(source=source,
                           champion={a: np.array(champion[a], dtype=float) for a in AGENTS},

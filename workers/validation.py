@@ -68,8 +68,18 @@ class ValidationWalk:
                 self.zmp_rms_x_m, self.zmp_rms_y_m, self.chatter_x_share, self.chatter_y_share]
 
 
-def successes_of(record: list) -> int:
-    """Validation seeds walked 120 s in a cached record (a list of walk lists)."""
+QUALITY_RULES = ("smooth", "calm")
+"""Champion rules whose records keep the walks' quality figures and choose by tracking
+within SMOOTH_SLACK_SEEDS of the best record."""
+
+
+def successes_of(record: list, rule: str = "validated") -> int:
+    """Validation seeds a cached record (a list of walk lists) counts as successes: walked
+    120 s; under ``calm`` also smooth, the measured ZMP chattering on at most
+    SMOOTH_CHATTER_SHARE of the walk's steps in each plane."""
+    if rule == "calm":
+        return sum(bool(w[1]) and len(w) > 7 and w[6] <= SMOOTH_CHATTER_SHARE
+                   and w[7] <= SMOOTH_CHATTER_SHARE for w in record)
     return sum(bool(w[1]) for w in record)
 
 
@@ -90,7 +100,7 @@ among them the best tracking wins."""
 
 def slack(rule: str) -> int:
     """Validation seeds by which a candidate may trail the best record and still be chosen."""
-    return SMOOTH_SLACK_SEEDS if rule == "smooth" else 0
+    return SMOOTH_SLACK_SEEDS if rule in QUALITY_RULES else 0
 
 
 def select_champion(records: list[list], rule: str = "validated",
@@ -103,29 +113,32 @@ def select_champion(records: list[list], rule: str = "validated",
     - ``smooth``: of the candidates within SMOOTH_SLACK_SEEDS of the most seeds succeeded
       (by any candidate here, or ``best_ever``, the best record of the run), the smallest
       mean RMS ZMP tracking error of its walks (both planes), then the most seeds, then the
-      longest total walk, then the earliest.
+      longest total walk, then the earliest;
+    - ``calm``: as ``smooth``, with a seed a success only when its walk is also smooth
+      (``successes_of``), so a walker that chatters cannot raise the bar.
 
     Returns (index, successes, total walk time in s)."""
     if not records:
         raise ValueError("select_champion needs at least one candidate")
-    floor = max([best_ever] + [successes_of(r) for r in records]) - slack(rule)
+    floor = max([best_ever] + [successes_of(r, rule) for r in records]) - slack(rule)
     keys = []
     for n, r in enumerate(records):
         walks = [ValidationWalk.from_list(w) for w in r]
         walked = fixed_order.fsum([w.walk_time_s for w in walks])
-        if rule == "smooth":
-            if successes_of(r) >= floor:
-                keys.append((-tracking_error_m(walks), successes_of(r), walked, -n))
+        if rule in QUALITY_RULES:
+            if successes_of(r, rule) >= floor:
+                keys.append((-tracking_error_m(walks), successes_of(r, rule), walked, -n))
         else:
-            keys.append((successes_of(r), walked, -n))
+            keys.append((successes_of(r, rule), walked, -n))
     best = max(keys)
     index = -best[-1]
-    return index, successes_of(records[index]), best[-2]
+    return index, successes_of(records[index], rule), best[-2]
 
 
-def best_record(cache: dict) -> int:
-    """The most validation seeds any candidate of the run walked (0 for an empty cache)."""
-    return max((successes_of(r) for r in cache.values()), default=0)
+def best_record(cache: dict, rule: str = "validated") -> int:
+    """The most validation seeds any candidate of the run counts as successes under ``rule``
+    (0 for an empty cache)."""
+    return max((successes_of(r, rule) for r in cache.values()), default=0)
 
 
 def smooth_enough(record: list) -> bool:
@@ -141,7 +154,7 @@ def walk_record(walk, rule: str) -> list:
     ``smooth`` champion rule, the first four fields alone otherwise (the bytes of runs
     written before quality was measured)."""
     record = ValidationWalk.of(walk).to_list()
-    return record if rule == "smooth" else record[:4]
+    return record if rule in QUALITY_RULES else record[:4]
 
 
 def lookahead(workers: int, candidates: int) -> int:
@@ -170,7 +183,8 @@ def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
     traces: dict = {}
     walks_all: list = []
     margin = slack(ctx.config.champion)
-    floor = max([best_ever] + [successes_of(r) for r in known])
+    rule = ctx.config.champion
+    floor = max([best_ever] + [successes_of(r, rule) for r in known])
     active = list(range(len(fresh)))
     done: dict = {}
     with (ctx.stream() if ctx.stream is not None else SequentialStream(ctx.map)) as stream:
@@ -201,9 +215,9 @@ def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
                     traces[k] = mine[0].trace
                 records[k] += [walk_record(w, ctx.config.champion) for w in mine]
             left = len(seeds) - RACE_SEEDS * r - len(batch)
-            floor = max([floor] + [successes_of(records[fresh[c][1]]) for c in active])
+            floor = max([floor] + [successes_of(records[fresh[c][1]], rule) for c in active])
             active = [c for c in active
-                      if successes_of(records[fresh[c][1]]) + left >= floor - margin]
+                      if successes_of(records[fresh[c][1]], rule) + left >= floor - margin]
             kept = set(active)
             stream.drop(lambda key: key[0] not in kept)
             while active and queued < min(r + 1 + lookahead(ctx.workers, len(active)),
