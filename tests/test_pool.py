@@ -120,11 +120,10 @@ def test_early_faller_ranks_below_survivor():
                                    for a in critics}, critics, seed=1, max_time_s=3.0)
     env.close()
     assert faller.fell and not survivor.fell
+    assert later.fell and later.walk_time_s > faller.walk_time_s  # a smaller lean falls later
     for a in critics:
         assert faller.agents[a].fitness < survivor.agents[a].fitness
-    if later.fell and later.walk_time_s > faller.walk_time_s:
-        for a in critics:
-            assert faller.agents[a].fitness < later.agents[a].fitness
+        assert faller.agents[a].fitness < later.agents[a].fitness  # the later faller ranks above
 
 
 def test_a_rollout_takes_one_actor_kind_per_agent():

@@ -31,21 +31,22 @@ class DemoArgs:
     """Gain on the normalised ZMP error rate (degrees per unit)."""
 
 
-def run_demo(args: DemoArgs) -> dict:
-    """Walk once with θ = −k1·obs0 − k2·obs1 for both agents; write and return the summary."""
-    import pandas as pd
-
+def walk_linear_law(seconds: float, seed: int, k1: float, k2: float) -> tuple[list, dict]:
+    """Walk once on ``biped_walk_v1`` through the public PettingZoo API alone, with
+    θ = −k1·obs0 − k2·obs1 (degrees) for both agents; return one row per control step (time,
+    ZMP measured / desired / model and support bounds in m, θ in degrees, Eq. 12's r) and
+    agent_x's last info (walk time, distance, fell, success)."""
     from biped_marl import biped_walk_v1
 
     from .evaluation import trace_row
 
-    if not args.seconds > 0:
-        raise ValueError(f"--seconds must be > 0, got {args.seconds}")
-    env = biped_walk_v1.parallel_env(max_walk_time_s=args.seconds)
-    obs, infos = env.reset(seed=args.seed)
+    if not seconds > 0:
+        raise ValueError(f"--seconds must be > 0, got {seconds}")
+    env = biped_walk_v1.parallel_env(max_walk_time_s=seconds)
+    obs, infos = env.reset(seed=seed)
     rows = []
     while env.agents:
-        actions = {a: np.array([-args.k1 * obs[a][0] - args.k2 * obs[a][1]], np.float32)
+        actions = {a: np.array([-k1 * obs[a][0] - k2 * obs[a][1]], np.float32)
                    for a in env.agents}
         obs, rewards, terms, truncs, infos = env.step(actions)
         row = trace_row(infos)
@@ -54,7 +55,14 @@ def run_demo(args: DemoArgs) -> dict:
                         f"r_crisp_{plane}": infos[agent]["r_crisp"]})
         rows.append(row)
     env.close()
-    last = infos["agent_x"]
+    return rows, infos["agent_x"]
+
+
+def run_demo(args: DemoArgs) -> dict:
+    """Walk once with the linear law (``walk_linear_law``); write and return the summary."""
+    import pandas as pd
+
+    rows, last = walk_linear_law(args.seconds, args.seed, args.k1, args.k2)
     summary = {"walk_time_s": last["walk_time_s"], "distance_m": last["distance_m"],
                "planned_distance_m": last["planned_distance_m"], "fell": last["fell"],
                "success": last["success"], "seed": args.seed, "law": [args.k1, args.k2]}
