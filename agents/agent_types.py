@@ -78,15 +78,16 @@ def get_agent_type(name: str) -> AgentType:
     return AGENT_TYPES[name]
 
 
+ACTORS = {"fuzzy": FuzzyActionNetwork, "nn": NeuralActor, "linear": LinearLaw}
+"""The actor kinds by name: each class decodes a genome (``from_genome``). A new actor is one
+module with its class plus one entry here."""
+
+
 def actor_from_genome(kind: str, genome):
     """Decode a genome into a policy of the given actor kind."""
-    if kind == "fuzzy":
-        return FuzzyActionNetwork.from_genome(genome)
-    if kind == "nn":
-        return NeuralActor.from_genome(genome)
-    if kind == "linear":
-        return LinearLaw.from_genome(genome)
-    raise ValueError(f"unknown actor kind {kind!r}; expected 'fuzzy', 'nn' or 'linear'")
+    if kind not in ACTORS:
+        raise ValueError(f"unknown actor kind {kind!r}; expected one of {sorted(ACTORS)}")
+    return ACTORS[kind].from_genome(genome)
 
 
 def actor_from_dict(data: dict):

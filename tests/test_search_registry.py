@@ -90,3 +90,15 @@ def test_unknown_names_are_refused_naming_the_choices():
     with pytest.raises(ValueError, match="expected one of"):
         get_protocol("tournament")
     assert set(PROTOCOLS) == set(PROTOCOL_DEFAULTS)  # every protocol has its defaults
+
+
+def test_the_registries_name_every_kind_and_refuse_an_unknown_one():
+    from biped_marl.agents.agent_types import ACTORS, AGENT_TYPES, actor_from_genome
+    from biped_marl.workers.protocols import PROTOCOLS, get_protocol
+
+    assert {t.actor for t in AGENT_TYPES.values()} <= set(ACTORS)
+    for name in PROTOCOLS:
+        protocol = get_protocol(name)
+        assert protocol.name == name and callable(protocol.generation)
+    with pytest.raises(ValueError, match="unknown actor kind 'spline'"):
+        actor_from_genome("spline", [0.0])

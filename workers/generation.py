@@ -7,6 +7,7 @@ The training loop hands a protocol a :class:`GenerationContext` and takes back a
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Protocol
 
 
 @dataclass
@@ -55,6 +56,20 @@ class GenerationOutcome:
     """A ZMP trace of the champion, if one was recorded."""
     timings: dict = field(default_factory=dict)
     """Wall-time split (s)."""
+
+
+class FitnessProtocol(Protocol):
+    """What the training loop needs of a fitness protocol (``workers.protocols.PROTOCOLS``)."""
+
+    name: str
+    """The ``--protocol`` name."""
+    columns: list
+    """The protocol's own generations.csv columns, after the common ones."""
+
+    def generation(self, ctx: GenerationContext, pops: dict, critics: dict
+                   ) -> GenerationOutcome:
+        """Run one generation: rollouts, one fitness per genome per agent, the critics' TD
+        updates (through ``ctx.learn``) and the champion."""
 
 
 def make_rollout_task(actor_kind, genomes: dict, critics: dict, seed: int, max_time_s: float,

@@ -28,7 +28,7 @@ Two ship:
 
 from __future__ import annotations
 
-from .generation import GenerationContext, GenerationOutcome, rollout_task
+from .generation import FitnessProtocol, GenerationContext, GenerationOutcome, rollout_task
 from .paper_protocol import PaperProtocol
 from .ranking import ranking_key, ranks, survival_key
 from .robust_protocol import ROBUST_COLUMNS, RobustProtocol
@@ -37,7 +37,7 @@ from .validation import (RACE_SEEDS, SMOOTH_CHATTER_SHARE, ValidationWalk, pair_
 
 _rollout_task = rollout_task  # the name the race's tests use
 
-__all__ = ["GenerationContext", "GenerationOutcome", "PROTOCOLS", "PaperProtocol",
+__all__ = ["FitnessProtocol", "GenerationContext", "GenerationOutcome", "PROTOCOLS", "PaperProtocol",
            "RACE_SEEDS", "ROBUST_COLUMNS", "RobustProtocol", "SMOOTH_CHATTER_SHARE",
            "ValidationWalk", "get_protocol", "pair_key", "ranking_key", "ranks",
            "rollout_task", "select_champion", "smooth_enough", "survival_key", "walk_record"]
@@ -48,7 +48,7 @@ PROTOCOLS = {"robust": RobustProtocol, "paper": PaperProtocol}
 here and its defaults in ``config.PROTOCOL_DEFAULTS``."""
 
 
-def get_protocol(name: str):
+def get_protocol(name: str) -> FitnessProtocol:
     """A new instance of the protocol called ``name``."""
     if name not in PROTOCOLS:
         raise ValueError(f"unknown protocol {name!r}; expected one of {list(PROTOCOLS)}")
