@@ -36,6 +36,14 @@ def cluster():
         c.shutdown()
 
 
+@pytest.fixture(scope="module")
+def local_run(tmp_path_factory) -> Path:
+    """The short run on a local 2-worker Ray: the bytes every other way must give."""
+    out = tmp_path_factory.mktemp("local") / "run"
+    train_main([*RUN, "--out", str(out)])
+    return out
+
+
 def _generations(folder: Path) -> bytes:
     return (folder / "generations.csv").read_bytes()
 
@@ -54,10 +62,9 @@ def _wait_for_rows(folder: Path, rows: int, process, timeout_s: float = 300.0) -
     raise AssertionError(f"no generation {rows} in {timeout_s:.0f} s")
 
 
-def test_a_multi_node_run_and_a_lost_node_give_the_local_bytes(cluster, tmp_path):
+def test_a_multi_node_run_and_a_lost_node_give_the_local_bytes(cluster, local_run, tmp_path):
     c, nodes = cluster
-    local = tmp_path / "local"
-    train_main([*RUN, "--out", str(local)])
+    local = local_run
     joined = tmp_path / "joined"
     train_main([*RUN, "--address", c.address, "--out", str(joined)])
     assert _generations(joined) == _generations(local)
@@ -112,11 +119,10 @@ def _wait_for_http(url: str, head, timeout_s: float = 120.0) -> None:
             time.sleep(0.5)
 
 
-def test_a_ray_job_writes_the_run_folder_with_the_local_bytes(tmp_path):
+def test_a_ray_job_writes_the_run_folder_with_the_local_bytes(local_run, tmp_path):
     """``ray job submit -- gafrl-train …`` against a ``ray start --head``: the job joins the
     head's cluster (RAY_ADDRESS, set by Ray for the job) and writes the run folder."""
-    local = tmp_path / "local"
-    train_main([*RUN, "--out", str(local)])
+    local = local_run
     ray_bin = str(Path(sys.executable).parent / "ray")
     port, dashboard = _free_port(), _free_port()
     env = {**os.environ, "RAY_ADDRESS": ""}
