@@ -138,3 +138,40 @@ def pytest_collection_modifyitems(config, items):
                 SLOW_FIXTURES & set(getattr(item, "fixturenames", ())):
             item.add_marker(pytest.mark.slow)
             item.add_marker(pytest.mark.ray)
+
+
+def free_port() -> int:
+    """A free TCP port on loopback."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+from contextlib import contextmanager  # noqa: E402
+
+
+@contextmanager
+def ray_head(port: int, temp_dir: Path, *extra: str):
+    """A ``ray start --head --block`` on loopback in a child process, stopped on exit.
+
+    --block keeps the head in this child: stopping the child stops that head alone (``ray
+    stop`` would stop every Ray on the machine). The head keeps its files (and its address
+    file) in ``temp_dir``, never in the machine's default Ray folder."""
+    import signal
+
+    ray_bin = str(Path(sys.executable).parent / "ray")
+    head = subprocess.Popen([ray_bin, "start", "--head", "--block", "--node-ip-address=127.0.0.1",
+                             f"--port={port}", "--num-cpus=2", f"--temp-dir={temp_dir}",
+                             "--disable-usage-stats", *extra],
+                            env={**os.environ, "RAY_ADDRESS": ""}, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        yield head
+    finally:
+        head.send_signal(signal.SIGTERM)
+        try:
+            head.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            os.killpg(head.pid, signal.SIGKILL)

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from biped_marl.workers.cli import train_main
+from conftest import free_port, ray_head
 
 RUN = ["--agent", "gafrl-b", "--seed", "3", "--population", "4", "--scenarios", "2",
        "--window-s", "1.0", "--validation-seeds", "2", "--max-walk-time-s", "6",
@@ -93,14 +94,6 @@ def test_a_multi_node_run_and_a_lost_node_give_the_local_bytes(cluster, local_ru
     assert "left the cluster" in stderr, stderr[-2000:]
 
 
-def _free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def _wait_for_http(url: str, head, timeout_s: float = 120.0) -> None:
     """Wait until ``url`` answers (the head's job server), bounded."""
     import urllib.error
@@ -124,29 +117,17 @@ def test_a_ray_job_writes_the_run_folder_with_the_local_bytes(local_run, tmp_pat
     head's cluster (RAY_ADDRESS, set by Ray for the job) and writes the run folder."""
     local = local_run
     ray_bin = str(Path(sys.executable).parent / "ray")
-    port, dashboard = _free_port(), _free_port()
-    env = {**os.environ, "RAY_ADDRESS": ""}
+    port, dashboard = free_port(), free_port()
     temp_dir = Path(os.environ["RAY_TMPDIR"]) / "job-head"
-    # --block keeps the head in this child process: stopping it stops that head alone
-    head = subprocess.Popen([ray_bin, "start", "--head", "--block", "--node-ip-address=127.0.0.1",
-                             f"--port={port}", "--num-cpus=2", "--include-dashboard=true",
-                             f"--dashboard-port={dashboard}", f"--temp-dir={temp_dir}",
-                             "--disable-usage-stats"], env=env, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, start_new_session=True)
     job = tmp_path / "job"
-    try:
+    with ray_head(port, temp_dir, "--include-dashboard=true",
+                  f"--dashboard-port={dashboard}") as head:
         _wait_for_http(f"http://127.0.0.1:{dashboard}/api/version", head)
         submitted = subprocess.run(
             [ray_bin, "job", "submit", "--address", f"http://127.0.0.1:{dashboard}", "--",
              str(Path(sys.executable).parent / "gafrl-train"), *RUN, "--out", str(job)],
-            env=env, capture_output=True, text=True, timeout=600)
-    finally:
-        import signal
-        head.send_signal(signal.SIGTERM)
-        try:
-            head.wait(timeout=60)
-        except subprocess.TimeoutExpired:
-            os.killpg(head.pid, signal.SIGKILL)
+            env={**os.environ, "RAY_ADDRESS": ""}, capture_output=True, text=True,
+            timeout=600)
     log = submitted.stdout + submitted.stderr
     assert submitted.returncode == 0, log[-2000:]
     assert "succeeded" in log and "Connected to Ray cluster" in log, log[-2000:]

@@ -5,8 +5,6 @@ import os
 import shutil
 import signal
 import socket
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -167,27 +165,14 @@ def test_bad_configs_are_refused_before_ray_starts(argv, match, capsys):
     assert not ray.is_initialized()
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def test_joins_a_ray_head_on_loopback(tmp_path, two_worker_run):
-    port = _free_port()
-    ray_bin = str(Path(sys.executable).parent / "ray")
-    env = {**os.environ, "RAY_ADDRESS": ""}
-    # --block keeps the head in this child process; stopping the child stops that head
-    # alone (``ray stop`` would stop every Ray on the machine)
+    from conftest import free_port, ray_head
+
+    port = free_port()
     # the head keeps its files (and its address file) in the suite's RAY_TMPDIR, never in
     # the machine's default Ray folder, where a user's plain ray.init() would find a dead cluster
     temp_dir = Path(os.environ["RAY_TMPDIR"]) / "head"
-    head = subprocess.Popen([ray_bin, "start", "--head", "--block", "--node-ip-address=127.0.0.1",
-                             f"--port={port}", "--num-cpus=2", "--include-dashboard=false",
-                             f"--temp-dir={temp_dir}", "--disable-usage-stats"], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
-    try:
+    with ray_head(port, temp_dir, "--include-dashboard=false") as head:
         deadline = time.time() + 60
         while True:
             try:
@@ -199,12 +184,6 @@ def test_joins_a_ray_head_on_loopback(tmp_path, two_worker_run):
                 time.sleep(0.5)
         time.sleep(2.0)  # the GCS port opens before the raylet has registered
         out = _train(tmp_path, "joined", "--address", f"127.0.0.1:{port}")
-    finally:
-        head.send_signal(signal.SIGTERM)
-        try:
-            head.wait(timeout=60)
-        except subprocess.TimeoutExpired:
-            os.killpg(head.pid, signal.SIGKILL)
     assert _csv(out) == _csv(two_worker_run)
     config = (out / "config.json").read_text()
     assert f"127.0.0.1:{port}" in config
