@@ -88,6 +88,32 @@ def test_survival_first_then_the_quality_key(ranking, third):
     assert keys["smooth"][2] == (-1.0 if third == "value" else 0.5)
 
 
+def _quality_window(fell: bool, chatter_x: float, value: float = 0.0):
+    agent = SimpleNamespace(mean_value=value, mean_tracking_reward=0.0, fitness=1.0)
+    return SimpleNamespace(fell=fell, walk_time_s=3.0 if fell else 8.0, agents={"agent_x": agent},
+                           quality={"chatter_x_share": chatter_x, "chatter_y_share": 0.0})
+
+
+def test_smooth_first_ranks_a_chattering_survivor_below_a_smooth_faller():
+    calm, rough = quality.SMOOTH_CHATTER_SHARE, quality.SMOOTH_CHATTER_SHARE + 0.01
+    chatterer = [_quality_window(False, rough)] * 3  # survives all three, never smooth
+    smooth_faller = [_quality_window(False, calm), _quality_window(True, 0.0),
+                     _quality_window(True, 0.0)]
+    smooth_walker = [_quality_window(False, calm, value=-2.0)] * 3
+    smooth_walker_better_value = [_quality_window(False, calm, value=-1.0)] * 3
+    keys = {}
+    for ranking in ("smooth", "smooth-first"):
+        cfg = TrainConfig(ranking=ranking)
+        keys[ranking] = [ranking_key(cfg, 3, "agent_x", w, 1.0) for w in
+                         (chatterer, smooth_faller, smooth_walker, smooth_walker_better_value)]
+    s = keys["smooth"]
+    assert s[0] > s[1]  # "smooth": survival first, so the chatterer wins
+    f = keys["smooth-first"]
+    assert f[1] > f[0]  # "smooth-first": a smooth window outranks surviving rough ones
+    assert f[3] > f[2] > f[1]  # then survival, then the critic's value breaks ties
+    assert f[2][:3] == (3, 3, 24.0) and f[0][:2] == (0, 3)
+
+
 def test_ga_linear_searches_two_gains_from_the_experts_local_gains():
     expert = FuzzyActionNetwork.from_genome(expert_genome())
     assert np.allclose(expert_linear_gains(), local_gains(expert))

@@ -41,7 +41,7 @@ PAPER_FIXED = ("champion", 1, "survival", "validated")
 """partner, validation_top_k, ranking and champion as paper-protocol configs record them (the
 options do not apply to paper)."""
 CHOICES = {"pairing": ("coevolution", "index"),
-           "ranking": ("smooth", "value", "survival", "tracking", "critic"),
+           "ranking": ("smooth", "smooth-first", "value", "survival", "tracking", "critic"),
            "champion": ("smooth", "calm", "validated", "argmax"), "partner": ("best", "champion")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
@@ -120,9 +120,10 @@ class TrainConfig:
     ranking: str | None = None
     """robust: "smooth" (windows survived, then windows survived with the agent's plane
     chattering on at most 25 % of the steps, then time survived, then the critic's mean
-    value v(x) of the states walked: its estimate of the reinforcement they earn), "value"
-    (windows survived, time survived, then the critic's mean value), "survival" (the same,
-    then the critic's 1/(mean|r̂| + ε)), "tracking" (the same, then the measured Table 4
+    value v(x) of the states walked: its estimate of the reinforcement they earn),
+    "smooth-first" (the same keys, windows survived smoothly first), "value" (windows
+    survived, time survived, then the critic's mean value), "survival" (the same, then
+    the critic's 1/(mean|r̂| + ε)), "tracking" (the same, then the measured Table 4
     reinforcement: no critic) or "critic" (the paper's per-window 1/|r̂| with the faller
     cap, averaged over the K windows); ``ranking.ranking_key``. None: the protocol's
     (robust "smooth"; paper has no ranking and keeps "survival")."""

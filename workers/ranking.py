@@ -34,6 +34,9 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
     - ``smooth``: windows survived, then windows survived *smoothly* (the ZMP in the agent's
       plane chattering on at most ``SMOOTH_CHATTER_SHARE`` of the steps: a second failure
       signal, for balance quality), then time survived, then the critic's mean value v(x);
+    - ``smooth-first``: windows survived smoothly first (chattering is a failure signal on
+      a par with falling), then windows survived, then time survived, then the critic's
+      mean value v(x);
     - ``critic``: the paper's per-window 1/|r̂| with the faller cap, averaged.
 
     Before ``critic_warmup_generations`` the critic's third key is 0 (ties).
@@ -46,11 +49,14 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
     elif cfg.ranking == "value":
         third = fixed_order.mean([r.agents[agent].mean_value for r in windows]) \
             if use_critic else 0.0
-    elif cfg.ranking == "smooth":
+    elif cfg.ranking in ("smooth", "smooth-first"):
         survived, walked = survival_key(windows)
         value = fixed_order.mean([r.agents[agent].mean_value for r in windows]) \
             if use_critic else 0.0
-        return survived, smooth_windows(windows, agent), walked, value
+        smooth = smooth_windows(windows, agent)
+        if cfg.ranking == "smooth-first":
+            return smooth, survived, walked, value
+        return survived, smooth, walked, value
     else:  # tracking
         third = fixed_order.mean([r.agents[agent].mean_tracking_reward for r in windows])
     return (*survival_key(windows), third)
