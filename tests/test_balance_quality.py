@@ -23,13 +23,16 @@ from biped_marl.workers.seeds import GA, agent_rng
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _push_recovery():
-    spec = importlib.util.spec_from_file_location("push_recovery",
-                                                  ROOT / "benchmarks" / "push_recovery.py")
+def _benchmark(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # its dataclass looks itself up there
     spec.loader.exec_module(module)
     return module
+
+
+def _push_recovery():
+    return _benchmark("push_recovery")
 
 
 def test_smoothness_is_the_amplitude_weighted_mean_frequency():
@@ -170,6 +173,19 @@ def test_push_recovery_walks_a_grid_and_draws_it(tmp_path):
         assert r["survival_1"] == 1.0 and r["survival_6"] == 0.0
         assert 1.0 <= r["j50_ns"] <= 6.0
     assert (tmp_path / "pr" / "push_recovery.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+@pytest.mark.ray
+def test_preset_walks_compares_controllers_seed_by_seed(tmp_path):
+    out = _benchmark("preset_walks").main(
+        ["--controller", "linear", "--controller", "linear:0,0", "--disturbances", "none",
+         "--seeds", "2", "--max-walk-s", "6", "--workers", "2", "--out", str(tmp_path / "pw")])
+    walks = {r["controller"]: r["walks"] for r in out["summary"]}
+    assert walks == {"linear": 2, "linear:0,0": 0}  # without feedback the gait falls
+    (pair,) = out["mcnemar"]
+    assert (pair["only_first"], pair["only_second"]) == (2, 0) and pair["p"] == 0.5
+    assert len((tmp_path / "pw" / "preset_walks.csv").read_text().splitlines()) == 5
 
 
 def test_the_quick_job_says_plainly_where_the_champion_stands():
