@@ -250,6 +250,8 @@ def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
             "held_out_seeds": 2, "scenarios": 1, "validation_seeds": 1, "stop_on_success": False}
     records = run_all(args, overrides=tiny)
     assert len(records) == 4 * 2 + 5
+    import ray
+    assert not ray.is_initialized()  # the one local Ray of the runs is shut down after them
     out = tmp_path / "paper"
     assert (out / "paper" / "gafrl-c-seed1" / "summary.json").exists()
     assert (out / "robust" / "cmaes-fuzzy-seed0" / "summary.json").exists()

@@ -17,6 +17,7 @@ logic or GAs.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import socket
 
@@ -151,6 +152,23 @@ def _start_local_ray(num_cpus: int) -> None:
             ray.shutdown()
             print(f"local Ray start timed out (attempt {attempt} of {LOCAL_START_ATTEMPTS});"
                   f" retrying", flush=True)
+
+
+@contextlib.contextmanager
+def shared_local_ray(num_cpus: int | None, address: str | None):
+    """One local Ray for every pool opened inside (each pool then joins it and leaves it up),
+    shut down on the way out; a no-op with a cluster ``address`` or a Ray already running.
+    Saves a Ray start and stop per run where many runs follow each other."""
+    import ray
+
+    if address or ray.is_initialized():
+        yield
+        return
+    _start_local_ray(num_cpus or 2)
+    try:
+        yield
+    finally:
+        ray.shutdown()
 
 
 class WorkerPool:

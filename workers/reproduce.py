@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from contextlib import nullcontext
 from dataclasses import dataclass, replace
 from pathlib import Path
 from biped_marl.agents.agent_types import FRL_TYPES, GA_TYPES
@@ -161,6 +162,7 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
     """Run (or skip, or resume) every planned run, then write the tables and figures.
     ``overrides`` replaces TrainConfig fields of every run (small smoke runs in the tests).
     Returns the RunRecords."""
+    from .pool import shared_local_ray
     from .reproduce_report import run_cost, write_costs, write_tables
     from .run_folder import RunFolder, RunFolderError
     from .table5 import RunRecord
@@ -184,33 +186,37 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
           f"{remaining / ASSUMED_SIM_S_PER_WALL_S / 3600:.1f} h at "
           f"{ASSUMED_SIM_S_PER_WALL_S:g} simulated s per wall s", flush=True)
     records, costs, simulated, wall = [], [], 0.0, 0.0
-    for k, config in enumerate(runs, 1):
-        run_dir = Path(config.out)
-        name = f"{config.protocol} {config.agent_type} seed {config.seed}"
-        remaining -= worst_case_sim_seconds(config)
-        if (run_dir / "summary.json").exists():
-            summary = json.loads((run_dir / "summary.json").read_text())
-            note = (f"; STALE: its config differs from the current default in "
-                    f"{', '.join(stale[config.out])}" if config.out in stale else "")
-            print(f"[{k}/{len(runs)}] {name}: finished before, skipped ({run_dir}){note}",
-                  flush=True)
-        elif args.report_only:
-            print(f"[{k}/{len(runs)}] {name}: not finished, left out ({run_dir})", flush=True)
-            continue
-        else:
-            started = time.perf_counter()
-            summary, how = train_or_read(config)
-            took = time.perf_counter() - started
-            spent = summary["sim_seconds_total"] + held_out_sim_seconds(run_dir)
-            simulated, wall = simulated + spent, wall + took
-            rate = simulated / wall if wall > 0 else ASSUMED_SIM_S_PER_WALL_S
-            print(f"[{k}/{len(runs)}] {name}: {how}, "
-                  f"{summary['sim_seconds_total']:,.0f} simulated s in {took / 60:.1f} min, "
-                  f"held-out {summary['held_out_successes']}/{summary['held_out_seeds']}; "
-                  f"ETA at most {remaining / rate / 3600:.1f} h ({rate:.0f} simulated s per "
-                  f"wall s so far)", flush=True)
-        records.append(RunRecord.from_summary(summary, stale.get(config.out, ())))
-        costs.append(run_cost(config))
+    to_train = [c for c in runs if not (Path(c.out) / "summary.json").exists()]
+    one_ray = (shared_local_ray(to_train[0].pool_workers(), to_train[0].address)
+               if to_train and not args.report_only else nullcontext())
+    with one_ray:  # one local Ray for all the runs: no start and stop per run
+        for k, config in enumerate(runs, 1):
+            run_dir = Path(config.out)
+            name = f"{config.protocol} {config.agent_type} seed {config.seed}"
+            remaining -= worst_case_sim_seconds(config)
+            if (run_dir / "summary.json").exists():
+                summary = json.loads((run_dir / "summary.json").read_text())
+                note = (f"; STALE: its config differs from the current default in "
+                        f"{', '.join(stale[config.out])}" if config.out in stale else "")
+                print(f"[{k}/{len(runs)}] {name}: finished before, skipped ({run_dir}){note}",
+                      flush=True)
+            elif args.report_only:
+                print(f"[{k}/{len(runs)}] {name}: not finished, left out ({run_dir})", flush=True)
+                continue
+            else:
+                started = time.perf_counter()
+                summary, how = train_or_read(config)
+                took = time.perf_counter() - started
+                spent = summary["sim_seconds_total"] + held_out_sim_seconds(run_dir)
+                simulated, wall = simulated + spent, wall + took
+                rate = simulated / wall if wall > 0 else ASSUMED_SIM_S_PER_WALL_S
+                print(f"[{k}/{len(runs)}] {name}: {how}, "
+                      f"{summary['sim_seconds_total']:,.0f} simulated s in {took / 60:.1f} min, "
+                      f"held-out {summary['held_out_successes']}/{summary['held_out_seeds']}; "
+                      f"ETA at most {remaining / rate / 3600:.1f} h ({rate:.0f} simulated s per "
+                      f"wall s so far)", flush=True)
+            records.append(RunRecord.from_summary(summary, stale.get(config.out, ())))
+            costs.append(run_cost(config))
     if not records:
         print("no finished run to tabulate")
         return records
