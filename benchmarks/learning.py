@@ -47,6 +47,7 @@ ABLATIONS = {
     "no common seeds": ["--no-common-seeds"],
     "critic-only ranking": ["--ranking", "critic"],
     "value ranking (no smooth windows)": ["--ranking", "value"],
+    "smooth windows before survival": ["--ranking", "smooth-first"],
     "inverse r-hat ranking (the earlier default)": ["--ranking", "survival"],
     "tracking ranking (no critic)": ["--ranking", "tracking"],
     "champion by walks alone": ["--champion", "validated"],
@@ -57,7 +58,7 @@ ABLATIONS = {
     "index pairing": ["--pairing", "index"],
     "task push timing": ["--window-push-interval-s", "0"],
 }
-"""Each ablation removes one component of the robust protocol (its options)."""
+"""Each ablation removes or reorders one component of the robust protocol (its options)."""
 
 
 def run(out: Path, agent: str, seed: int, extra: list[str], cache: Path,
