@@ -94,6 +94,10 @@ def test_a_multi_node_run_and_a_lost_node_give_the_local_bytes(cluster, local_ru
     assert "left the cluster" in stderr, stderr[-2000:]
 
 
+AGENT_WAIT_S = 120.0
+"""How long a job submission is retried while the head's job agent is not yet up (s)."""
+
+
 def _wait_for_http(url: str, head, timeout_s: float = 120.0) -> None:
     """Wait until ``url`` answers (the head's job server), bounded."""
     import urllib.error
@@ -123,12 +127,17 @@ def test_a_ray_job_writes_the_run_folder_with_the_local_bytes(local_run, tmp_pat
     with ray_head(port, temp_dir, "--include-dashboard=true",
                   f"--dashboard-port={dashboard}") as head:
         _wait_for_http(f"http://127.0.0.1:{dashboard}/api/version", head)
-        submitted = subprocess.run(
-            [ray_bin, "job", "submit", "--address", f"http://127.0.0.1:{dashboard}", "--",
-             str(Path(sys.executable).parent / "gafrl-train"), *RUN, "--out", str(job)],
-            env={**os.environ, "RAY_ADDRESS": ""}, capture_output=True, text=True,
-            timeout=600)
-    log = submitted.stdout + submitted.stderr
+        deadline = time.time() + AGENT_WAIT_S
+        while True:  # the head's job agent comes up after its dashboard, later under load
+            submitted = subprocess.run(
+                [ray_bin, "job", "submit", "--address", f"http://127.0.0.1:{dashboard}", "--",
+                 str(Path(sys.executable).parent / "gafrl-train"), *RUN, "--out", str(job)],
+                env={**os.environ, "RAY_ADDRESS": ""}, capture_output=True, text=True,
+                timeout=600)
+            log = submitted.stdout + submitted.stderr
+            if "No available agent to submit job" not in log or time.time() > deadline:
+                break
+            time.sleep(2.0)
     assert submitted.returncode == 0, log[-2000:]
     assert "succeeded" in log and "Connected to Ray cluster" in log, log[-2000:]
     assert _generations(job) == _generations(local)
