@@ -93,7 +93,7 @@ def versus_linear(out: Path, cache: Path) -> str:
     walks of this code are not cached)."""
     from biped_marl.workers.held_out import cached_reference_rows
     from biped_marl.workers.run_folder import load_run
-    from biped_marl.workers.statistics import mcnemar_exact
+    from biped_marl.workers.statistics import discordant, mcnemar_exact
 
     config, _ = load_run(out)
     linear = cached_reference_rows("linear", config.env_config_dict(), config.seed,
@@ -103,8 +103,7 @@ def versus_linear(out: Path, cache: Path) -> str:
     law = {int(r["seed"]): bool(r["success"]) for r in linear}
     mine = {int(r["seed"]): bool(r["success"]) for r in pd.read_csv(out / "held_out.csv")
             .to_dict("records")}
-    only_law = sum(law[s] and not mine[s] for s in mine)
-    only_champion = sum(mine[s] and not law[s] for s in mine)
+    only_law, only_champion = discordant([law[s] for s in mine], list(mine.values()))
     return f"{only_law}/{only_champion} p={mcnemar_exact(only_law, only_champion):.2f}"
 
 

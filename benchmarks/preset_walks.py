@@ -3,12 +3,13 @@ balance quality, and every pair compared by the exact McNemar test.
 
 The question it answers is the issue's "beyond the law" test: on the ``hard`` preset (pushes
 of 1–3 N·s), does a trained champion walk more held-out seeds than the linear law the same
-search found? Each controller walks ``--seeds`` walks of ``--max-walk-s`` (120 s) of run seed ``--run-seed``'s
-held-out seeds (the seeds no training or validation of that run sees), under ``--disturbances``.
+search found? Each controller walks ``--seeds`` walks of ``--max-walk-s`` (120 s) on run
+seed ``--run-seed``'s held-out seeds (the seeds no training or validation of that run sees),
+under ``--disturbances``.
 
-Run: ``python benchmarks/preset_walks.py --controller results/balance/smooth-gafrl-c-seed0
---controller results/balance/smooth-ga-linear-seed0 --controller linear --disturbances hard
---seeds 100`` (controllers as in ``push_recovery.py``: ``expert``, ``linear``,
+Run: ``python benchmarks/preset_walks.py --controller results/balance/smooth-gafrl-c-seed0-60k
+--controller results/balance/smooth-ga-linear-seed0-60k --controller linear --disturbances
+hard --seeds 100`` (controllers as in ``push_recovery.py``: ``expert``, ``linear``,
 ``linear:K1,K2``, a run folder or a policy.json). Writes ``preset_walks.csv`` (one row per
 walk), ``preset_walks_summary.csv`` and ``preset_walks_mcnemar.csv`` to ``--out``.
 """
@@ -25,7 +26,7 @@ from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.controllers import controller_policy
 from biped_marl.workers.held_out import evaluate_policy
 from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.statistics import mcnemar_exact, wilson_interval
+from biped_marl.workers.statistics import discordant, mcnemar_exact, wilson_interval
 
 MAX_WALK_S = 120.0
 """Default length of each walk (s), as the held-out evaluation's."""
@@ -44,8 +45,7 @@ def mcnemar_rows(walked: dict) -> list[dict]:
     exact two-sided McNemar p-value."""
     out = []
     for (a, wa), (b, wb) in itertools.combinations(walked.items(), 2):
-        only_a = sum(x and not y for x, y in zip(wa, wb))
-        only_b = sum(y and not x for x, y in zip(wa, wb))
+        only_a, only_b = discordant(wa, wb)
         out.append({"first": a, "second": b, "only_first": only_a, "only_second": only_b,
                     "p": mcnemar_exact(only_a, only_b)})
     return out

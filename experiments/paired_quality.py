@@ -22,7 +22,7 @@ import pandas as pd
 
 from biped_marl.workers.run_folder import load_run
 from biped_marl.workers.seeds import held_out_seeds
-from biped_marl.workers.statistics import mcnemar_exact
+from biped_marl.workers.statistics import discordant, mcnemar_exact
 
 FIGURES = ("chatter_x_share", "chatter_y_share", "zmp_rms_x_m", "zmp_rms_y_m",
            "smoothness_x_hz", "smoothness_y_hz")
@@ -76,8 +76,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
             row[f] = f"{mean:.3f} [{low:.3f}, {high:.3f}]"
         rows.append(row)
     for (a, wa), (b, wb) in itertools.combinations(controllers.items(), 2):
-        only_a = int((wa["success"] & ~wb["success"]).sum())
-        only_b = int((wb["success"] & ~wa["success"]).sum())
+        only_a, only_b = discordant(wa["success"].tolist(), wb["success"].tolist())
         row = {"controller": f"{a} − {b}",
                "walks": f"{only_a}/{only_b} p={mcnemar_exact(only_b, only_a):.2f}"}
         for f in FIGURES:

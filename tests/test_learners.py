@@ -460,6 +460,11 @@ def test_the_paired_exact_mcnemar_test():
     assert mcnemar_exact(0, 0) == 1.0 and mcnemar_exact(4, 4) == 1.0
     with pytest.raises(ValueError, match="discordant"):
         mcnemar_exact(-1, 2)
+    from biped_marl.workers.statistics import discordant
+    assert discordant([True, True, False, False], [True, False, True, False]) == (1, 1)
+    assert discordant([True, True, True], [False, False, True]) == (2, 0)
+    with pytest.raises(ValueError, match="same seeds"):
+        discordant([True], [True, False])
 
 
 def test_spearman_rho_ranks_ties_by_their_average():

@@ -23,6 +23,16 @@ def wilson_interval(successes: int, trials: int, z: float = WILSON_Z) -> tuple[f
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
+def discordant(first: Sequence[bool], second: Sequence[bool]) -> tuple[int, int]:
+    """Two controllers' outcomes on the same seeds, in the same order: (seeds only the first
+    succeeded on, seeds only the second succeeded on), the counts ``mcnemar_exact`` takes."""
+    if len(first) != len(second):
+        raise ValueError(f"discordant needs outcomes on the same seeds, got {len(first)} and "
+                         f"{len(second)}")
+    pairs = [(bool(a), bool(b)) for a, b in zip(first, second)]
+    return sum(a and not b for a, b in pairs), sum(b and not a for a, b in pairs)
+
+
 def mcnemar_exact(only_first: int, only_second: int) -> float:
     """Two-sided exact McNemar test of two controllers walked on the same seeds: the
     p-value of the discordant counts (seeds only the first walks, seeds only the second
