@@ -203,3 +203,22 @@ def test_the_quick_job_says_plainly_where_the_champion_stands():
     assert "did not learn" in verdict({"champion": row(2, 0.03, 0.3), "expert": row(4, 0.08,
                                                                                     0.42),
                                        "linear": row(2, 0.03, 0.3)})[0]
+
+
+def test_graded_ranking_sees_less_chatter_where_no_window_is_smooth():
+    rough, rougher = 0.80, 0.90  # both far above SMOOTH_CHATTER_SHARE: no smooth window
+    less = [_quality_window(False, rough, value=-3.0)] * 3
+    more = [_quality_window(False, rougher, value=-1.0)] * 3
+    more_better_value = [_quality_window(False, rougher, value=-0.5)] * 3
+    smooth_faller = [_quality_window(False, 0.0)] + [_quality_window(True, 0.0)] * 2
+    cfg = TrainConfig(ranking="smooth")
+    s = [ranking_key(cfg, 3, "agent_x", w, 1.0) for w in (less, more)]
+    assert s[0][:3] == s[1][:3]  # "smooth": the binary count is 0 for both, a tie
+    assert s[1] > s[0]  # and the critic's value decides for the rougher law
+    cfg = TrainConfig(ranking="graded")
+    g = [ranking_key(cfg, 3, "agent_x", w, 1.0)
+         for w in (less, more, more_better_value, smooth_faller)]
+    assert g[0] > g[2] > g[1]  # less chatter first; the value only between equal grades
+    assert g[0][:2] == (3, 3 * 2) and g[1][:2] == (3, 3 * 1)  # levels 0.85, 0.95 / 0.95
+    assert g[1] > g[3]  # survival still comes first
+    assert g[3][1] == len(quality.SMOOTH_GRADE_SHARES)  # a smooth window scores every level

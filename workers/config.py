@@ -41,7 +41,7 @@ PAPER_FIXED = ("champion", 1, "survival", "validated")
 """partner, validation_top_k, ranking and champion as paper-protocol configs record them (the
 options do not apply to paper)."""
 CHOICES = {"pairing": ("coevolution", "index"),
-           "ranking": ("smooth", "smooth-first", "value", "survival", "tracking", "critic"),
+           "ranking": ("smooth", "smooth-first", "graded", "value", "survival", "tracking", "critic"),
            "champion": ("smooth", "calm", "validated", "argmax"), "partner": ("best", "champion")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
@@ -121,7 +121,9 @@ class TrainConfig:
     """robust: "smooth" (windows survived, then windows survived with the agent's plane
     chattering on at most 25 % of the steps, then time survived, then the critic's mean
     value v(x) of the states walked: its estimate of the reinforcement they earn),
-    "smooth-first" (the same keys, windows survived smoothly first), "value" (windows
+    "smooth-first" (the same keys, windows survived smoothly first), "graded" (windows
+    survived, then the survived windows' chatter in the agent's plane graded in steps of
+    0.1, then time survived, then the critic's mean value), "value" (windows
     survived, time survived, then the critic's mean value), "survival" (the same, then
     the critic's 1/(mean|r̂| + ε)), "tracking" (the same, then the measured Table 4
     reinforcement: no critic) or "critic" (the paper's per-window 1/|r̂| with the faller

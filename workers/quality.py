@@ -24,6 +24,10 @@ CHATTER_JUMP_M = 0.04
 SMOOTH_CHATTER_SHARE = 0.25
 """A walk is *smooth* in a plane when at most this share of its control steps chatter there:
 the robust protocol's smooth windows (ranking "smooth") and smooth champion."""
+SMOOTH_GRADE_SHARES = (0.25, 0.35, 0.45, 0.55, 0.65, 0.75, 0.85, 0.95)
+"""Chatter levels of the graded smoothness of a window (ranking "graded"): a survived window
+scores one for each level its chatter share stays at or under, 0 (chattering on more than
+95 % of the steps) to 8 (smooth: at most SMOOTH_CHATTER_SHARE)."""
 PLANES = ("x", "y")
 """The two planes, in the agents' order (agent_x: sagittal x, agent_y: frontal y)."""
 

@@ -11,7 +11,7 @@ import numpy as np
 
 from biped_marl import fixed_order
 
-from .quality import PLANES, SMOOTH_CHATTER_SHARE
+from .quality import PLANES, SMOOTH_CHATTER_SHARE, SMOOTH_GRADE_SHARES
 
 
 def survival_key(windows: list) -> tuple[int, float]:
@@ -37,6 +37,10 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
     - ``smooth-first``: windows survived smoothly first (chattering is a failure signal on
       a par with falling), then windows survived, then time survived, then the critic's
       mean value v(x);
+    - ``graded``: windows survived, then the graded smoothness of the survived windows in
+      the agent's plane (``smoothness_grade``: the chatter share quantised in steps of 0.1,
+      so a population that chatters everywhere still sees which genome chatters less),
+      then time survived, then the critic's mean value v(x);
     - ``critic``: the paper's per-window 1/|r̂| with the faller cap, averaged.
 
     Before ``critic_warmup_generations`` the critic's third key is 0 (ties).
@@ -49,10 +53,12 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
     elif cfg.ranking == "value":
         third = fixed_order.mean([r.agents[agent].mean_value for r in windows]) \
             if use_critic else 0.0
-    elif cfg.ranking in ("smooth", "smooth-first"):
+    elif cfg.ranking in ("smooth", "smooth-first", "graded"):
         survived, walked = survival_key(windows)
         value = fixed_order.mean([r.agents[agent].mean_value for r in windows]) \
             if use_critic else 0.0
+        if cfg.ranking == "graded":
+            return survived, smoothness_grade(windows, agent), walked, value
         smooth = smooth_windows(windows, agent)
         if cfg.ranking == "smooth-first":
             return smooth, survived, walked, value
@@ -65,9 +71,22 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
 def smooth_windows(windows: list, agent: str) -> int:
     """Windows survived with the agent's plane chattering on at most SMOOTH_CHATTER_SHARE of
     the control steps (``workers.quality``)."""
-    plane = PLANES[0] if agent == "agent_x" else PLANES[1]
-    return sum(not w.fell and w.quality[f"chatter_{plane}_share"] <= SMOOTH_CHATTER_SHARE
+    key = f"chatter_{_plane(agent)}_share"
+    return sum(not w.fell and w.quality[key] <= SMOOTH_CHATTER_SHARE
                for w in windows)
+
+
+def _plane(agent: str) -> str:
+    return PLANES[0] if agent == "agent_x" else PLANES[1]
+
+
+def smoothness_grade(windows: list, agent: str) -> int:
+    """Sum over the survived windows of the chatter levels (SMOOTH_GRADE_SHARES) that the
+    share of steps chattering in the agent's plane stays at or under: 0 to 8 per window, 8
+    for a window that ``smooth_windows`` counts."""
+    key = f"chatter_{_plane(agent)}_share"
+    return sum(sum(w.quality[key] <= level for level in SMOOTH_GRADE_SHARES)
+               for w in windows if not w.fell)
 
 
 def ranks(keys: list[tuple]) -> np.ndarray:
