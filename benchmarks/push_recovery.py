@@ -36,6 +36,7 @@ from biped_marl.workers.controllers import controller_policy
 from biped_marl.env import AGENTS
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.seeds import held_out_seeds
+from biped_marl.workers.statistics import percentile_censored
 from biped_marl.workers.generation import make_rollout_task
 
 DIRECTIONS_DEG = {"forward": 0.0, "backward": 180.0, "left": 90.0, "right": -90.0}
@@ -137,7 +138,7 @@ def j50_table(rows: list[dict], impulses: tuple, resamples: int = 1000) -> list[
                                  aggfunc="mean").reindex(index=scenarios, columns=grid)
         values = table.to_numpy(dtype=float)  # scenarios × impulses
         boot = [j50(grid, values[d].mean(axis=0)) for d in draws]
-        low, high = np.percentile(boot, [2.5, 97.5])
+        low, high = (percentile_censored(boot, q) for q in (2.5, 97.5))  # inf: off the grid
         out.append({"direction": direction, "j50_ns": j50(grid, values.mean(axis=0)),
                     "j50_low_ns": float(low), "j50_high_ns": float(high),
                     **{f"survival_{v:g}": float(s) for v, s in zip(grid, values.mean(axis=0))}})

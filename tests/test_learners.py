@@ -1,5 +1,6 @@
 """The learners' maths: ASN, NN actor, critics, SAM, GA, FRL and the agent types."""
 
+import math
 import subprocess
 import sys
 
@@ -477,3 +478,20 @@ def test_spearman_rho_ranks_ties_by_their_average():
     assert np.isnan(spearman_rho([1, 1, 1], [1, 2, 3])) and np.isnan(spearman_rho([1, 2], [2, 1]))
     with pytest.raises(ValueError, match="paired"):
         spearman_rho([1, 2, 3], [1, 2])
+
+
+def test_percentile_censored_is_numpys_where_defined_and_inf_off_the_grid():
+    from biped_marl.workers.statistics import percentile_censored
+    finite = [3.0, 1.0, 2.0, 5.0]
+    for q in (0.0, 2.5, 50.0, 97.5, 100.0):
+        assert percentile_censored(finite, q) == float(np.percentile(finite, q))
+    censored = [4.5] * 30 + [math.inf] * 10  # a J50 beyond the grid in a quarter of draws
+    assert percentile_censored(censored, 2.5) == 4.5
+    assert percentile_censored(censored, 97.5) == math.inf  # numpy: nan
+    with np.errstate(invalid="ignore"):
+        assert math.isnan(float(np.percentile(censored, 97.5)))
+    assert percentile_censored([1.0, math.inf], 0.0) == 1.0
+    with pytest.raises(ValueError, match="percentile"):
+        percentile_censored(finite, 101.0)
+    with pytest.raises(ValueError, match="NaN"):
+        percentile_censored([1.0, math.nan], 50.0)

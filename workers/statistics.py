@@ -69,3 +69,24 @@ def spearman_rho(first: Sequence[float], second: Sequence[float]) -> float:
     if len(a) < 3 or a.std() == 0 or b.std() == 0:
         return float("nan")
     return float(np.corrcoef(a, b)[0, 1])
+
+
+def percentile_censored(values: Sequence[float], q: float) -> float:
+    """The q-th percentile (0–100, numpy's linear rule) of values that may hold +inf (a
+    figure beyond the measured range, as a J50 that never drops below one half): numpy's own
+    value wherever it is defined, else inf when the rank falls on or next to an infinite
+    value (numpy gives NaN there, from inf − inf)."""
+    if not 0.0 <= q <= 100.0:
+        raise ValueError(f"q must be a percentile in [0, 100], got {q!r}")
+    data = np.sort(np.asarray(values, dtype=np.float64))
+    if data.size == 0 or np.isnan(data).any():
+        raise ValueError("percentile_censored needs at least one value and no NaN")
+    with np.errstate(invalid="ignore"):  # inf − inf: the NaN handled below
+        value = float(np.percentile(data, q))
+    if not math.isnan(value):
+        return value
+    position = q / 100.0 * (data.size - 1)
+    lower = int(math.floor(position))
+    if position == lower:
+        return float(data[lower])
+    return math.inf
