@@ -48,7 +48,7 @@ ABLATIONS = {
     "critic-only ranking": ["--ranking", "critic"],
     "value ranking (no smooth windows)": ["--ranking", "value"],
     "smooth windows before survival": ["--ranking", "smooth-first"],
-    "graded smoothness (chatter in steps of 0.1)": ["--ranking", "graded"],
+    "binary smooth windows (the earlier default)": ["--ranking", "smooth"],
     "inverse r-hat ranking (the earlier default)": ["--ranking", "survival"],
     "tracking ranking (no critic)": ["--ranking", "tracking"],
     "champion by walks alone": ["--champion", "validated"],

@@ -19,7 +19,7 @@ PROTOCOL_DEFAULTS = {
     "robust": {"population": 20, "window_s": 8.0, "init_noise": 3.0, "mutation_range": 3.0,
                "mutation_probability": 0.8, "window_push_interval_s": 2.0,
                "window_push_scale": 1.0, "validation_top_k": 0, "partner": "best",
-               "ranking": "smooth", "champion": "smooth"},
+               "ranking": "graded", "champion": "smooth"},
 }
 """Per-protocol defaults of the options left as None. ``paper`` is §5.1 (population 100,
 mutation probability 0.1 at one site, U(−1, 1) gene-scale steps) with the near-clone start
@@ -41,7 +41,8 @@ PAPER_FIXED = ("champion", 1, "survival", "validated")
 """partner, validation_top_k, ranking and champion as paper-protocol configs record them (the
 options do not apply to paper)."""
 CHOICES = {"pairing": ("coevolution", "index"),
-           "ranking": ("smooth", "smooth-first", "graded", "value", "survival", "tracking", "critic"),
+           "ranking": ("graded", "smooth", "smooth-first", "value", "survival", "tracking",
+                       "critic"),
            "champion": ("smooth", "calm", "validated", "argmax"), "partner": ("best", "champion")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
@@ -128,7 +129,7 @@ class TrainConfig:
     the critic's 1/(mean|r̂| + ε)), "tracking" (the same, then the measured Table 4
     reinforcement: no critic) or "critic" (the paper's per-window 1/|r̂| with the faller
     cap, averaged over the K windows); ``ranking.ranking_key``. None: the protocol's
-    (robust "smooth"; paper has no ranking and keeps "survival")."""
+    (robust "graded"; paper has no ranking and keeps "survival")."""
     champion: str | None = None
     """robust: "smooth" (the best of the candidates on the M validation seeds: most seeds
     walked, then the smallest RMS ZMP tracking error of its walks, then the longest walk;
