@@ -37,7 +37,7 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
     - ``smooth-first``: windows survived smoothly first (chattering is a failure signal on
       a par with falling), then windows survived, then time survived, then the critic's
       mean value v(x);
-    - ``graded``: windows survived, then the graded smoothness of the survived windows in
+    - ``graded`` (the robust default): windows survived, then the graded smoothness of the survived windows in
       the agent's plane (``smoothness_grade``: the chatter share quantised in steps of 0.1,
       so a population that chatters everywhere still sees which genome chatters less),
       then time survived, then the critic's mean value v(x);
