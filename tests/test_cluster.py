@@ -121,14 +121,16 @@ def test_a_ray_job_writes_the_run_folder_with_the_local_bytes(local_run, tmp_pat
     head's cluster (RAY_ADDRESS, set by Ray for the job) and writes the run folder."""
     local = local_run
     ray_bin = str(Path(sys.executable).parent / "ray")
-    port, dashboard = free_port(), free_port()
+    port, dashboard, agent = free_port(), free_port(), free_port()
     temp_dir = Path(os.environ["RAY_TMPDIR"]) / "job-head"
     job = tmp_path / "job"
-    with ray_head(port, temp_dir, "--include-dashboard=true",
-                  f"--dashboard-port={dashboard}") as head:
+    # the job agent's own port too: Ray's default (52365) is taken by any other Ray on the
+    # machine (a training's local Ray), and then the job server finds no agent
+    with ray_head(port, temp_dir, "--include-dashboard=true", f"--dashboard-port={dashboard}",
+                  f"--dashboard-agent-listen-port={agent}") as head:
         _wait_for_http(f"http://127.0.0.1:{dashboard}/api/version", head)
         deadline = time.time() + AGENT_WAIT_S
-        while True:  # the head's job agent comes up after its dashboard, later under load
+        while True:  # the head's job agent registers after its dashboard, later under load
             submitted = subprocess.run(
                 [ray_bin, "job", "submit", "--address", f"http://127.0.0.1:{dashboard}", "--",
                  str(Path(sys.executable).parent / "gafrl-train"), *RUN, "--out", str(job)],
