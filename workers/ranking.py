@@ -37,10 +37,10 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
     - ``smooth-first``: windows survived smoothly first (chattering is a failure signal on
       a par with falling), then windows survived, then time survived, then the critic's
       mean value v(x);
-    - ``graded`` (the robust default): windows survived, then the graded smoothness of the survived windows in
-      the agent's plane (``smoothness_grade``: the chatter share quantised in steps of 0.1,
-      so a population that chatters everywhere still sees which genome chatters less),
-      then time survived, then the critic's mean value v(x);
+    - ``graded`` (the robust default): windows survived, then the graded smoothness of the
+      survived windows in the agent's plane (``smoothness_grade``: the chatter share
+      quantised in steps of 0.1, so a population that chatters everywhere still sees which
+      genome chatters less), then time survived, then the critic's mean value v(x);
     - ``critic``: the paper's per-window 1/|r̂| with the faller cap, averaged.
 
     Before ``critic_warmup_generations`` the critic's third key is 0 (ties).
@@ -77,6 +77,7 @@ def smooth_windows(windows: list, agent: str) -> int:
 
 
 def _plane(agent: str) -> str:
+    """The plane an agent balances in ("x" for agent_x, "y" for agent_y)."""
     return PLANES[0] if agent == "agent_x" else PLANES[1]
 
 
