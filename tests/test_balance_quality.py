@@ -91,10 +91,11 @@ def test_survival_first_then_the_quality_key(ranking, third):
     assert keys["smooth"][2] == (-1.0 if third == "value" else 0.5)
 
 
-def _quality_window(fell: bool, chatter_x: float, value: float = 0.0):
+def _quality_window(fell: bool, chatter_x: float, value: float = 0.0, rms_x: float = 0.05):
     agent = SimpleNamespace(mean_value=value, mean_tracking_reward=0.0, fitness=1.0)
     return SimpleNamespace(fell=fell, walk_time_s=3.0 if fell else 8.0, agents={"agent_x": agent},
-                           quality={"chatter_x_share": chatter_x, "chatter_y_share": 0.0})
+                           quality={"chatter_x_share": chatter_x, "chatter_y_share": 0.0,
+                                    "zmp_rms_x_m": rms_x, "zmp_rms_y_m": 0.0})
 
 
 def test_smooth_first_ranks_a_chattering_survivor_below_a_smooth_faller():
@@ -222,3 +223,22 @@ def test_graded_ranking_sees_less_chatter_where_no_window_is_smooth():
     assert g[0][:2] == (3, 3 * 2) and g[1][:2] == (3, 3 * 1)  # levels 0.85, 0.95 / 0.95
     assert g[1] > g[3]  # survival still comes first
     assert g[3][1] == len(quality.SMOOTH_GRADE_SHARES)  # a smooth window scores every level
+
+
+def test_graded_tracking_ranks_tracking_after_smoothness_and_before_the_critic():
+    smooth = quality.SMOOTH_CHATTER_SHARE
+    close = [_quality_window(False, smooth, value=-3.0, rms_x=0.031)] * 3
+    loose = [_quality_window(False, smooth, value=-1.0, rms_x=0.060)] * 3
+    loose_alike = [_quality_window(False, smooth, value=-0.5, rms_x=0.058)] * 3
+    rough_close = [_quality_window(False, 0.50, rms_x=0.020)] * 3
+    faller_close = [_quality_window(False, smooth, rms_x=0.020)] + \
+        [_quality_window(True, smooth, rms_x=0.020)] * 2
+    cfg = TrainConfig(ranking="graded-tracking")
+    k = [ranking_key(cfg, 3, "agent_x", w, 1.0)
+         for w in (close, loose, loose_alike, rough_close, faller_close)]
+    assert k[0] > k[2] > k[1]  # closer tracking first; within one 0.5 cm step, the critic
+    assert k[1][:4] == k[2][:4] and k[0][2] == 3 * 14 and k[1][2] == 3 * 9
+    assert k[1] > k[3]  # smoothness still comes before tracking
+    assert k[3] > k[4]  # and survival before both
+    assert ranking_key(TrainConfig(ranking="graded"), 3, "agent_x", close, 1.0) \
+        < ranking_key(TrainConfig(ranking="graded"), 3, "agent_x", loose, 1.0)  # graded: blind

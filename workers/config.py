@@ -41,8 +41,8 @@ PAPER_FIXED = ("champion", 1, "survival", "validated")
 """partner, validation_top_k, ranking and champion as paper-protocol configs record them (the
 options do not apply to paper)."""
 CHOICES = {"pairing": ("coevolution", "index"),
-           "ranking": ("graded", "smooth", "smooth-first", "value", "survival", "tracking",
-                       "critic"),
+           "ranking": ("graded", "graded-tracking", "smooth", "smooth-first", "value",
+                       "survival", "tracking", "critic"),
            "champion": ("smooth", "calm", "validated", "argmax"), "partner": ("best", "champion")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
@@ -124,7 +124,9 @@ class TrainConfig:
     value v(x) of the states walked: its estimate of the reinforcement they earn),
     "smooth-first" (the same keys, windows survived smoothly first), "graded" (windows
     survived, then the survived windows' chatter in the agent's plane graded in steps of
-    0.1, then time survived, then the critic's mean value), "value" (windows
+    0.1, then time survived, then the critic's mean value), "graded-tracking" (as
+    "graded", with the survived windows' RMS ZMP error in the agent's plane graded in steps
+    of 0.5 cm after the chatter grade), "value" (windows
     survived, time survived, then the critic's mean value), "survival" (the same, then
     the critic's 1/(mean|r̂| + ε)), "tracking" (the same, then the measured Table 4
     reinforcement: no critic) or "critic" (the paper's per-window 1/|r̂| with the faller

@@ -28,6 +28,11 @@ SMOOTH_GRADE_SHARES = (0.25, 0.35, 0.45, 0.55, 0.65, 0.75, 0.85, 0.95)
 """Chatter levels of the graded smoothness of a window (ranking "graded"): a survived window
 scores one for each level its chatter share stays at or under, 0 (chattering on more than
 95 % of the steps) to 8 (smooth: at most SMOOTH_CHATTER_SHARE)."""
+TRACKING_GRADE_RMS_M = tuple(round(0.030 + 0.005 * i, 3) for i in range(15))
+"""RMS ZMP error levels of the tracking grade of a window (ranking "graded-tracking"), m:
+3.0 to 10.0 cm in steps of 0.5 cm. A survived window scores one for each level its RMS error
+in the agent's plane stays at or under, 0 (more than 10 cm) to 15 (at most 3 cm); the steps
+are coarse enough that genomes alike in tracking tie, and the critic decides between them."""
 PLANES = ("x", "y")
 """The two planes, in the agents' order (agent_x: sagittal x, agent_y: frontal y)."""
 

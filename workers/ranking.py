@@ -11,7 +11,7 @@ import numpy as np
 
 from biped_marl import fixed_order
 
-from .quality import PLANES, SMOOTH_CHATTER_SHARE, SMOOTH_GRADE_SHARES
+from .quality import PLANES, SMOOTH_CHATTER_SHARE, SMOOTH_GRADE_SHARES, TRACKING_GRADE_RMS_M
 
 
 def survival_key(windows: list) -> tuple[int, float]:
@@ -41,6 +41,11 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
       survived windows in the agent's plane (``smoothness_grade``: the chatter share
       quantised in steps of 0.1, so a population that chatters everywhere still sees which
       genome chatters less), then time survived, then the critic's mean value v(x);
+    - ``graded-tracking``: as ``graded``, with the graded tracking of the survived windows
+      (``tracking_grade``: their RMS ZMP error in the agent's plane, in steps of 0.5 cm)
+      after the smoothness grade, so a population that has become smooth is then ranked
+      by how closely it follows the desired ZMP; the critic's value still decides between
+      genomes alike in both;
     - ``critic``: the paper's per-window 1/|r̂| with the faller cap, averaged.
 
     Before ``critic_warmup_generations`` the critic's third key is 0 (ties).
@@ -53,12 +58,15 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
     elif cfg.ranking == "value":
         third = fixed_order.mean([r.agents[agent].mean_value for r in windows]) \
             if use_critic else 0.0
-    elif cfg.ranking in ("smooth", "smooth-first", "graded"):
+    elif cfg.ranking in ("smooth", "smooth-first", "graded", "graded-tracking"):
         survived, walked = survival_key(windows)
         value = fixed_order.mean([r.agents[agent].mean_value for r in windows]) \
             if use_critic else 0.0
         if cfg.ranking == "graded":
             return survived, smoothness_grade(windows, agent), walked, value
+        if cfg.ranking == "graded-tracking":
+            return (survived, smoothness_grade(windows, agent),
+                    tracking_grade(windows, agent), walked, value)
         smooth = smooth_windows(windows, agent)
         if cfg.ranking == "smooth-first":
             return smooth, survived, walked, value
@@ -87,6 +95,15 @@ def smoothness_grade(windows: list, agent: str) -> int:
     for a window that ``smooth_windows`` counts."""
     key = f"chatter_{_plane(agent)}_share"
     return sum(sum(w.quality[key] <= level for level in SMOOTH_GRADE_SHARES)
+               for w in windows if not w.fell)
+
+
+def tracking_grade(windows: list, agent: str) -> int:
+    """Sum over the survived windows of the RMS error levels (TRACKING_GRADE_RMS_M, m) that
+    the window's RMS ZMP tracking error in the agent's plane stays at or under: 0 to 15 per
+    window."""
+    key = f"zmp_rms_{_plane(agent)}_m"
+    return sum(sum(w.quality[key] <= level for level in TRACKING_GRADE_RMS_M)
                for w in windows if not w.fell)
 
 
