@@ -113,6 +113,11 @@ def test_robust_champion_is_the_validated_best(robust_generation):
     record = list(records.values())[index]
     assert all(len(w) == 8 for w in record)  # walks keep their quality figures
     assert outcome.success == (successes == len(seeds) and smooth_enough(record))
+    for n, name in enumerate(("zmp_rms_x_m", "zmp_rms_y_m", "chatter_x_share",
+                              "chatter_y_share")):  # the champion's quality, logged
+        assert outcome.row[f"validation_{name}"] == \
+            pytest.approx(np.mean([w[4 + n] for w in record]))
+    assert 0 < outcome.row["validation_zmp_rms_x_m"] < 0.5
 
 
 def test_select_champion_needs_every_validation_seed_and_prefers_the_incumbent():

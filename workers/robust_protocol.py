@@ -37,8 +37,10 @@ from .validation import (QUALITY_RULES, ValidationWalk, best_record, pair_key, r
 ROBUST_COLUMNS = [
     "mean_survived_x", "mean_survived_y", "best_survived_x", "best_survived_y",
     "validation_successes", "validation_seeds", "validation_walk_time_s",
-    "champion_source", "candidates_walked"]
-"""generations.csv columns the robust protocol adds after the pinned ones."""
+    "champion_source", "candidates_walked", "validation_chatter_x_share",
+    "validation_chatter_y_share", "validation_zmp_rms_x_m", "validation_zmp_rms_y_m"]
+"""generations.csv columns the robust protocol adds after the pinned ones (the last four: the
+champion's balance quality, the mean over its validation walks; ``workers.quality``)."""
 
 
 @dataclass
@@ -236,4 +238,7 @@ class RobustProtocol:
                 "best_survived_y": scores.survived[y][scores.order[y][0]] / cfg.scenarios,
                 "validation_successes": chosen.successes, "validation_seeds": seeds,
                 "validation_walk_time_s": chosen.walked_s, "champion_source": chosen.source,
-                "candidates_walked": chosen.fresh}
+                "candidates_walked": chosen.fresh,
+                **{f"validation_{name}": fixed_order.mean([getattr(w, name) for w in walks])
+                   for name in ("chatter_x_share", "chatter_y_share", "zmp_rms_x_m",
+                                "zmp_rms_y_m")}}
