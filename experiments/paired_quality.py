@@ -57,6 +57,10 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     p.add_argument("runs", nargs="+", type=Path)
     ns = p.parse_args(argv)
     controllers, law = {}, None
+    names = [run.name for run in ns.runs]
+    if len(set(names)) < len(names):
+        raise SystemExit(f"the run folders' names label the controllers and must differ, "
+                         f"got {names}")
     for run in ns.runs:
         config, _ = load_run(run)
         controllers[run.name] = pd.read_csv(run / "held_out.csv").set_index("seed")
