@@ -20,7 +20,7 @@ references to ``<runs>/../references``. Ablation runs and the tables go to ``--o
 table says so; a checkpointed one is resumed.
 
     python benchmarks/learning.py                 # the targets (8 runs)
-    python benchmarks/learning.py --ablate        # the ablation (7 runs besides the default)
+    python benchmarks/learning.py --ablate        # the ablation (one run per row besides the default)
     python benchmarks/learning.py --report-only   # tabulate finished runs, train nothing
     python benchmarks/learning.py --train-args "--partner best" \
         --runs results/learning/partner-best --references results/paper/references \
@@ -48,7 +48,9 @@ ABLATIONS = {
     "critic-only ranking": ["--ranking", "critic"],
     "value ranking (no smooth windows)": ["--ranking", "value"],
     "smooth windows before survival": ["--ranking", "smooth-first"],
-    "binary smooth windows (the earlier default)": ["--ranking", "smooth"],
+    "no tracking grade (graded, the earlier default)": ["--ranking", "graded"],
+    "binary smooth windows": ["--ranking", "smooth"],
+    "stop at the first success": ["--stop-on-success"],
     "inverse r-hat ranking (the earlier default)": ["--ranking", "survival"],
     "tracking ranking (no critic)": ["--ranking", "tracking"],
     "champion by walks alone": ["--champion", "validated"],

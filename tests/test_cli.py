@@ -5,6 +5,8 @@ import runpy
 import sys
 from pathlib import Path
 
+import pytest
+
 from biped_marl.workers.demo import main as demo_main
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -41,3 +43,23 @@ def test_every_train_config_field_has_a_documented_option():
     assert parsed.frl_learning_rate == 0.05 and parsed.stop_on_success is False
     assert parsed.common_seeds is False
     assert _train_parser().parse_args(["--agent", "garl"]).agent_type == "garl"
+
+
+def test_robust_keeps_going_after_success_unless_asked_and_paper_stops():
+    from biped_marl.workers.cli import _train_parser
+    from biped_marl.workers.config import TrainConfig
+
+    def config(argv):
+        ns = vars(_train_parser().parse_args(argv))
+        return TrainConfig(**{k: v for k, v in ns.items()
+                              if k not in ("resume", "overwrite", "quiet", "size_for_workers")})
+
+    assert config([]).stop_on_success is False  # robust: the whole budget
+    assert config(["--stop-on-success"]).stop_on_success is True
+    assert "--stop-on-success" in config(["--stop-on-success"]).command()
+    assert "--keep-going" not in config(["--keep-going"]).command()  # robust's default
+    paper = ["--agent", "gafrl-b", "--protocol", "paper"]
+    assert config(paper).stop_on_success is True  # the paper's protocol
+    assert config([*paper, "--keep-going"]).command()[-1] == "--keep-going"
+    with pytest.raises(ValueError, match="stop_on_success must be true or false"):
+        TrainConfig(stop_on_success="yes")

@@ -17,7 +17,7 @@ from biped_marl.tasks import PRESETS
 from .config import CHOICES as ROBUST_CHOICES
 from .config import PROTOCOL_DEFAULTS
 from .config import FLAG_NAMES  # noqa: F401  (re-exported: the CLI's boolean flags)
-from .config import OPTION_NAMES, TrainConfig, option_name
+from .config import OPTION_NAMES, STOP_FLAG, TrainConfig, option_name
 
 
 CHOICES = {"protocol": tuple(PROTOCOL_DEFAULTS), "feedback": FEEDBACKS, **ROBUST_CHOICES,
@@ -57,7 +57,8 @@ def add_dataclass_options(parser: argparse.ArgumentParser, cls, switches: dict |
         help_text = docs[f.name].replace("%", "%%")
         if f.name in switches:
             flag, action = switches[f.name]
-            parser.add_argument(flag, dest=f.name, action=action, help=help_text)
+            parser.add_argument(flag, dest=f.name, action=action, default=f.default,
+                                help=help_text)
             continue
         kind = str(f.type)
         convert = int if kind.startswith("int") else float if kind.startswith("float") else str
@@ -70,6 +71,8 @@ def _train_parser() -> argparse.ArgumentParser:
     """Every TrainConfig field becomes an option, its help text the field's docstring."""
     p = argparse.ArgumentParser(prog="gafrl-train",
                                 description="Train GA+TD (or FRL) balance agents on the biped.")
+    p.add_argument(STOP_FLAG, dest="stop_on_success", action="store_true", default=None,
+                   help="stop at the first successful iteration (robust; paper always does)")
     add_dataclass_options(p, TrainConfig,
                           {name: (flag, "store_false") for name, flag in FLAG_NAMES.items()},
                           CHOICES, OPTION_NAMES)
@@ -286,8 +289,8 @@ def options_markdown() -> str:
     rows = ["| option | default | meaning |", "|---|---|---|"]
     for f in dataclasses.fields(TrainConfig):
         flag = FLAG_NAMES.get(f.name, option_name(f.name))
-        default = "on" if f.name in FLAG_NAMES else (
-            "the protocol's" if f.default is None else f"`{f.default}`")
+        default = "the protocol's" if f.default is None else (
+            "on" if f.name in FLAG_NAMES else f"`{f.default}`")
         text = docs[f.name].replace("|", "\\|")
         if f.name in CHOICES:
             text += " Choices: " + ", ".join(f"`{c}`" for c in CHOICES[f.name]) + "."

@@ -15,11 +15,11 @@ PROTOCOL_DEFAULTS = {
               "mutation_range": MUTATION_RANGE, "mutation_probability": MUTATION_PROBABILITY,
               "window_push_interval_s": 0.0, "window_push_scale": 1.0,
               "validation_top_k": 1, "partner": "champion", "ranking": "survival",
-              "champion": "validated"},
+              "champion": "validated", "stop_on_success": True},
     "robust": {"population": 20, "window_s": 8.0, "init_noise": 3.0, "mutation_range": 3.0,
                "mutation_probability": 0.8, "window_push_interval_s": 2.0,
                "window_push_scale": 1.0, "validation_top_k": 0, "partner": "best",
-               "ranking": "graded", "champion": "smooth"},
+               "ranking": "graded-tracking", "champion": "smooth", "stop_on_success": False},
 }
 """Per-protocol defaults of the options left as None. ``paper`` is §5.1 (population 100,
 mutation probability 0.1 at one site, U(−1, 1) gene-scale steps) with the near-clone start
@@ -36,12 +36,15 @@ RENAMED_FIELDS = {"agent": "agent_type"}
 rename hold them (``current_fields`` reads them under the current names)."""
 FLAG_NAMES = {"stop_on_success": "--keep-going", "common_seeds": "--no-common-seeds",
               "critics_learn_from_champion": "--no-critics-learn-from-champion"}
-"""Boolean fields whose command-line option switches them off (the field defaults to True)."""
+"""Boolean fields whose command-line option switches them off (the field defaults to True, or
+to the protocol's; ``stop_on_success`` also has ``STOP_FLAG`` to switch it on)."""
+STOP_FLAG = "--stop-on-success"
+"""The option that sets ``stop_on_success`` (the robust protocol keeps going by default)."""
 PAPER_FIXED = ("champion", 1, "survival", "validated")
 """partner, validation_top_k, ranking and champion as paper-protocol configs record them (the
 options do not apply to paper)."""
 CHOICES = {"pairing": ("coevolution", "index"),
-           "ranking": ("graded", "graded-tracking", "smooth", "smooth-first", "value",
+           "ranking": ("graded-tracking", "graded", "smooth", "smooth-first", "value",
                        "survival", "tracking", "critic"),
            "champion": ("smooth", "calm", "validated", "argmax"), "partner": ("best", "champion")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
@@ -131,7 +134,7 @@ class TrainConfig:
     the critic's 1/(mean|r̂| + ε)), "tracking" (the same, then the measured Table 4
     reinforcement: no critic) or "critic" (the paper's per-window 1/|r̂| with the faller
     cap, averaged over the K windows); ``ranking.ranking_key``. None: the protocol's
-    (robust "graded"; paper has no ranking and keeps "survival")."""
+    (robust "graded-tracking"; paper has no ranking and keeps "survival")."""
     champion: str | None = None
     """robust: "smooth" (the best of the candidates on the M validation seeds: most seeds
     walked, then the smallest RMS ZMP tracking error of its walks, then the longest walk;
@@ -168,8 +171,10 @@ class TrainConfig:
     success_trials: int = 1
     """Champion trials per iteration, each from its own seed; the iteration succeeds only if
     every one does. The paper's protocol is 1 (GA types only; an FRL iteration is one trial)."""
-    stop_on_success: bool = True
-    """Stop at the first successful iteration (the paper's protocol)."""
+    stop_on_success: bool | None = None
+    """Stop at the first successful iteration; --stop-on-success sets it. None: the
+    protocol's (paper stops, as the paper's protocol does; robust trains for the whole
+    budget, because its champion keeps improving in tracking after the first success)."""
     held_out_seeds: int = 50
     """Held-out seeds (120 s walks) on which the final champion and the references are
     evaluated."""
@@ -236,6 +241,9 @@ class TrainConfig:
             raise ValueError("partner, validation_top_k, ranking and champion are "
                              "robust-protocol options; paper pairs by index, validates "
                              "nothing and ranks by the critic alone")
+        if not isinstance(self.stop_on_success, bool):
+            raise ValueError(f"stop_on_success must be true or false, got "
+                             f"{self.stop_on_success!r}")
         if not isinstance(self.max_generations, int) or self.max_generations < 1:
             raise ValueError(f"max_generations must be >= 1, got {self.max_generations!r}")
         if not isinstance(self.success_trials, int) or self.success_trials < 1:
@@ -297,8 +305,8 @@ class TrainConfig:
         argv = ["gafrl-train"]
         for name, value in self.to_dict().items():
             if name in FLAG_NAMES:
-                if value is False:
-                    argv.append(FLAG_NAMES[name])
+                if value != getattr(resolved, name):
+                    argv.append(FLAG_NAMES[name] if value is False else STOP_FLAG)
                 continue
             if value is None or value == declared[name] or value == getattr(resolved, name):
                 if name not in ("agent_type", "protocol", "seed", "out"):

@@ -37,11 +37,11 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
     - ``smooth-first``: windows survived smoothly first (chattering is a failure signal on
       a par with falling), then windows survived, then time survived, then the critic's
       mean value v(x);
-    - ``graded`` (the robust default): windows survived, then the graded smoothness of the
+    - ``graded``: windows survived, then the graded smoothness of the
       survived windows in the agent's plane (``smoothness_grade``: the chatter share
       quantised in steps of 0.1, so a population that chatters everywhere still sees which
       genome chatters less), then time survived, then the critic's mean value v(x);
-    - ``graded-tracking``: as ``graded``, with the graded tracking of the survived windows
+    - ``graded-tracking`` (the robust default): as ``graded``, with the graded tracking of the survived windows
       (``tracking_grade``: their RMS ZMP error in the agent's plane, in steps of 0.5 cm)
       after the smoothness grade, so a population that has become smooth is then ranked
       by how closely it follows the desired ZMP; the critic's value still decides between
