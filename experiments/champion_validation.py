@@ -1,0 +1,73 @@
+"""A robust run's champion, generation by generation, on its validation seeds.
+
+Prints for each generation the champion's source, its validation walks (of M) and the mean of
+its walks' RMS ZMP error and chatter per plane. Rows written since the ``validation_*``
+columns exist (``workers.robust_protocol``) are read from ``generations.csv``; older rows are
+reconstructed from the checkpoint's validation cache, whose records are in the order the
+candidates were first walked (each generation adds ``candidates_walked`` of them, the last
+being the generation's best pair); a champion from ``--validation-top-k`` candidates is not
+reconstructed (NaN).
+
+    python experiments/champion_validation.py results/balance/tracking-gafrl-c-seed0
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import pandas as pd
+
+from biped_marl.workers.run_folder import load_run
+from biped_marl.workers.validation import ValidationWalk
+
+FIGURES = ("zmp_rms_x_m", "zmp_rms_y_m", "chatter_x_share", "chatter_y_share")
+"""The champion's validation figures, as the ``validation_*`` columns name them."""
+
+
+def champion_rows(run: Path) -> pd.DataFrame:
+    """One row per generation: source, validation successes and the four figures."""
+    _, state = load_run(run, need_state=True)
+    records = list(state["memory"]["validation"].values())
+    table = pd.read_csv(run / "generations.csv")
+    rows, position, champion = [], 0, None
+    for _, row in table.iterrows():
+        fresh = records[position:position + int(row["candidates_walked"])]
+        position += int(row["candidates_walked"])
+        source = row["champion_source"]
+        if source == "both" and fresh:
+            champion = fresh[-1]  # the generation's best pair is its last candidate
+        elif source == "incumbent" and champion is None:
+            champion = fresh[0]  # the first generation walks the incumbent first
+        elif source not in ("both", "incumbent"):
+            champion = None  # a top-k candidate: not reconstructed
+        logged = all(f"validation_{f}" in row and not math.isnan(row[f"validation_{f}"])
+                     for f in FIGURES)
+        walks = [ValidationWalk.from_list(w) for w in champion or []]
+        figures = {f: (row[f"validation_{f}"] if logged else
+                       sum(getattr(w, f) for w in walks) / len(walks) if walks else math.nan)
+                   for f in FIGURES}
+        rows.append({"generation": int(row["generation"]),
+                     "sim_s": round(float(row["sim_seconds_total"])),
+                     "source": row["champion_source"],
+                     "walks": int(row["validation_successes"]), "success": bool(row["success"]),
+                     "rms_x_cm": 100 * figures["zmp_rms_x_m"],
+                     "rms_y_cm": 100 * figures["zmp_rms_y_m"],
+                     "chatter_x": figures["chatter_x_share"],
+                     "chatter_y": figures["chatter_y_share"],
+                     "from": "generations.csv" if logged else "checkpoint"})
+    return pd.DataFrame(rows)
+
+
+def main(argv: list[str] | None = None) -> pd.DataFrame:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("run", type=Path, help="a robust run folder with its checkpoint")
+    ns = p.parse_args(argv)
+    table = champion_rows(ns.run)
+    print(table.round(3).to_string(index=False))
+    return table
+
+
+if __name__ == "__main__":
+    main()
