@@ -19,11 +19,9 @@ from pathlib import Path
 
 import pandas as pd
 
+from biped_marl.workers.robust_protocol import VALIDATION_FIGURES as FIGURES
 from biped_marl.workers.run_folder import load_run
 from biped_marl.workers.validation import ValidationWalk
-
-FIGURES = ("zmp_rms_x_m", "zmp_rms_y_m", "chatter_x_share", "chatter_y_share")
-"""The champion's validation figures, as the ``validation_*`` columns name them."""
 
 
 def champion_rows(run: Path) -> pd.DataFrame:

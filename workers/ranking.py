@@ -37,13 +37,13 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
     - ``smooth-first``: windows survived smoothly first (chattering is a failure signal on
       a par with falling), then windows survived, then time survived, then the critic's
       mean value v(x);
-    - ``graded``: windows survived, then the graded smoothness of the
-      survived windows in the agent's plane (``smoothness_grade``: the chatter share
-      quantised in steps of 0.1, so a population that chatters everywhere still sees which
-      genome chatters less), then time survived, then the critic's mean value v(x);
-    - ``graded-tracking`` (the robust default): as ``graded``, with the graded tracking of the survived windows
-      (``tracking_grade``: their RMS ZMP error in the agent's plane, in steps of 0.5 cm)
-      after the smoothness grade, so a population that has become smooth is then ranked
+    - ``graded``: windows survived, then the graded smoothness of the survived windows in
+      the agent's plane (``smoothness_grade``: the chatter share quantised in steps of 0.1,
+      so a population that chatters everywhere still sees which genome chatters less),
+      then time survived, then the critic's mean value v(x);
+    - ``graded-tracking`` (the robust default): as ``graded``, with the graded tracking of
+      the survived windows (``tracking_grade``: their RMS ZMP error in the agent's plane,
+      in steps of 0.5 cm) after the smoothness grade, so a population that has become smooth is then ranked
       by how closely it follows the desired ZMP; the critic's value still decides between
       genomes alike in both;
     - ``critic``: the paper's per-window 1/|r̂| with the faller cap, averaged.
@@ -93,17 +93,20 @@ def smoothness_grade(windows: list, agent: str) -> int:
     """Sum over the survived windows of the chatter levels (SMOOTH_GRADE_SHARES) that the
     share of steps chattering in the agent's plane stays at or under: 0 to 8 per window, 8
     for a window that ``smooth_windows`` counts."""
-    key = f"chatter_{_plane(agent)}_share"
-    return sum(sum(w.quality[key] <= level for level in SMOOTH_GRADE_SHARES)
-               for w in windows if not w.fell)
+    return _levels_met(windows, f"chatter_{_plane(agent)}_share", SMOOTH_GRADE_SHARES)
 
 
 def tracking_grade(windows: list, agent: str) -> int:
     """Sum over the survived windows of the RMS error levels (TRACKING_GRADE_RMS_M, m) that
     the window's RMS ZMP tracking error in the agent's plane stays at or under: 0 to 15 per
     window."""
-    key = f"zmp_rms_{_plane(agent)}_m"
-    return sum(sum(w.quality[key] <= level for level in TRACKING_GRADE_RMS_M)
+    return _levels_met(windows, f"zmp_rms_{_plane(agent)}_m", TRACKING_GRADE_RMS_M)
+
+
+def _levels_met(windows: list, figure: str, levels: tuple) -> int:
+    """Sum over the survived windows of the ``levels`` that their quality ``figure`` stays at
+    or under (the grades: lower figures are better)."""
+    return sum(sum(w.quality[figure] <= level for level in levels)
                for w in windows if not w.fell)
 
 

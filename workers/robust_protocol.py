@@ -41,6 +41,8 @@ ROBUST_COLUMNS = [
     "validation_chatter_y_share", "validation_zmp_rms_x_m", "validation_zmp_rms_y_m"]
 """generations.csv columns the robust protocol adds after the pinned ones (the last four: the
 champion's balance quality, the mean over its validation walks; ``workers.quality``)."""
+VALIDATION_FIGURES = ("chatter_x_share", "chatter_y_share", "zmp_rms_x_m", "zmp_rms_y_m")
+"""The ``ValidationWalk`` figures logged, averaged, as ``validation_<figure>`` columns."""
 
 
 @dataclass
@@ -240,5 +242,4 @@ class RobustProtocol:
                 "validation_walk_time_s": chosen.walked_s, "champion_source": chosen.source,
                 "candidates_walked": chosen.fresh,
                 **{f"validation_{name}": fixed_order.mean([getattr(w, name) for w in walks])
-                   for name in ("chatter_x_share", "chatter_y_share", "zmp_rms_x_m",
-                                "zmp_rms_y_m")}}
+                   for name in VALIDATION_FIGURES}}
