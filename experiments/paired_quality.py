@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from biped_marl.workers.balance_targets import law_rows
 from biped_marl.workers.run_folder import load_run
-from biped_marl.workers.seeds import held_out_seeds
 from biped_marl.workers.statistics import discordant, mcnemar_exact
 
 FIGURES = ("chatter_x_share", "chatter_y_share", "zmp_rms_x_m", "zmp_rms_y_m",
@@ -31,18 +31,6 @@ BOOTSTRAP = 4000
 """Bootstrap resamples of the seeds."""
 SEED = 20261217
 """Seed of the bootstrap's generator (an instrument's own stream)."""
-
-
-def law_walks(run: Path, config) -> pd.DataFrame | None:
-    """The linear law's walks on the run's held-out seeds, from its reference cache (None
-    when it holds none)."""
-    cache = Path(config.reference_cache) if config.reference_cache else run
-    if not cache.is_absolute() and not cache.exists():
-        cache = run / cache
-    seeds = held_out_seeds(config.seed, config.held_out_seeds)
-    found = [p for p in sorted(cache.glob("reference_linear_*.csv"), key=lambda p: p.stat().st_mtime)
-             if [int(s) for s in pd.read_csv(p)["seed"]] == seeds]
-    return pd.read_csv(found[-1]) if found else None
 
 
 def interval(values: np.ndarray, rng: np.random.Generator) -> tuple[float, float, float]:
@@ -62,14 +50,14 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
         raise SystemExit(f"the run folders' names label the controllers and must differ, "
                          f"got {names}")
     for run in ns.runs:
-        config, _ = load_run(run)
+        load_run(run)  # a clear error for a folder that is not a run
         controllers[run.name] = pd.read_csv(run / "held_out.csv").set_index("seed")
         if law is None:
-            law = law_walks(run, config)
+            law = law_rows(run)
     if law is None:
         raise SystemExit("no run's reference cache holds the linear law's walks on its seeds")
-    controllers["linear law (3, 1)"] = law.set_index("seed")
-    if any(not w.index.equals(law.set_index("seed").index) for w in controllers.values()):
+    controllers["linear law (3, 1)"] = law
+    if any(not w.index.equals(law.index) for w in controllers.values()):
         raise SystemExit("the runs have different held-out seeds")
     rng = np.random.default_rng(SEED)
     rows = []
