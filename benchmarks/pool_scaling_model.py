@@ -37,7 +37,8 @@ import tempfile
 import time
 
 from biped_marl.workers.config import TrainConfig
-from biped_marl.workers.pool import IN_FLIGHT, WorkerPool, _TaskQueue
+from biped_marl.workers.pool import WorkerPool
+from biped_marl.workers.task_streams import IN_FLIGHT, TaskQueue
 from biped_marl.workers.scaling import sized_for
 from biped_marl.workers.training import Trainer
 
@@ -153,7 +154,7 @@ class SimulatedPool:
         return []
 
 
-class SimulatedStream(_TaskQueue):
+class SimulatedStream(TaskQueue):
     """The TaskStream's scheduling on the pool's virtual clock: each actor holds at most
     IN_FLIGHT tasks and runs them in order; ``next`` returns the first to finish."""
 

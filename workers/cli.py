@@ -262,7 +262,7 @@ def train_cli() -> int:
     Ctrl-C (after Ray has been shut down; the last checkpoint resumes with --resume)."""
     import sys
 
-    from .pool import defer_interrupts
+    from .task_streams import defer_interrupts
 
     defer_interrupts()
     try:

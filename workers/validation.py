@@ -18,7 +18,7 @@ from biped_marl import fixed_order
 
 from biped_marl.env import AGENTS
 from .generation import GenerationContext, rollout_task
-from .pool import IN_FLIGHT, SequentialStream
+from .task_streams import IN_FLIGHT, SequentialStream
 from .quality import SMOOTH_CHATTER_SHARE
 
 RACE_SEEDS = 2
