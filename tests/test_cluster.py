@@ -123,21 +123,26 @@ def test_a_ray_job_writes_the_run_folder_with_the_local_bytes(local_run, tmp_pat
     ray_bin = str(Path(sys.executable).parent / "ray")
     port, dashboard, agent = free_port(), free_port(), free_port()
     temp_dir = Path(os.environ["RAY_TMPDIR"]) / "job-head"
-    job = tmp_path / "job"
     # the job agent's own port too: Ray's default (52365) is taken by any other Ray on the
     # machine (a training's local Ray), and then the job server finds no agent
     with ray_head(port, temp_dir, "--include-dashboard=true", f"--dashboard-port={dashboard}",
                   f"--dashboard-agent-listen-port={agent}") as head:
         _wait_for_http(f"http://127.0.0.1:{dashboard}/api/version", head)
-        deadline = time.time() + AGENT_WAIT_S
-        while True:  # the head's job agent registers after its dashboard, later under load
+        deadline, attempt = time.time() + AGENT_WAIT_S, 0
+        while True:
+            attempt += 1  # each try its own folder: a dropped submit may still have started
+            job = tmp_path / f"job-{attempt}"
             submitted = subprocess.run(
                 [ray_bin, "job", "submit", "--address", f"http://127.0.0.1:{dashboard}", "--",
                  str(Path(sys.executable).parent / "gafrl-train"), *RUN, "--out", str(job)],
                 env={**os.environ, "RAY_ADDRESS": ""}, capture_output=True, text=True,
                 timeout=600)
             log = submitted.stdout + submitted.stderr
-            if "No available agent to submit job" not in log or time.time() > deadline:
+            # the job agent registers after the dashboard, and a loaded head can drop the
+            # first connections: both are asked again until the deadline
+            not_ready = ("No available agent to submit job" in log
+                         or "Remote end closed connection without response" in log)
+            if not not_ready or time.time() > deadline:
                 break
             time.sleep(2.0)
     assert submitted.returncode == 0, log[-2000:]

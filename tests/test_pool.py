@@ -343,3 +343,41 @@ def test_other_ray_start_errors_are_not_retried(monkeypatch):
     with pytest.raises(RuntimeError, match="object store"):
         WorkerPool(env_config, workers=1).start()
     assert len(calls) == 1
+
+
+def test_a_cluster_join_whose_gcs_did_not_answer_is_retried(monkeypatch, capsys):
+    import ray
+
+    from biped_marl.workers import pool as pool_module
+
+    calls = []
+
+    def init_that_fails_once(*args, **kwargs):
+        calls.append(kwargs)
+        if len(calls) == 1:  # what Ray raises when the head's GCS does not answer in time
+            raise ConnectionError("Failed to connect to Ray cluster at 127.0.0.1:6379")
+
+    monkeypatch.setattr(ray, "init", init_that_fails_once)
+    monkeypatch.setattr(pool_module, "JOIN_PAUSE_S", 0.0)
+    pool_module._join_cluster("127.0.0.1:6379")
+    assert [c["address"] for c in calls] == ["127.0.0.1:6379"] * 2
+    assert "(attempt 1 of 3" in capsys.readouterr().out
+
+
+def test_a_cluster_that_never_answers_is_named(monkeypatch):
+    import ray
+
+    from biped_marl.workers import pool as pool_module
+
+    calls = []
+
+    def init_that_fails(*args, **kwargs):
+        calls.append(kwargs)
+        raise ConnectionError("Failed to connect to Ray cluster at 127.0.0.1:6379")
+
+    monkeypatch.setattr(ray, "init", init_that_fails)
+    monkeypatch.setattr(pool_module, "JOIN_PAUSE_S", 0.0)
+    with pytest.raises(ConnectionError, match="could not join the Ray cluster at "
+                                              "'127.0.0.1:6379' in 3 tries"):
+        pool_module._join_cluster("127.0.0.1:6379")
+    assert len(calls) == pool_module.JOIN_ATTEMPTS

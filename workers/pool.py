@@ -32,6 +32,11 @@ TASK_RETRIES = 5
 LOCAL_START_ATTEMPTS = 3
 """How often a local Ray start is tried: on a loaded machine the raylet can miss Ray's 30 s
 startup wait ("The current node timed out during startup")."""
+JOIN_ATTEMPTS = 3
+"""How often joining a cluster is tried: a head that just started, or one on a loaded
+machine, can open its port before its GCS answers (Ray's ConnectionError)."""
+JOIN_PAUSE_S = 5.0
+"""Pause between two tries to join a cluster (s)."""
 HEALTH_WAIT_S = 2.0
 """How long :meth:`WorkerPool.health` waits for the idle actors to answer (s)."""
 class _EvaluationActor:
@@ -93,6 +98,28 @@ def _start_local_ray(num_cpus: int) -> None:
                   f" retrying", flush=True)
 
 
+def _join_cluster(address: str) -> None:
+    """Join the cluster at ``address``, retrying a join whose GCS did not answer
+    (JOIN_ATTEMPTS, JOIN_PAUSE_S apart)."""
+    import time
+
+    import ray
+
+    for attempt in range(1, JOIN_ATTEMPTS + 1):
+        try:
+            ray.init(address=address, log_to_driver=False)
+            return
+        except ConnectionError as error:
+            ray.shutdown()
+            if attempt == JOIN_ATTEMPTS:
+                raise ConnectionError(f"could not join the Ray cluster at {address!r} in "
+                                      f"{JOIN_ATTEMPTS} tries: {error}. Check that its head "
+                                      f"is up (ray status --address {address})") from error
+            print(f"joining the Ray cluster at {address} failed (attempt {attempt} of "
+                  f"{JOIN_ATTEMPTS}: {error}); retrying in {JOIN_PAUSE_S:.0f} s", flush=True)
+            time.sleep(JOIN_PAUSE_S)
+
+
 @contextlib.contextmanager
 def shared_local_ray(num_cpus: int | None, address: str | None):
     """One local Ray for every pool opened inside (each pool then joins it and leaves it up),
@@ -144,7 +171,7 @@ class WorkerPool:
 
         if not ray.is_initialized():
             if self.address:
-                ray.init(address=self.address, log_to_driver=False)
+                _join_cluster(self.address)
             else:
                 _start_local_ray(self.requested_workers or 2)
             self._owns_ray = True
