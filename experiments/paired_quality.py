@@ -43,6 +43,7 @@ def interval(values: np.ndarray, rng: np.random.Generator) -> tuple[float, float
 def main(argv: list[str] | None = None) -> pd.DataFrame:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("runs", nargs="+", type=Path)
+    p.add_argument("--digits", type=int, default=3, help="decimals printed")
     ns = p.parse_args(argv)
     controllers, law = {}, None
     names = [run.name for run in ns.runs]
@@ -59,13 +60,13 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     controllers["linear law (3, 1)"] = law
     if any(not w.index.equals(law.index) for w in controllers.values()):
         raise SystemExit("the runs have different held-out seeds")
-    rng = np.random.default_rng(SEED)
+    rng, d = np.random.default_rng(SEED), ns.digits
     rows = []
     for name, walks in controllers.items():
         row = {"controller": name, "walks": f"{int(walks['success'].sum())}/{len(walks)}"}
         for f in FIGURES:
             mean, low, high = interval(walks[f].to_numpy(float), rng)
-            row[f] = f"{mean:.3f} [{low:.3f}, {high:.3f}]"
+            row[f] = f"{mean:.{d}f} [{low:.{d}f}, {high:.{d}f}]"
         rows.append(row)
     for (a, wa), (b, wb) in itertools.combinations(controllers.items(), 2):
         only_a, only_b = discordant(wa["success"].tolist(), wb["success"].tolist())
@@ -74,7 +75,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
         for f in FIGURES:
             mean, low, high = interval((wa[f] - wb[f]).to_numpy(float), rng)
             mark = "*" if low > 0 or high < 0 else ""
-            row[f] = f"{mean:+.3f} [{low:+.3f}, {high:+.3f}]{mark}"
+            row[f] = f"{mean:+.{d}f} [{low:+.{d}f}, {high:+.{d}f}]{mark}"
         rows.append(row)
     frame = pd.DataFrame(rows)
     pd.set_option("display.width", 250)
