@@ -38,9 +38,9 @@ from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.seeds import held_out_seeds
 from biped_marl.workers.statistics import percentile_censored
 from biped_marl.workers.generation import make_rollout_task
+from biped_marl.workers.pushes import (DIRECTIONS_DEG, capture_point_bound, gait_facts,
+                                       single_push_ranges)
 
-DIRECTIONS_DEG = {"forward": 0.0, "backward": 180.0, "left": 90.0, "right": -90.0}
-"""Push directions (degrees, 0 = +x, 90 = +y, as ``DisturbanceConfig.push_direction_deg``)."""
 PUSH_RUN_SEED = 7
 """Run seed whose held-out seeds the grid walks (no training run uses 7)."""
 BOOTSTRAP_SEED = 20261215
@@ -69,21 +69,9 @@ class PushGrid:
         return [self.push_at_s + cycle_s * k / self.phases for k in range(self.phases)]
 
 
-def capture_point_bound(com_height_m: float) -> dict:
-    """J_max = m·ω·d per plane (N·s), standing, ankle strategy alone."""
-    geo = DEFAULT_GEOMETRY
-    omega = math.sqrt(GRAVITY_M_S2 / com_height_m)
-    half = {"x": geo.foot_size_m[0] / 2, "y": geo.foot_size_m[1] / 2}
-    return {plane: geo.total_mass_kg * omega * d for plane, d in half.items()}
-
-
 def push_ranges(grid: PushGrid, impulse_ns: float, direction_deg: float, at_s: float) -> dict:
     """The task's disturbance ranges with one push of the given size, direction and time."""
-    ranges = PRESETS[grid.disturbances].to_dict()
-    ranges.update(push_first_s=(at_s, at_s), push_impulse_ns=(impulse_ns, impulse_ns),
-                  push_direction_deg=(direction_deg, direction_deg),
-                  push_interval_s=(1e6, 1e6))
-    return ranges
+    return single_push_ranges(grid.disturbances, impulse_ns, direction_deg, at_s)
 
 
 def walk_grid(pool, policy: dict, grid: PushGrid, cycle_s: float) -> list[dict]:
@@ -195,11 +183,7 @@ def main(argv: list[str] | None = None) -> dict:
         p.error(str(exc))
     out = Path(ns.out)
     out.mkdir(parents=True, exist_ok=True)
-    from biped_marl.env import BipedWalkEnv, EnvConfig
-
-    probe = BipedWalkEnv(EnvConfig(max_walk_time_s=1.0))
-    cycle_s, com_height_m = 2 * probe.config.gait.step_period_s, probe.plan.com_height_m
-    probe.close()
+    cycle_s, com_height_m = gait_facts()
     bound = capture_point_bound(com_height_m)
     print(f"capture-point bound m·ω·d (m = {DEFAULT_GEOMETRY.total_mass_kg:.2f} kg, z = "
           f"{com_height_m:.3f} m, ω = {math.sqrt(GRAVITY_M_S2 / com_height_m):.2f} 1/s): "

@@ -46,7 +46,8 @@ options do not apply to paper)."""
 CHOICES = {"pairing": ("coevolution", "index"),
            "ranking": ("graded-tracking", "graded", "smooth", "smooth-first", "value",
                        "survival", "tracking", "critic"),
-           "champion": ("smooth", "calm", "validated", "argmax"), "partner": ("best", "champion")}
+           "champion": ("smooth", "sturdy", "calm", "validated", "argmax"),
+           "partner": ("best", "champion")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
 
@@ -138,7 +139,9 @@ class TrainConfig:
     champion: str | None = None
     """robust: "smooth" (the best of the candidates on the M validation seeds: most seeds
     walked, then the smallest RMS ZMP tracking error of its walks, then the longest walk;
-    success also needs their chatter at most 0.25 in each plane), "calm" (as "smooth", with
+    success also needs their chatter at most 0.25 in each plane), "sturdy" (as "smooth",
+    among the candidates that also take pushes near the capture-point bound about as well
+    as the best: ``workers.push_validation``), "calm" (as "smooth", with
     a seed counted only when its walk is also smooth: chatter at most 0.25 in each plane),
     "validated" (most seeds
     walked, then the longest walk; success is all M seeds) or "argmax" (the top genome of
@@ -251,6 +254,12 @@ class TrainConfig:
                              f"{self.success_trials!r}")
         if not (math.isfinite(self.max_walk_time_s) and self.max_walk_time_s > 0):
             raise ValueError(f"max_walk_time_s must be > 0, got {self.max_walk_time_s!r}")
+        if self.champion == "sturdy":
+            from .push_validation import longest_push_walk_s
+            if self.max_walk_time_s < longest_push_walk_s():
+                raise ValueError(f"champion 'sturdy' walks pushes for up to "
+                                 f"{longest_push_walk_s():.2f} s; max_walk_time_s must be at "
+                                 f"least that, got {self.max_walk_time_s!r}")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
         from biped_marl.tasks import PRESETS

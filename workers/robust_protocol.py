@@ -29,10 +29,11 @@ from biped_marl.env import AGENTS
 
 from .evaluation import FITNESS_EPSILON
 from .generation import GenerationContext, GenerationOutcome, rollout_task
+from .push_validation import push_record, push_score, push_tasks
 from .ranking import ranking_key, ranks
 from .seeds import scenario_seeds, validation_seeds
 from .validation import (QUALITY_RULES, ValidationWalk, best_record, pair_key, race,
-                         select_champion, smooth_enough)
+                         select_champion, slack, smooth_enough, successes_of)
 
 ROBUST_COLUMNS = [
     "mean_survived_x", "mean_survived_y", "best_survived_x", "best_survived_y",
@@ -43,6 +44,9 @@ ROBUST_COLUMNS = [
 champion's balance quality, the mean over its validation walks; ``workers.quality``)."""
 VALIDATION_FIGURES = ("chatter_x_share", "chatter_y_share", "zmp_rms_x_m", "zmp_rms_y_m")
 """The ``ValidationWalk`` figures logged, averaged, as ``validation_<figure>`` columns."""
+PUSH_COLUMNS = ["validation_push_score"]
+"""generations.csv columns of the ``sturdy`` champion rule alone: the champion's push score
+(``workers.push_validation``)."""
 
 
 @dataclass
@@ -75,6 +79,8 @@ class Validation:
     """Candidates walked this generation (the others were cached)."""
     walks: list
     trace: dict | None
+    push_score: int | None = None
+    """The champion's push score (``sturdy`` champion rule only)."""
 
 
 class RobustProtocol:
@@ -82,6 +88,7 @@ class RobustProtocol:
 
     name = "robust"
     columns = ROBUST_COLUMNS
+    optional_columns = PUSH_COLUMNS
     _race = staticmethod(race)
 
     def generation(self, ctx: GenerationContext, pops: dict, critics: dict
@@ -204,15 +211,45 @@ class RobustProtocol:
                                    best_record(cache, cfg.champion) if smooth else 0)
         for _, k in fresh:
             cache[k] = traces[k][1]
+        scores, best_push = None, 0
+        if cfg.champion == "sturdy":
+            scores, best_push, pushed = self._push_validate(ctx, unique, frozen)
+            walks = walks + pushed
+        best_ever = best_record(cache, cfg.champion) if smooth else 0
         index, successes, walked = select_champion([cache[k] for _, _, k in unique],
-                                                   cfg.champion,
-                                                   best_record(cache, cfg.champion) if smooth else 0)
+                                                   cfg.champion, best_ever, scores, best_push)
         source, champion, key = unique[index]
         return Validation(source=source,
                           champion={a: np.array(champion[a], dtype=float) for a in AGENTS},
                           record=cache[key], successes=successes, walked_s=walked,
                           fresh=len(fresh), walks=walks,
-                          trace=traces[key][0] if key in traces else None)
+                          trace=traces[key][0] if key in traces else None,
+                          push_score=None if scores is None else scores[index])
+
+    @staticmethod
+    def _push_validate(ctx: GenerationContext, unique: list, frozen: dict
+                       ) -> tuple[list, int, list]:
+        """Push-walk the candidates that walk as well as the best (within the rule's slack)
+        and have no push record yet; return every candidate's push score (None when not
+        push-walked), the best push score of the run, and the walks."""
+        cfg, cache = ctx.config, ctx.memory["validation"]
+        pushes = ctx.memory.setdefault("push_validation", {})
+        floor = max([best_record(cache, cfg.champion)]
+                    + [successes_of(cache[k], cfg.champion) for _, _, k in unique]
+                    ) - slack(cfg.champion)
+        todo = [(genomes, k) for _, genomes, k in unique
+                if k not in pushes and successes_of(cache[k], cfg.champion) >= floor]
+        jobs, tasks = [], []
+        for genomes, k in todo:
+            directions, mine = push_tasks(ctx, genomes, frozen, len(tasks))
+            jobs.append((k, directions, len(tasks), len(mine)))
+            tasks += mine
+        results = ctx.map(tasks) if tasks else []
+        for k, directions, start, count in jobs:
+            pushes[k] = push_record(directions, results[start:start + count])
+        scores = [push_score(pushes[k]) if k in pushes else None for _, _, k in unique]
+        best = max((push_score(r) for r in pushes.values()), default=0)
+        return scores, best, list(results)
 
     # ------------------------------------------------------------------ 4. row
     @staticmethod
@@ -221,7 +258,7 @@ class RobustProtocol:
         cfg, record = ctx.config, chosen.record
         seeds = cfg.validation_seeds
         walks = [ValidationWalk.from_list(w) for w in record]
-        success = chosen.successes == seeds and (cfg.champion != "smooth"
+        success = chosen.successes == seeds and (cfg.champion not in ("smooth", "sturdy")
                                                  or smooth_enough(record))
         x, y = AGENTS
         return {"best_fitness_x": scores.critic_scores[x][scores.order[x][0]],
@@ -242,4 +279,6 @@ class RobustProtocol:
                 "validation_walk_time_s": chosen.walked_s, "champion_source": chosen.source,
                 "candidates_walked": chosen.fresh,
                 **{f"validation_{name}": fixed_order.mean([getattr(w, name) for w in walks])
-                   for name in VALIDATION_FIGURES}}
+                   for name in VALIDATION_FIGURES},
+                **({} if chosen.push_score is None
+                   else {"validation_push_score": chosen.push_score})}

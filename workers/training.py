@@ -234,8 +234,10 @@ class Trainer:
                                       self.config.trace_digits)
 
     def _write_tables(self, state: RunState) -> None:
+        extra = [c for c in getattr(self.protocol, "optional_columns", ())
+                 if any(c in row for row in state.rows)]
         artifacts.write_table(self.out / "generations.csv", state.rows,
-                              artifacts.GENERATION_COLUMNS + self.protocol.columns)
+                              artifacts.GENERATION_COLUMNS + self.protocol.columns + extra)
         artifacts.write_table(self.out / "timings.csv", state.timings)
 
     def _finish(self, state: RunState) -> dict:

@@ -18,6 +18,7 @@ from biped_marl import fixed_order
 
 from biped_marl.env import AGENTS
 from .generation import GenerationContext, rollout_task
+from .push_validation import PUSH_SLACK
 from .task_streams import IN_FLIGHT, SequentialStream
 from .quality import SMOOTH_CHATTER_SHARE
 
@@ -68,9 +69,10 @@ class ValidationWalk:
                 self.zmp_rms_x_m, self.zmp_rms_y_m, self.chatter_x_share, self.chatter_y_share]
 
 
-QUALITY_RULES = ("smooth", "calm")
+QUALITY_RULES = ("smooth", "calm", "sturdy")
 """Champion rules whose records keep the walks' quality figures and choose by tracking
-within SMOOTH_SLACK_SEEDS of the best record."""
+within SMOOTH_SLACK_SEEDS of the best record (``sturdy`` also within PUSH_SLACK of the best
+push score)."""
 
 
 def successes_of(record: list, rule: str = "validated") -> int:
@@ -103,8 +105,9 @@ def slack(rule: str) -> int:
     return SMOOTH_SLACK_SEEDS if rule in QUALITY_RULES else 0
 
 
-def select_champion(records: list[list], rule: str = "validated",
-                    best_ever: int = 0) -> tuple[int, int, float]:
+def select_champion(records: list[list], rule: str = "validated", best_ever: int = 0,
+                    push_scores: list | None = None, best_push: int = 0
+                    ) -> tuple[int, int, float]:
     """The best candidate on validation; ``records[c]`` holds one walk list per validation
     seed (``ValidationWalk``'s list form).
 
@@ -115,24 +118,47 @@ def select_champion(records: list[list], rule: str = "validated",
       mean RMS ZMP tracking error of its walks (both planes), then the most seeds, then the
       longest total walk, then the earliest;
     - ``calm``: as ``smooth``, with a seed a success only when its walk is also smooth
-      (``successes_of``), so a walker that chatters cannot raise the bar.
+      (``successes_of``), so a walker that chatters cannot raise the bar;
+    - ``sturdy``: as ``smooth``, among the candidates whose push score (``push_scores[c]``,
+      ``workers.push_validation``; None for one not push-walked) is within PUSH_SLACK of
+      the bar (``sturdy_candidates``): ``best_push``, the best of the run, or, when no
+      candidate here that walks as well comes within PUSH_SLACK of that, the best of them.
 
     Returns (index, successes, total walk time in s)."""
     if not records:
         raise ValueError("select_champion needs at least one candidate")
     floor = max([best_ever] + [successes_of(r, rule) for r in records]) - slack(rule)
+    eligible = [n for n, r in enumerate(records)
+                if rule not in QUALITY_RULES or successes_of(r, rule) >= floor]
+    if rule == "sturdy":
+        eligible = sturdy_candidates(eligible, push_scores, best_push)
     keys = []
-    for n, r in enumerate(records):
-        walks = [ValidationWalk.from_list(w) for w in r]
+    for n in eligible:
+        walks = [ValidationWalk.from_list(w) for w in records[n]]
         walked = fixed_order.fsum([w.walk_time_s for w in walks])
         if rule in QUALITY_RULES:
-            if successes_of(r, rule) >= floor:
-                keys.append((-tracking_error_m(walks), successes_of(r, rule), walked, -n))
+            keys.append((-tracking_error_m(walks), successes_of(records[n], rule), walked, -n))
         else:
-            keys.append((successes_of(r, rule), walked, -n))
+            keys.append((successes_of(records[n], rule), walked, -n))
     best = max(keys)
     index = -best[-1]
     return index, successes_of(records[index], rule), best[-2]
+
+
+def sturdy_candidates(eligible: list[int], push_scores: list | None, best_push: int
+                      ) -> list[int]:
+    """Of the ``eligible`` candidates, those whose push score is within PUSH_SLACK of the
+    bar: ``best_push`` (the run's best), or the best eligible score when none comes within
+    PUSH_SLACK of that."""
+    if push_scores is None:
+        raise ValueError("the sturdy champion rule needs the candidates' push scores")
+    scored = [n for n in eligible if push_scores[n] is not None]
+    if not scored:
+        raise ValueError("the sturdy champion rule needs a push score for at least one "
+                         "candidate that walks as well as the best")
+    top = max(push_scores[n] for n in scored)
+    bar = best_push if top >= best_push - PUSH_SLACK else top
+    return [n for n in scored if push_scores[n] >= bar - PUSH_SLACK]
 
 
 def best_record(cache: dict, rule: str = "validated") -> int:
