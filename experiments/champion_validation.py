@@ -6,7 +6,9 @@ columns exist (``workers.robust_protocol``) are read from ``generations.csv``; o
 reconstructed from the checkpoint's validation cache, whose records are in the order the
 candidates were first walked (each generation adds ``candidates_walked`` of them, the last
 being the generation's best pair); a champion from ``--validation-top-k`` candidates is not
-reconstructed (NaN).
+reconstructed (NaN). Under ``--champion sturdy`` it also prints the push score of each
+generation's champion and, for the final champion, the pushes survived per direction
+(``workers.push_validation``).
 
     python experiments/champion_validation.py results/balance/tracking-gafrl-c-seed0
 """
@@ -21,7 +23,9 @@ import pandas as pd
 
 from biped_marl.workers.robust_protocol import VALIDATION_FIGURES as FIGURES
 from biped_marl.workers.run_folder import load_run
-from biped_marl.workers.validation import ValidationWalk
+from biped_marl.workers.push_validation import (PUSH_PHASES, PUSH_VALIDATION_SEEDS,
+                                               direction_survivals)
+from biped_marl.workers.validation import ValidationWalk, pair_key
 
 
 def champion_rows(run: Path) -> pd.DataFrame:
@@ -54,8 +58,20 @@ def champion_rows(run: Path) -> pd.DataFrame:
                      "rms_y_cm": 100 * figures["zmp_rms_y_m"],
                      "chatter_x": figures["chatter_x_share"],
                      "chatter_y": figures["chatter_y_share"],
-                     "from": "generations.csv" if logged else "checkpoint"})
+                     "from": "generations.csv" if logged else "checkpoint",
+                     **({"push": int(row["validation_push_score"])}
+                        if not math.isnan(row.get("validation_push_score", math.nan)) else {})})
     return pd.DataFrame(rows)
+
+
+def final_pushes(run: Path) -> dict | None:
+    """The final champion's pushes survived per direction (None without push validation)."""
+    _, state = load_run(run, need_state=True)
+    pushes = state["memory"].get("push_validation")
+    if not pushes:
+        return None
+    record = pushes.get(pair_key(state["champion"]))
+    return None if record is None else direction_survivals(record)
 
 
 def main(argv: list[str] | None = None) -> pd.DataFrame:
@@ -64,6 +80,11 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     ns = p.parse_args(argv)
     table = champion_rows(ns.run)
     print(table.round(3).to_string(index=False))
+    survived = final_pushes(ns.run)
+    if survived is not None:
+        per = PUSH_VALIDATION_SEEDS * PUSH_PHASES
+        print("final champion, pushes survived: "
+              + ", ".join(f"{name} {n} of {per}" for name, n in survived.items()))
     return table
 
 
