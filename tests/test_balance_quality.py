@@ -8,6 +8,7 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from biped_marl.agents.agent_types import (expert_linear_gains, get_agent_type, initial_search,
@@ -242,3 +243,26 @@ def test_graded_tracking_ranks_tracking_after_smoothness_and_before_the_critic()
     assert k[3] > k[4]  # and survival before both
     assert ranking_key(TrainConfig(ranking="graded"), 3, "agent_x", close, 1.0) \
         < ranking_key(TrainConfig(ranking="graded"), 3, "agent_x", loose, 1.0)  # graded: blind
+
+
+def _experiment(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "experiments" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_zmp_figure_draws_a_run_and_reads_its_window(tmp_path):
+    zmp_figure = _experiment("zmp_figure")
+    t = np.arange(12.0, 14.0, 1 / 60)
+    rocking = pd.DataFrame({"time_s": t, "desired_x_m": 0.0 * t,
+                            "zmp_x_m": np.where(np.arange(t.size) % 2, 0.05, -0.05)})
+    figures = zmp_figure.window_figures(rocking)
+    assert figures["chatter_x_share"] == 1.0 and figures["zmp_rms_x_m"] == pytest.approx(0.05)
+    calm = rocking.assign(zmp_x_m=0.01)
+    assert zmp_figure.window_figures(calm)["chatter_x_share"] == 0.0
+    run = ROOT / "tests" / "fixtures" / "tiny-robust"
+    (path,) = zmp_figure.main([str(run), "--out", str(tmp_path)])
+    assert path == tmp_path / "zmp_tracking_tiny-robust.png" and path.stat().st_size > 0
+    with pytest.raises(SystemExit):
+        zmp_figure.main([str(tmp_path), "--out", str(tmp_path)])  # no trace in that folder
