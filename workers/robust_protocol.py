@@ -33,7 +33,7 @@ from .push_validation import push_record, push_score, push_tasks
 from .ranking import ranking_key, ranks
 from .seeds import scenario_seeds, validation_seeds
 from .validation import (QUALITY_RULES, ValidationWalk, best_record, pair_key, race,
-                         select_champion, slack, smooth_enough, successes_of)
+                         select_champion, smooth_enough, success_floor, successes_of)
 
 ROBUST_COLUMNS = [
     "mean_survived_x", "mean_survived_y", "best_survived_x", "best_survived_y",
@@ -234,9 +234,8 @@ class RobustProtocol:
         push-walked), the best push score of the run, and the walks."""
         cfg, cache = ctx.config, ctx.memory["validation"]
         pushes = ctx.memory.setdefault("push_validation", {})
-        floor = max([best_record(cache, cfg.champion)]
-                    + [successes_of(cache[k], cfg.champion) for _, _, k in unique]
-                    ) - slack(cfg.champion)
+        floor = success_floor([cache[k] for _, _, k in unique], cfg.champion,
+                              best_record(cache, cfg.champion))
         todo = [(genomes, k) for _, genomes, k in unique
                 if k not in pushes and successes_of(cache[k], cfg.champion) >= floor]
         jobs, tasks = [], []

@@ -105,6 +105,12 @@ def slack(rule: str) -> int:
     return SMOOTH_SLACK_SEEDS if rule in QUALITY_RULES else 0
 
 
+def success_floor(records: list[list], rule: str, best_ever: int = 0) -> int:
+    """The fewest successes a candidate may have and still be chosen under ``rule``: the
+    most of ``records`` (or ``best_ever``), less the rule's slack."""
+    return max([best_ever] + [successes_of(r, rule) for r in records]) - slack(rule)
+
+
 def select_champion(records: list[list], rule: str = "validated", best_ever: int = 0,
                     push_scores: list | None = None, best_push: int = 0
                     ) -> tuple[int, int, float]:
@@ -127,7 +133,7 @@ def select_champion(records: list[list], rule: str = "validated", best_ever: int
     Returns (index, successes, total walk time in s)."""
     if not records:
         raise ValueError("select_champion needs at least one candidate")
-    floor = max([best_ever] + [successes_of(r, rule) for r in records]) - slack(rule)
+    floor = success_floor(records, rule, best_ever)
     eligible = [n for n, r in enumerate(records)
                 if rule not in QUALITY_RULES or successes_of(r, rule) >= floor]
     if rule == "sturdy":
