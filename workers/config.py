@@ -44,8 +44,8 @@ PAPER_FIXED = ("champion", 1, "survival", "validated")
 """partner, validation_top_k, ranking and champion as paper-protocol configs record them (the
 options do not apply to paper)."""
 CHOICES = {"pairing": ("coevolution", "index"),
-           "ranking": ("graded-tracking", "graded", "smooth", "smooth-first", "value",
-                       "survival", "tracking", "critic"),
+           "ranking": ("graded-tracking", "graded-pushes", "graded", "smooth", "smooth-first",
+                       "value", "survival", "tracking", "critic"),
            "champion": ("smooth", "sturdy", "calm", "validated", "argmax"),
            "partner": ("best", "champion")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
@@ -130,7 +130,10 @@ class TrainConfig:
     survived, then the survived windows' chatter in the agent's plane graded in steps of
     0.1, then time survived, then the critic's mean value), "graded-tracking" (as
     "graded", with the survived windows' RMS ZMP error in the agent's plane graded in steps
-    of 0.5 cm after the chatter grade), "value" (windows
+    of 0.5 cm after the chatter grade), "graded-pushes" (as "graded-tracking", with, right
+    after the windows survived, the genome's push grade: single pushes near the
+    capture-point bound survived in its plane's weaker direction, four more walks per genome
+    and generation; ``workers.push_grade``), "value" (windows
     survived, time survived, then the critic's mean value), "survival" (the same, then
     the critic's 1/(mean|r̂| + ε)), "tracking" (the same, then the measured Table 4
     reinforcement: no critic) or "critic" (the paper's per-window 1/|r̂| with the faller
@@ -260,6 +263,16 @@ class TrainConfig:
                 raise ValueError(f"champion 'sturdy' walks pushes for up to "
                                  f"{longest_push_walk_s():.2f} s; max_walk_time_s must be at "
                                  f"least that, got {self.max_walk_time_s!r}")
+        if self.ranking == "graded-pushes":
+            from .push_grade import longest_grade_walk_s
+            if self.pairing != "coevolution":
+                raise ValueError("ranking 'graded-pushes' grades each agent's genome beside "
+                                 "its partner; it needs pairing 'coevolution', got "
+                                 f"{self.pairing!r}")
+            if self.max_walk_time_s < longest_grade_walk_s():
+                raise ValueError(f"ranking 'graded-pushes' walks pushes for up to "
+                                 f"{longest_grade_walk_s():.2f} s; max_walk_time_s must be "
+                                 f"at least that, got {self.max_walk_time_s!r}")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
         from biped_marl.tasks import PRESETS

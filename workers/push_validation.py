@@ -28,9 +28,10 @@ PUSH_VALIDATION_SEEDS = 3
 PUSH_PHASES = 4
 """Push times per gait cycle, evenly spaced."""
 PUSH_BOUND_SHARE = 0.9
-"""Push impulse as a share of the capture-point bound of its plane (4.37 N·s sagittal, 2.43
-N·s frontal for the default robot: pushes of 3.93 and 2.19 N·s, near where the linear law
-(3, 1) survives half of the pushes in its weaker direction of each plane)."""
+"""Push impulse as a share of the capture-point bound of its plane (4.63 N·s sagittal, 2.57
+N·s frontal for the default robot at the gait plan's CoM height of 0.534 m: pushes of 4.17
+and 2.32 N·s, about where the linear law (3, 1) survives half of the pushes in its weaker
+direction of each plane: J50 forward 4.00, right 2.00 N·s)."""
 PUSH_AT_S = 4.0
 """Time of the phase-0 push (s): the walk has settled into its gait."""
 PUSH_WATCH_S = 4.0

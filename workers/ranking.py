@@ -21,8 +21,8 @@ def survival_key(windows: list) -> tuple[int, float]:
     return survived, walked
 
 
-def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: float
-                ) -> tuple:
+def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: float,
+                push_grade: int | None = None) -> tuple:
     """The robust ranking key of one genome from its K windows (higher is better).
 
     - ``survival``: windows survived, time survived, then the critic's 1/(mean|r̂| + ε);
@@ -46,6 +46,9 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
       in steps of 0.5 cm) after the smoothness grade, so a population that has become smooth is then ranked
       by how closely it follows the desired ZMP; the critic's value still decides between
       genomes alike in both;
+    - ``graded-pushes``: as ``graded-tracking``, with the genome's ``push_grade`` (single
+      pushes near the capture-point bound survived in its plane's weaker direction:
+      ``workers.push_grade``) right after the windows survived;
     - ``critic``: the paper's per-window 1/|r̂| with the faller cap, averaged.
 
     Before ``critic_warmup_generations`` the critic's third key is 0 (ties).
@@ -58,10 +61,16 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
     elif cfg.ranking == "value":
         third = fixed_order.mean([r.agents[agent].mean_value for r in windows]) \
             if use_critic else 0.0
-    elif cfg.ranking in ("smooth", "smooth-first", "graded", "graded-tracking"):
+    elif cfg.ranking in ("smooth", "smooth-first", "graded", "graded-tracking",
+                         "graded-pushes"):
         survived, walked = survival_key(windows)
         value = fixed_order.mean([r.agents[agent].mean_value for r in windows]) \
             if use_critic else 0.0
+        if cfg.ranking == "graded-pushes":
+            if push_grade is None:
+                raise ValueError("ranking 'graded-pushes' needs the genome's push grade")
+            return (survived, push_grade, smoothness_grade(windows, agent),
+                    tracking_grade(windows, agent), walked, value)
         if cfg.ranking == "graded":
             return survived, smoothness_grade(windows, agent), walked, value
         if cfg.ranking == "graded-tracking":

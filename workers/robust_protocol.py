@@ -29,7 +29,9 @@ from biped_marl.env import AGENTS
 
 from .evaluation import FITNESS_EPSILON
 from .generation import GenerationContext, GenerationOutcome, rollout_task
+from .push_grade import grade_tasks, push_grade
 from .push_validation import push_record, push_score, push_tasks
+from .quality import PLANES
 from .ranking import ranking_key, ranks
 from .seeds import scenario_seeds, validation_seeds
 from .validation import (QUALITY_RULES, ValidationWalk, best_record, pair_key, race,
@@ -47,6 +49,10 @@ VALIDATION_FIGURES = ("chatter_x_share", "chatter_y_share", "zmp_rms_x_m", "zmp_
 PUSH_COLUMNS = ["validation_push_score"]
 """generations.csv columns of the ``sturdy`` champion rule alone: the champion's push score
 (``workers.push_validation``)."""
+GRADE_COLUMNS = ["mean_push_grade_x", "mean_push_grade_y", "best_push_grade_x",
+                 "best_push_grade_y"]
+"""generations.csv columns of the ``graded-pushes`` ranking alone: the push grade
+(``workers.push_grade``) averaged over the population and of the top genome, per agent."""
 
 
 @dataclass
@@ -61,6 +67,8 @@ class Scores:
     """agent -> windows survived per genome."""
     order: dict
     """agent -> genome indices, best first (ties by index)."""
+    push_grades: dict | None = None
+    """agent -> push grade per genome (``graded-pushes`` ranking only)."""
 
 
 @dataclass
@@ -88,7 +96,7 @@ class RobustProtocol:
 
     name = "robust"
     columns = ROBUST_COLUMNS
-    optional_columns = PUSH_COLUMNS
+    optional_columns = PUSH_COLUMNS + GRADE_COLUMNS
     _race = staticmethod(race)
 
     def generation(self, ctx: GenerationContext, pops: dict, critics: dict
@@ -100,10 +108,13 @@ class RobustProtocol:
         tasks = [rollout_task(ctx, genomes, frozen, seed, ctx.config.window_s, n,
                               disturbances=window_ranges)
                  for n, (_, _, genomes, seed) in enumerate(jobs)]
+        grade_jobs, grade_walks = self._grade_plan(ctx, pops, partner, frozen, len(tasks))
         t0 = time.perf_counter()
-        results = ctx.map(tasks)
+        results = ctx.map(tasks + grade_walks)
         rollout_s = time.perf_counter() - t0
-        scores = self._reduce(ctx, jobs, results, pops[AGENTS[0]].shape[0])
+        results, graded = results[:len(tasks)], results[len(tasks):]
+        scores = self._reduce(ctx, jobs, results, pops[AGENTS[0]].shape[0],
+                              self._grades(grade_jobs, graded))
         t0 = time.perf_counter()
         for (agent, _, _, _), r in zip(jobs, results):  # in task order
             for a in self._scored(ctx, agent):
@@ -115,8 +126,8 @@ class RobustProtocol:
         row = self._row(ctx, scores, chosen)
         return GenerationOutcome(
             fitness=scores.fitness, champion=chosen.champion, row=row, success=row["success"],
-            steps=sum(r.steps for r in results) + sum(w.steps for w in chosen.walks),
-            episodes=len(results) + len(chosen.walks), trace=chosen.trace,
+            steps=sum(r.steps for r in results + graded) + sum(w.steps for w in chosen.walks),
+            episodes=len(results) + len(graded) + len(chosen.walks), trace=chosen.trace,
             timings={"rollout_s": rollout_s,
                      "rollout_compute_s": sum(r.compute_s for r in results),
                      "critic_update_s": critic_s, "champion_s": validation_s,
@@ -155,10 +166,38 @@ class RobustProtocol:
                 jobs += [(agent, i, genomes, seed) for seed in seeds]
         return jobs
 
+    @staticmethod
+    def _grade_plan(ctx: GenerationContext, pops: dict, partner: dict, frozen: dict,
+                    first_index: int) -> tuple[list, list]:
+        """The push-grade walks of ``graded-pushes`` (``workers.push_grade``): (agent, index,
+        directions, first task, task count) per genome, and the tasks; none otherwise."""
+        if ctx.config.ranking != "graded-pushes":
+            return [], []
+        jobs, tasks = [], []
+        for agent_index, agent in enumerate(AGENTS):
+            for i in range(pops[agent].shape[0]):
+                genomes = {a: (pops[a][i] if a == agent else partner[a]) for a in AGENTS}
+                directions, mine = grade_tasks(ctx, agent, PLANES[agent_index], genomes,
+                                               frozen, first_index + len(tasks))
+                jobs.append((agent, i, directions, len(tasks), len(mine)))
+                tasks += mine
+        return jobs, tasks
+
+    @staticmethod
+    def _grades(grade_jobs: list, results: list) -> dict | None:
+        """agent -> push grade per genome index, or None without push-grade walks."""
+        if not grade_jobs:
+            return None
+        grades: dict = {a: {} for a in AGENTS}
+        for agent, i, directions, start, count in grade_jobs:
+            grades[agent][i] = push_grade(directions, results[start:start + count])
+        return {a: [grades[a][i] for i in sorted(grades[a])] for a in AGENTS}
+
     # ------------------------------------------------------------------ 2. reduce
     def _reduce(self, ctx: GenerationContext, jobs: list, results: list,
-                population: int) -> Scores:
-        """One fitness per genome per agent, from its K windows."""
+                population: int, push_grades: dict | None = None) -> Scores:
+        """One fitness per genome per agent, from its K windows (and, under
+        ``graded-pushes``, its push grade)."""
         windows = {a: [[] for _ in range(population)] for a in AGENTS}
         for (agent, i, _, _), r in zip(jobs, results):
             for a in self._scored(ctx, agent):
@@ -166,16 +205,17 @@ class RobustProtocol:
         keys, critic_scores, survived = {}, {}, {}
         for a in AGENTS:
             keys[a], critic_scores[a], survived[a] = [], [], []
-            for w in windows[a]:
+            for i, w in enumerate(windows[a]):
                 mean_abs = fixed_order.mean([r.agents[a].mean_abs_r_hat for r in w])
                 score = 1.0 / (mean_abs + FITNESS_EPSILON)
-                keys[a].append(ranking_key(ctx.config, ctx.generation, a, w, score))
+                grade = None if push_grades is None else push_grades[a][i]
+                keys[a].append(ranking_key(ctx.config, ctx.generation, a, w, score, grade))
                 critic_scores[a].append(score)
                 survived[a].append(sum(not r.fell for r in w))
         fitness = {a: ranks(keys[a]) for a in AGENTS}
         order = {a: sorted(range(population), key=lambda i, a=a: (-fitness[a][i], i))
                  for a in AGENTS}
-        return Scores(fitness, critic_scores, survived, order)
+        return Scores(fitness, critic_scores, survived, order, push_grades)
 
     # ------------------------------------------------------------------ 3. candidates
     def _candidates(self, ctx: GenerationContext, pops: dict, partner: dict,
@@ -280,4 +320,9 @@ class RobustProtocol:
                 **{f"validation_{name}": fixed_order.mean([getattr(w, name) for w in walks])
                    for name in VALIDATION_FIGURES},
                 **({} if chosen.push_score is None
-                   else {"validation_push_score": chosen.push_score})}
+                   else {"validation_push_score": chosen.push_score}),
+                **({} if scores.push_grades is None else {
+                    **{f"mean_push_grade_{p}": fixed_order.mean(scores.push_grades[a])
+                       for a, p in zip(AGENTS, PLANES)},
+                    **{f"best_push_grade_{p}": scores.push_grades[a][scores.order[a][0]]
+                       for a, p in zip(AGENTS, PLANES)}})}

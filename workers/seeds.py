@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 (RESET, CHAMPION, GA, CRITIC, HELD_OUT, SAM, ACTOR, SCENARIO, VALIDATION,
- PUSH_VALIDATION) = range(10)
+ PUSH_VALIDATION, PUSH_GRADE) = range(11)
 """Purposes of derived seeds (their values are part of every result: never renumber)."""
 CRITIC_RANKING, WINDOW_DESIGN, QUALITY_KEYS = 1000, 1001, 1002
 """Purposes of the experiment instruments' seeds, apart from every training stream. The
@@ -41,6 +41,12 @@ def push_validation_seeds(run_seed: int, count: int) -> list[int]:
     """The run's push-validation scenario seeds (``workers.push_validation``): fixed for the
     run, apart from every other stream."""
     return [derived_seed(run_seed, PUSH_VALIDATION, k) for k in range(count)]
+
+
+def push_grade_seeds(run_seed: int, generation: int, count: int) -> list[int]:
+    """Generation ``generation``'s push-grade scenario seeds (``workers.push_grade``): shared
+    by every genome of the generation, apart from every other stream."""
+    return [derived_seed(run_seed, PUSH_GRADE, generation, k) for k in range(count)]
 
 
 def scenario_seeds(run_seed: int, generation: int, count: int, *genome_key: int) -> list[int]:
