@@ -8,7 +8,8 @@ candidates were first walked (each generation adds ``candidates_walked`` of them
 being the generation's best pair); a champion from ``--validation-top-k`` candidates is not
 reconstructed (NaN). Under ``--champion sturdy`` it also prints the push score of each
 generation's champion and, for the final champion, the pushes survived per direction
-(``workers.push_validation``).
+(``workers.push_validation``); under ``--ranking graded-pushes``, the push grades of the
+top genome and the population mean per plane (``workers.push_grade``).
 
     python experiments/champion_validation.py results/balance/tracking-gafrl-c-seed0
 """
@@ -60,8 +61,21 @@ def champion_rows(run: Path) -> pd.DataFrame:
                      "chatter_y": figures["chatter_y_share"],
                      "from": "generations.csv" if logged else "checkpoint",
                      **({"push": int(row["validation_push_score"])}
-                        if not math.isnan(row.get("validation_push_score", math.nan)) else {})})
+                        if not math.isnan(row.get("validation_push_score", math.nan)) else {}),
+                     **_grades(row)})
     return pd.DataFrame(rows)
+
+
+def _grades(row: pd.Series) -> dict:
+    """The generation's push grades per plane, top genome and population mean (``graded-pushes``
+    ranking only; ``workers.push_grade``)."""
+    out = {}
+    for plane in ("x", "y"):
+        for which in ("best", "mean"):
+            value = row.get(f"{which}_push_grade_{plane}", math.nan)
+            if not math.isnan(value):
+                out[f"{which}_grade_{plane}"] = value
+    return out
 
 
 def final_pushes(run: Path) -> dict | None:
