@@ -60,10 +60,11 @@ def grade_walks(run_seed: int, generation: int, plane: str, disturbances: str
     return walks
 
 
-def grade_tasks(ctx: GenerationContext, agent: str, plane: str, genomes: dict,
-                critics: dict, first_index: int) -> tuple[list[str], list]:
-    """The pool tasks of one genome's push walks and the direction of each (no transitions:
-    the critics learn from the windows alone)."""
+def grade_tasks(ctx: GenerationContext, plane: str, genomes: dict, critics: dict,
+                first_index: int) -> tuple[list[str], list]:
+    """The pool tasks of one genome's push walks in ``plane`` beside its partner
+    (``genomes``: agent -> genome), and the direction of each; no transitions are kept (the
+    critics learn from the windows alone)."""
     directions, tasks = [], []
     for name, seed, ranges, length_s in grade_walks(ctx.config.seed, ctx.generation, plane,
                                                     ctx.config.disturbances):

@@ -129,7 +129,7 @@ class RobustProtocol:
             steps=sum(r.steps for r in results + graded) + sum(w.steps for w in chosen.walks),
             episodes=len(results) + len(graded) + len(chosen.walks), trace=chosen.trace,
             timings={"rollout_s": rollout_s,
-                     "rollout_compute_s": sum(r.compute_s for r in results),
+                     "rollout_compute_s": sum(r.compute_s for r in results + graded),
                      "critic_update_s": critic_s, "champion_s": validation_s,
                      "champion_compute_s": sum(w.compute_s for w in chosen.walks)})
 
@@ -177,8 +177,8 @@ class RobustProtocol:
         for agent_index, agent in enumerate(AGENTS):
             for i in range(pops[agent].shape[0]):
                 genomes = {a: (pops[a][i] if a == agent else partner[a]) for a in AGENTS}
-                directions, mine = grade_tasks(ctx, agent, PLANES[agent_index], genomes,
-                                               frozen, first_index + len(tasks))
+                directions, mine = grade_tasks(ctx, PLANES[agent_index], genomes, frozen,
+                                               first_index + len(tasks))
                 jobs.append((agent, i, directions, len(tasks), len(mine)))
                 tasks += mine
         return jobs, tasks
