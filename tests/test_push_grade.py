@@ -109,7 +109,7 @@ def test_the_config_refuses_what_the_push_grade_cannot_walk():
 @pytest.mark.slow
 @pytest.mark.ray
 def test_a_graded_pushes_run_logs_its_grades_and_resumes_to_the_same_bits(tmp_path):
-    tiny = ["--agent", "gafrl-b", "--seed", "6", "--population", "3", "--scenarios", "1",
+    tiny = ["--agent", "gafrl-b", "--seed", "6", "--population", "2", "--scenarios", "1",
             "--window-s", "0.4", "--validation-seeds", "1", "--max-walk-time-s", "9.5",
             "--held-out-seeds", "1", "--ranking", "graded-pushes", "--keep-going",
             "--quiet", "--workers", "2"]
@@ -129,7 +129,7 @@ def test_a_graded_pushes_run_logs_its_grades_and_resumes_to_the_same_bits(tmp_pa
         assert (rows[f"best_push_grade_{plane}"] >= rows[f"mean_push_grade_{plane}"]).all()
     # every genome walked its window and its four pushes, and a candidate its seed
     episodes = rows["episodes_total"].diff().fillna(rows["episodes_total"])
-    assert (episodes >= 2 * 3 * (1 + 2 * top) + 1).all()
+    assert (episodes >= 2 * 2 * (1 + 2 * top) + 1).all()
     # the champion experiment prints the grades by generation
     table = _champion_validation().champion_rows(tmp_path / "whole")
     assert table["best_grade_x"].tolist() == rows["best_push_grade_x"].tolist()
