@@ -245,15 +245,8 @@ def test_graded_tracking_ranks_tracking_after_smoothness_and_before_the_critic()
         < ranking_key(TrainConfig(ranking="graded"), 3, "agent_x", loose, 1.0)  # graded: blind
 
 
-def _experiment(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "experiments" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_the_zmp_figure_draws_a_run_and_reads_its_window(tmp_path):
-    zmp_figure = _experiment("zmp_figure")
+def test_the_zmp_figure_draws_a_run_and_reads_its_window(tmp_path, experiment):
+    zmp_figure = experiment("zmp_figure")
     t = np.arange(12.0, 14.0, 1 / 60)
     rocking = pd.DataFrame({"time_s": t, "desired_x_m": 0.0 * t,
                             "zmp_x_m": np.where(np.arange(t.size) % 2, 0.05, -0.05)})

@@ -1,8 +1,6 @@
 """The graded-pushes ranking: every genome also walks pushes near the capture-point bound."""
 
-import importlib.util
 import math
-from pathlib import Path
 from types import SimpleNamespace
 
 import pandas as pd
@@ -15,16 +13,6 @@ from biped_marl.workers.push_validation import PUSH_BOUND_SHARE, PUSH_WATCH_S, p
 from biped_marl.workers.pushes import DIRECTIONS_DEG, capture_point_bound, gait_facts
 from biped_marl.workers.ranking import ranking_key, ranks
 from biped_marl.workers.seeds import held_out_seeds, scenario_seeds, validation_seeds
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _champion_validation():
-    path = ROOT / "experiments" / "champion_validation.py"
-    spec = importlib.util.spec_from_file_location("champion_validation", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _walks(*fell: bool) -> list:
@@ -108,7 +96,7 @@ def test_the_config_refuses_what_the_push_grade_cannot_walk():
 
 @pytest.mark.slow
 @pytest.mark.ray
-def test_a_graded_pushes_run_logs_its_grades_and_resumes_to_the_same_bits(tmp_path):
+def test_a_graded_pushes_run_logs_its_grades_and_resumes_to_the_same_bits(tmp_path, experiment):
     tiny = ["--agent", "gafrl-b", "--seed", "6", "--population", "2", "--scenarios", "1",
             "--window-s", "0.4", "--validation-seeds", "1", "--max-walk-time-s", "9.5",
             "--held-out-seeds", "1", "--ranking", "graded-pushes", "--keep-going",
@@ -131,6 +119,6 @@ def test_a_graded_pushes_run_logs_its_grades_and_resumes_to_the_same_bits(tmp_pa
     episodes = rows["episodes_total"].diff().fillna(rows["episodes_total"])
     assert (episodes >= 2 * 2 * (1 + 2 * top) + 1).all()
     # the champion experiment prints the grades by generation
-    table = _champion_validation().champion_rows(tmp_path / "whole")
+    table = experiment("champion_validation").champion_rows(tmp_path / "whole")
     assert table["best_grade_x"].tolist() == rows["best_push_grade_x"].tolist()
     assert table["mean_grade_y"].tolist() == rows["mean_push_grade_y"].tolist()

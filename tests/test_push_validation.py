@@ -1,8 +1,6 @@
 """The sturdy champion rule: candidates also take pushes near the capture-point bound."""
 
-import importlib.util
 import math
-from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -13,17 +11,6 @@ from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.pushes import DIRECTIONS_DEG, capture_point_bound, gait_facts
 from biped_marl.workers.seeds import held_out_seeds, validation_seeds
 from biped_marl.workers.validation import ValidationWalk, select_champion, sturdy_candidates
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _champion_validation():
-    path = ROOT / "experiments" / "champion_validation.py"
-    spec = importlib.util.spec_from_file_location("champion_validation", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
 
 def _record(survived: dict) -> list:
     """A push record with ``survived[name]`` of ``n`` pushes survived per direction."""
@@ -104,7 +91,7 @@ def test_the_sturdy_rule_needs_walks_long_enough_for_its_pushes():
 
 @pytest.mark.slow
 @pytest.mark.ray
-def test_a_sturdy_run_logs_push_scores_and_resumes_to_the_same_bits(tmp_path):
+def test_a_sturdy_run_logs_push_scores_and_resumes_to_the_same_bits(tmp_path, experiment):
     tiny = ["--agent", "gafrl-b", "--seed", "4", "--population", "3", "--scenarios", "1",
             "--window-s", "0.4", "--validation-seeds", "1", "--max-walk-time-s", "9.5",
             "--held-out-seeds", "1", "--champion", "sturdy", "--keep-going", "--quiet",
@@ -122,7 +109,7 @@ def test_a_sturdy_run_logs_push_scores_and_resumes_to_the_same_bits(tmp_path):
     per_walk = rows["episodes_total"].diff().fillna(rows["episodes_total"])
     assert (per_walk >= 3 * 2 + 4 * pv.PUSH_VALIDATION_SEEDS * pv.PUSH_PHASES).iloc[0]
     # the experiment reads the final champion's push walks back from the checkpoint
-    survived = _champion_validation().final_pushes(tmp_path / "whole")
+    survived = experiment("champion_validation").final_pushes(tmp_path / "whole")
     assert sum(survived.values()) <= 4 * pv.PUSH_VALIDATION_SEEDS * pv.PUSH_PHASES
     score = (min(survived["forward"], survived["backward"])
              + min(survived["left"], survived["right"]))
