@@ -22,7 +22,7 @@ import pandas as pd
 
 from biped_marl.workers.balance_targets import law_rows
 from biped_marl.workers.run_folder import load_run
-from biped_marl.workers.statistics import discordant, mcnemar_exact
+from biped_marl.workers.statistics import bootstrap_mean_interval, discordant, mcnemar_exact
 
 FIGURES = ("chatter_x_share", "chatter_y_share", "zmp_rms_x_m", "zmp_rms_y_m",
            "smoothness_x_hz", "smoothness_y_hz")
@@ -34,10 +34,8 @@ SEED = 20261217
 
 
 def interval(values: np.ndarray, rng: np.random.Generator) -> tuple[float, float, float]:
-    """Mean and bootstrap 95 % interval of the mean."""
-    picks = rng.integers(0, len(values), size=(BOOTSTRAP, len(values)))
-    means = values[picks].mean(axis=1)
-    return float(values.mean()), float(np.quantile(means, 0.025)), float(np.quantile(means, 0.975))
+    """Mean and bootstrap 95 % interval of the mean (BOOTSTRAP resamples)."""
+    return bootstrap_mean_interval(values, rng, BOOTSTRAP)
 
 
 def main(argv: list[str] | None = None) -> pd.DataFrame:

@@ -106,3 +106,57 @@ def test_a_j50_table_missing_a_direction_is_named(tmp_path):
     with pytest.raises(ValueError, match="missing \\['right'\\]"):
         read_j50(folder)
     assert read_j50(tmp_path / "not-run") is None
+
+
+REPO = Path(__file__).resolve().parents[1]
+BALANCE = REPO / "results" / "balance"
+
+
+def ablation_args(root: Path, out: Path) -> list[str]:
+    return ["--seeds", "0", "--root", str(root), "--push-root", str(BALANCE / "push"),
+            "--law-push", str(BALANCE / "push" / "linear"), "--out", str(out)]
+
+
+def test_the_ablation_reads_every_row_from_a_folder_trained_as_the_row_says(experiment,
+                                                                             tmp_path):
+    ablation = experiment("balance_ablation")
+    table = ablation.main(ablation_args(BALANCE, tmp_path / "ablation.csv"))
+    assert list(table["row"]) == list(ablation.ROWS)
+    written = pd.read_csv(tmp_path / "ablation.csv")
+    assert list(written["row"]) == list(ablation.ROWS)
+    for _, row in table.iterrows():
+        folder = BALANCE / row["run"]
+        if row["met"] == "not run":
+            assert not (folder / "summary.json").exists()
+            continue
+        walks = pd.read_csv(folder / "held_out.csv")["success"].sum()
+        assert row["walks"] == walks, row["run"]
+    # the default's champion is the first row, and its paired difference is not listed
+    assert table.iloc[0]["run"] == "tracking-gafrl-c-seed0"
+
+
+def test_the_ablation_refuses_a_folder_trained_under_other_options(experiment, tmp_path):
+    ablation = experiment("balance_ablation")
+    impostor = tmp_path / "sturdy-gafrl-c-seed0"  # the row says --champion sturdy
+    impostor.mkdir()
+    for name in ("config.json", "summary.json"):
+        shutil.copy(BALANCE / "tracking-gafrl-c-seed0" / name, impostor / name)
+    with pytest.raises(SystemExit, match=r"sturdy-gafrl-c-seed0 is not the row 'sturdy "
+                                         r"champion'.*champion='smooth' \(row: 'sturdy'\)"):
+        ablation.main(ablation_args(tmp_path, tmp_path / "ablation.csv"))
+    assert not (tmp_path / "ablation.csv").exists()
+
+
+def test_the_bootstrap_interval_holds_the_mean_and_refuses_what_it_cannot_average():
+    import numpy as np
+
+    from biped_marl.workers.statistics import bootstrap_mean_interval
+
+    values = np.arange(20.0)
+    mean, low, high = bootstrap_mean_interval(values, np.random.default_rng(0))
+    assert mean == pytest.approx(9.5) and low < mean < high
+    assert high - low < 8.0  # the mean's spread, far narrower than the values'
+    assert bootstrap_mean_interval([2.0] * 5, np.random.default_rng(0)) == (2.0, 2.0, 2.0)
+    for bad in ([], [1.0, float("nan")]):
+        with pytest.raises(ValueError, match="finite values"):
+            bootstrap_mean_interval(bad, np.random.default_rng(0))

@@ -1,5 +1,5 @@
-"""The statistics the results are read with: binomial intervals, paired tests and rank
-correlation (pure Python and numpy; they read results and never feed a run's bits)."""
+"""The statistics the results are read with: binomial and bootstrap intervals, paired tests
+and rank correlation (pure Python and numpy; they read results and never feed a run's bits)."""
 
 from __future__ import annotations
 
@@ -42,6 +42,21 @@ def mcnemar_exact(only_first: int, only_second: int) -> float:
     n = only_first + only_second
     tail = math.fsum(math.comb(n, k) for k in range(min(only_first, only_second) + 1))
     return min(1.0, 2.0 * tail / 2 ** n)
+
+
+def bootstrap_mean_interval(values: Sequence[float], rng: np.random.Generator,
+                            resamples: int = 4000) -> tuple[float, float, float]:
+    """Mean of ``values`` and the 95 % percentile-bootstrap interval of the mean (the
+    values resampled with replacement ``resamples`` times from ``rng``)."""
+    data = np.asarray(values, dtype=np.float64)
+    if data.size == 0 or not np.isfinite(data).all():
+        raise ValueError(f"bootstrap_mean_interval needs finite values, got {data.size} "
+                         f"values with {int((~np.isfinite(data)).sum())} not finite")
+    if resamples < 1:
+        raise ValueError(f"resamples must be >= 1, got {resamples}")
+    means = data[rng.integers(0, data.size, size=(resamples, data.size))].mean(axis=1)
+    return (float(data.mean()), float(np.quantile(means, 0.025)),
+            float(np.quantile(means, 0.975)))
 
 
 def average_ranks(values: Sequence[float]) -> np.ndarray:
