@@ -117,7 +117,7 @@ SLOW_CALLS = ("train_main(", "eval_main(", "WorkerPool(", "subprocess.", "run_al
               "reproduce.main(", ".main([", "ray.init(", "Popen(", "Trainer(")
 """Calls that start Ray, a training run or a subprocess: a test making one is ``slow`` and
 ``ray`` (``pytest -m "not slow"`` is the fast subset; CI runs everything)."""
-SLOW_FIXTURES = {"two_worker_run", "robust_generation", "finished_run"}
+SLOW_FIXTURES = {"two_worker_run", "robust_generation", "finished_run", "shared_ray"}
 """Fixtures that train a run or start Ray."""
 
 
@@ -175,6 +175,24 @@ def ray_head(port: int, temp_dir: Path, *extra: str):
             head.wait(timeout=60)
         except subprocess.TimeoutExpired:
             os.killpg(head.pid, signal.SIGKILL)
+
+
+@pytest.fixture(scope="module")
+def shared_ray():
+    """One local Ray (2 CPUs) for a module's runs, started as a run starts its own. A
+    WorkerPool uses the Ray already running in its process and leaves it running (its
+    actors are still its own), so each run of the module skips a Ray start (5-8 s here);
+    the Ray stops at the module's end. Tests of how a run starts, joins or leaves Ray do not
+    take it (tests/test_pool.py, test_cluster.py, test_global_state.py)."""
+    import ray
+
+    from biped_marl.workers.pool import _start_local_ray
+
+    if ray.is_initialized():
+        raise RuntimeError("shared_ray: a Ray is already running in the test process")
+    _start_local_ray(2)
+    yield
+    ray.shutdown()
 
 
 @pytest.fixture

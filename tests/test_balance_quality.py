@@ -165,7 +165,7 @@ def test_the_capture_point_bound_follows_the_robot():
 
 @pytest.mark.slow
 @pytest.mark.ray
-def test_push_recovery_walks_a_grid_and_draws_it(tmp_path):
+def test_push_recovery_walks_a_grid_and_draws_it(tmp_path, shared_ray):
     out = _push_recovery().main(["--controller", "linear", "--seeds", "1", "--phases", "1",
                                  "--impulses", "1,6", "--workers", "2",
                                  "--out", str(tmp_path / "pr")])
@@ -179,7 +179,7 @@ def test_push_recovery_walks_a_grid_and_draws_it(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.ray
-def test_preset_walks_compares_controllers_seed_by_seed(tmp_path):
+def test_preset_walks_compares_controllers_seed_by_seed(tmp_path, shared_ray):
     out = _benchmark("preset_walks").main(
         ["--controller", "linear", "--controller", "linear:0,0", "--disturbances", "none",
          "--seeds", "2", "--max-walk-s", "6", "--workers", "2", "--out", str(tmp_path / "pw")])

@@ -31,7 +31,7 @@ TINY = ["--agent", "gafrl-b", "--seed", "4", "--population", "3", "--scenarios",
 
 
 @pytest.mark.parametrize("agent", ["gafrl-b", "garl"])
-def test_paper_protocol_is_unchanged_against_the_golden_run(tmp_path, agent):
+def test_paper_protocol_is_unchanged_against_the_golden_run(tmp_path, agent, shared_ray):
     out = tmp_path / agent
     train_main(["--agent", agent, "--out", str(out), *PAPER_GOLDEN])
     golden = f"paper_{agent}_seed7"
@@ -190,7 +190,8 @@ def test_a_survivor_ranks_above_a_faller_whatever_the_critic_says():
 @pytest.mark.parametrize("extra", [[], ["--agent", "cmaes-fuzzy", "--population", "4"],
                                    ["--partner", "champion"]],
                          ids=["gafrl-b", "cmaes-fuzzy", "partner-champion"])
-def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_path, extra):
+def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_path, extra,
+                                                                          shared_ray):
     base = [*TINY, *extra, "--max-generations", "3", "--keep-going"]
     train_main([*base, "--out", str(tmp_path / "w2"), "--workers", "2"])
     train_main([*base, "--out", str(tmp_path / "w1"), "--workers", "1"])
@@ -208,7 +209,7 @@ def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_
     assert (~rows["success"] | (rows["validation_successes"] == 2)).all()
 
 
-def test_partner_best_evolves_as_argmax_but_keeps_the_validated_champion(tmp_path):
+def test_partner_best_evolves_as_argmax_but_keeps_the_validated_champion(tmp_path, shared_ray):
     """With --partner best every genome walks with the previous generation's best pair, as
     under the argmax champion, so the two populations and critics evolve identically; the
     champion is still the validated best, whose record never gets worse."""
@@ -247,7 +248,7 @@ def test_partner_and_top_k_are_robust_options(capsys):
     assert "validation_top_k must be an integer >= 0" in capsys.readouterr().err
 
 
-def test_budget_stops_a_run(tmp_path):
+def test_budget_stops_a_run(tmp_path, shared_ray):
     summary = train_main([*TINY, "--max-generations", "50", "--keep-going",
                           "--max-sim-seconds", "10", "--out", str(tmp_path / "b"),
                           "--workers", "2"])
@@ -265,7 +266,7 @@ def test_frl_types_accept_only_the_paper_protocol(capsys):
     assert config.protocol == "paper"
 
 
-def test_resume_refuses_a_changed_protocol(tmp_path):
+def test_resume_refuses_a_changed_protocol(tmp_path, shared_ray):
     out = tmp_path / "p"
     train_main([*TINY, "--max-generations", "1", "--keep-going", "--out", str(out),
                 "--workers", "1"])
@@ -361,7 +362,7 @@ def _round_by_round_race(ctx, fresh, seeds, critics, known):
     return walks_all, {k: (traces.get(k), records[k]) for _, k in fresh}
 
 
-def test_racing_ahead_on_a_stream_matches_the_round_by_round_race():
+def test_racing_ahead_on_a_stream_matches_the_round_by_round_race(shared_ray):
     """The race walks rounds ahead (more of them for a larger pool); on the pool's
     TaskStream and on a SequentialStream, told of 2 or of 64 workers, its records, counted
     walks and their order must be the round-by-round race's, with some candidates dropped
@@ -407,7 +408,7 @@ def test_the_race_looks_ahead_far_enough_to_keep_a_large_pool_busy():
     assert lookahead(2, 0) == 2
 
 
-def test_the_cmaes_baseline_is_robust_gafrl_c_with_another_search(tmp_path, capsys):
+def test_the_cmaes_baseline_is_robust_gafrl_c_with_another_search(tmp_path, capsys, shared_ray):
     with pytest.raises(SystemExit) as exc:
         parse_train_args(["--agent", "cmaes-fuzzy", "--protocol", "paper"])
     assert exc.value.code == 2 and "accepts only --protocol robust" in capsys.readouterr().err
@@ -425,7 +426,7 @@ def test_the_cmaes_baseline_is_robust_gafrl_c_with_another_search(tmp_path, caps
     assert not list(out.glob("*.pkl"))
 
 
-def test_an_in_process_pool_trains_the_same_bytes_as_ray(tmp_path):
+def test_an_in_process_pool_trains_the_same_bytes_as_ray(tmp_path, shared_ray):
     """The seam for tests and scripts: a run on InProcessPool (no Ray) writes the
     generations.csv that the same run writes on two Ray workers."""
     argv = [*TINY, "--max-generations", "2", "--keep-going"]

@@ -96,7 +96,8 @@ def test_the_config_refuses_what_the_push_grade_cannot_walk():
 
 @pytest.mark.slow
 @pytest.mark.ray
-def test_a_graded_pushes_run_logs_its_grades_and_resumes_to_the_same_bits(tmp_path, experiment):
+def test_a_graded_pushes_run_logs_its_grades_and_resumes_to_the_same_bits(tmp_path, experiment,
+                                                                          shared_ray):
     tiny = ["--agent", "gafrl-b", "--seed", "6", "--population", "2", "--scenarios", "1",
             "--window-s", "0.4", "--validation-seeds", "1", "--max-walk-time-s", "9.5",
             "--held-out-seeds", "1", "--ranking", "graded-pushes", "--keep-going",

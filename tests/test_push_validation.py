@@ -91,7 +91,8 @@ def test_the_sturdy_rule_needs_walks_long_enough_for_its_pushes():
 
 @pytest.mark.slow
 @pytest.mark.ray
-def test_a_sturdy_run_logs_push_scores_and_resumes_to_the_same_bits(tmp_path, experiment):
+def test_a_sturdy_run_logs_push_scores_and_resumes_to_the_same_bits(tmp_path, experiment,
+                                                                   shared_ray):
     tiny = ["--agent", "gafrl-b", "--seed", "4", "--population", "3", "--scenarios", "1",
             "--window-s", "0.4", "--validation-seeds", "1", "--max-walk-time-s", "9.5",
             "--held-out-seeds", "1", "--champion", "sturdy", "--keep-going", "--quiet",

@@ -18,7 +18,7 @@ TINY = ["--agent", "gafrl-a", "--seed", "1", "--population", "3", "--scenarios",
 
 
 @pytest.fixture(scope="module")
-def finished_run(tmp_path_factory):
+def finished_run(tmp_path_factory, shared_ray):
     out = tmp_path_factory.mktemp("runs") / "done"
     train_main([*TINY, "--out", str(out)])
     return out
