@@ -38,8 +38,8 @@ from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.seeds import held_out_seeds
 from biped_marl.workers.statistics import percentile_censored
 from biped_marl.workers.generation import make_rollout_task
-from biped_marl.workers.pushes import (DIRECTIONS_DEG, capture_point_bound, gait_facts,
-                                       single_push_ranges)
+from biped_marl.workers.pushes import (DIRECTIONS_DEG, capture_point_bound, gait_facts, j50,
+                                       scenario_survival, single_push_ranges)
 
 PUSH_RUN_SEED = 7
 """Run seed whose held-out seeds the grid walks (no training run uses 7)."""
@@ -93,38 +93,18 @@ def walk_grid(pool, policy: dict, grid: PushGrid, cycle_s: float) -> list[dict]:
     return [{**c, "survived": not r.fell} for c, r in zip(cells, results)]
 
 
-def j50(impulses: np.ndarray, survival: np.ndarray) -> float:
-    """The impulse where survival first drops below 0.5, interpolated linearly; the first
-    impulse must be 0 (the unpushed baseline): 0.0 if it is already below, inf if survival
-    never drops below 0.5 on the grid."""
-    xs, ys = np.asarray(impulses, dtype=float), np.asarray(survival, dtype=float)
-    if xs[0] != 0.0:
-        raise ValueError(f"j50 needs the unpushed baseline first (impulse 0), got {xs[0]}")
-    if ys[0] < 0.5:
-        return 0.0
-    for k in range(1, len(xs)):
-        if ys[k] < 0.5:
-            return float(xs[k - 1] + (ys[k - 1] - 0.5) / (ys[k - 1] - ys[k])
-                         * (xs[k] - xs[k - 1]))
-    return math.inf
-
-
 def j50_table(rows: list[dict], impulses: tuple, resamples: int = 1000) -> list[dict]:
     """J50 per direction with a bootstrap 95 % interval over the (seed, phase) scenarios."""
     import pandas as pd
 
     frame = pd.DataFrame(rows)
-    frame["scenario"] = frame["seed_index"] * 1000 + frame["phase"]
-    scenarios = sorted(frame["scenario"].unique())
+    scenarios = len(scenario_survival(frame, next(iter(DIRECTIONS_DEG)))[1])
     rng = np.random.default_rng(np.random.SeedSequence(BOOTSTRAP_SEED))
-    draws = rng.integers(0, len(scenarios), (resamples, len(scenarios)))
+    draws = rng.integers(0, scenarios, (resamples, scenarios))
     grid = np.array((0.0, *impulses))
     out = []
     for direction in DIRECTIONS_DEG:
-        part = frame[frame["direction"] == direction]
-        table = part.pivot_table(index="scenario", columns="impulse_ns", values="survived",
-                                 aggfunc="mean").reindex(index=scenarios, columns=grid)
-        values = table.to_numpy(dtype=float)  # scenarios × impulses
+        values = scenario_survival(frame, direction, grid)[2]  # scenarios × impulses
         boot = [j50(grid, values[d].mean(axis=0)) for d in draws]
         low, high = (percentile_censored(boot, q) for q in (2.5, 97.5))  # inf: off the grid
         out.append({"direction": direction, "j50_ns": j50(grid, values.mean(axis=0)),

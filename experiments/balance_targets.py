@@ -55,6 +55,12 @@ def main(argv: list[str] | None = None) -> tuple[list[dict], dict]:
     pd.set_option("display.width", 250)
     print(table(rows).to_string(index=False))
     law_j50 = "/".join(f"{rows[0][f'law_j50_{d}_ns']:.2f}" for d in PUSH_DIRECTIONS)
+    paired = [{"run": r["run"], **{d: "{:+.2f} [{:+.2f}, {:+.2f}]".format(*r["j50_minus_law"][d])
+                                   for d in PUSH_DIRECTIONS}}
+              for r in rows if r["j50_minus_law"]]
+    if paired:
+        print("\nJ50 minus the law's (N·s), paired bootstrap 95 % over the grids' scenarios:")
+        print(pd.DataFrame(paired).to_string(index=False))
     print(f"law J50 f/b/l/r: {law_j50} N·s; chatter ceiling {targets.chatter_ceiling}, "
           f"J50 tolerance {targets.j50_tolerance_ns} N·s")
     print(f"pooled walks {pooled['walks']} against the law's {pooled['law_walks']} "

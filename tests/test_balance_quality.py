@@ -147,7 +147,7 @@ def test_controllers_by_name_and_clear_errors_for_the_rest(tmp_path):
 
 
 def test_j50_interpolates_from_the_unpushed_baseline():
-    j50 = _push_recovery().j50
+    from biped_marl.workers.pushes import j50
     grid = np.array([0.0, 1.0, 2.0, 3.0])
     assert j50(grid, np.array([1.0, 1.0, 0.75, 0.25])) == pytest.approx(2.5)
     assert j50(grid, np.array([1.0, 1.0, 1.0, 1.0])) == math.inf

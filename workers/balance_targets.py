@@ -13,12 +13,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .run_folder import load_run
 from .seeds import held_out_seeds
 from .statistics import discordant, mcnemar_exact
 
 PUSH_DIRECTIONS = ("forward", "backward", "left", "right")
 """The push directions of ``benchmarks/push_recovery.py``'s J50 table, in its order."""
+PAIRED_RESAMPLES = 2000
+"""Bootstrap resamples of the scenarios for a paired J50 difference."""
+PAIRED_SEED = 20261218
+"""Seed of the paired bootstrap's generator (an instrument's own stream)."""
 
 
 @dataclass(frozen=True)
@@ -69,6 +75,54 @@ def read_j50(folder: Path) -> dict[str, float] | None:
     return {d: float(table[d]) for d in PUSH_DIRECTIONS}
 
 
+def paired_j50_difference(first: Path, second: Path, resamples: int = PAIRED_RESAMPLES
+                          ) -> dict[str, tuple[float, float, float]] | None:
+    """J50 of the push grid in folder ``first`` minus that in ``second`` per direction (N·s),
+    with a 95 % interval from a paired bootstrap: the same resampled (seed, phase) scenarios
+    for both, so what the two grids share (the scenario's other disturbances) cancels. The
+    grids must have walked the same scenarios and impulses. None when either grid's walks
+    (``push_recovery.csv``) are missing; a bound is ±inf where the resamples' J50 leave the
+    impulse grid in its tail (``censored_interval``)."""
+    import pandas as pd
+
+    from .pushes import j50, scenario_survival
+
+    paths = [Path(f) / "push_recovery.csv" for f in (first, second)]
+    if not all(p.exists() for p in paths):
+        return None
+    frames = [pd.read_csv(p) for p in paths]
+    rng = np.random.default_rng([PAIRED_SEED])
+    out, draws = {}, None
+    for d in PUSH_DIRECTIONS:
+        (grid_a, scen_a, surv_a), (grid_b, scen_b, surv_b) = \
+            (scenario_survival(f, d) for f in frames)
+        if scen_a != scen_b or not np.array_equal(grid_a, grid_b):
+            raise ValueError(f"{paths[0]} and {paths[1]} walked different scenarios or "
+                             f"impulses ({d}); a paired difference needs the same grid")
+        if draws is None:
+            draws = rng.integers(0, len(scen_a), (resamples, len(scen_a)))
+        def difference(rows) -> float:
+            return j50(grid_a, surv_a[rows].mean(axis=0)) - j50(grid_b, surv_b[rows].mean(axis=0))
+
+        boot = np.array([difference(k) for k in draws])
+        diff = difference(slice(None))
+        out[d] = (float(diff), *censored_interval(boot))
+    return out
+
+
+def censored_interval(values: np.ndarray) -> tuple[float, float]:
+    """The 2.5th and 97.5th percentiles of bootstrap differences that may leave the grid: +inf
+    (the first J50 off the grid), −inf (the second off it) or NaN (both; unbounded either
+    way). Each bound is ±inf only when its tail reaches such values."""
+    from .statistics import percentile_censored
+
+    values = np.asarray(values, dtype=float)
+    floor = np.finfo(float).min  # below every difference: an order statistic, not a value
+    upper = np.where(np.isnan(values), np.inf, np.where(values == -np.inf, floor, values))
+    lower = np.where(np.isnan(values), np.inf, np.where(values == np.inf, floor, -values))
+    return -percentile_censored(lower, 97.5) + 0.0, percentile_censored(upper, 97.5) + 0.0
+
+
 def score_run(run: Path, push: dict[str, float] | None, law_push: dict[str, float] | None,
               targets: Targets = Targets()) -> dict:
     """One run's figures and verdicts against the law on its seeds. ``push`` and
@@ -116,8 +170,14 @@ def pooled_walks(rows: list[dict], targets: Targets = Targets()) -> dict:
 
 def score_runs(runs: list[Path], push_root: Path, law_push: Path,
                targets: Targets = Targets()) -> tuple[list[dict], dict]:
-    """Score each run (its push grid is ``push_root/<run name>``) and the pooled walks."""
+    """Score each run (its push grid is ``push_root/<run name>``) and the pooled walks; each
+    row also holds ``j50_minus_law``, the paired J50 difference from the law's grid
+    (``paired_j50_difference``; None without both grids' walks)."""
     law_j50 = read_j50(law_push)
-    rows = [score_run(run, read_j50(Path(push_root) / Path(run).name), law_j50, targets)
-            for run in runs]
+    rows = []
+    for run in runs:
+        grid = Path(push_root) / Path(run).name
+        row = score_run(run, read_j50(grid), law_j50, targets)
+        row["j50_minus_law"] = paired_j50_difference(grid, law_push)
+        rows.append(row)
     return rows, pooled_walks(rows, targets)

@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from functools import lru_cache
 
+import numpy as np
+
 from biped_marl.geometry import DEFAULT_GEOMETRY, GRAVITY_M_S2
 from biped_marl.tasks import PRESETS
 
@@ -61,3 +63,35 @@ def single_push_ranges(disturbances: str, impulse_ns: float, direction_deg: floa
                   push_direction_deg=(direction_deg, direction_deg),
                   push_interval_s=(NO_LATER_PUSH_S, NO_LATER_PUSH_S))
     return ranges
+
+
+def j50(impulses: np.ndarray, survival: np.ndarray) -> float:
+    """The impulse where survival first drops below 0.5, interpolated linearly; the first
+    impulse must be 0 (the unpushed baseline): 0.0 if it is already below, inf if survival
+    never drops below 0.5 on the grid."""
+    xs, ys = np.asarray(impulses, dtype=float), np.asarray(survival, dtype=float)
+    if xs[0] != 0.0:
+        raise ValueError(f"j50 needs the unpushed baseline first (impulse 0), got {xs[0]}")
+    if ys[0] < 0.5:
+        return 0.0
+    for k in range(1, len(xs)):
+        if ys[k] < 0.5:
+            return float(xs[k - 1] + (ys[k - 1] - 0.5) / (ys[k - 1] - ys[k])
+                         * (xs[k] - xs[k - 1]))
+    return math.inf
+
+
+def scenario_survival(frame, direction: str, grid=None) -> tuple:
+    """A push grid's walks in one direction (a DataFrame of ``push_recovery.csv``'s rows) as
+    (impulses, scenarios, survived): the impulses (N·s, ascending, 0 first), the (seed
+    index, phase) scenarios in order, and the scenarios × impulses matrix of survival
+    (the mean over a cell's walks: 0 or 1 each). ``grid`` fixes the impulse columns."""
+    part = frame[frame["direction"] == direction]
+    if part.empty:
+        raise ValueError(f"the push grid has no walks in direction {direction!r}")
+    table = part.pivot_table(index=["seed_index", "phase"], columns="impulse_ns",
+                             values="survived", aggfunc="mean").sort_index()
+    if grid is not None:
+        table = table.reindex(columns=np.asarray(grid, dtype=float))
+    return (table.columns.to_numpy(dtype=float), list(table.index),
+            table.to_numpy(dtype=float))
