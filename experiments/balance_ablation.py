@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import shlex
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -42,6 +43,7 @@ ROWS: dict[str, tuple[str, tuple[str, ...]]] = {
     "crisp feedback (gafrl-b)": ("tracking-gafrl-b-seed{seed}", ("--agent", "gafrl-b")),
     "AHC critic, crisp feedback (gafrl-a)": ("tracking-gafrl-a-seed{seed}",
                                              ("--agent", "gafrl-a")),
+    "NN actor from random weights (garl)": ("tracking-garl-seed{seed}", ("--agent", "garl")),
     "linear law, same search (ga-linear)": ("tracking-ga-linear-seed{seed}",
                                             ("--agent", "ga-linear")),
     "sturdy champion": ("sturdy-gafrl-c-seed{seed}", ("--champion", "sturdy")),
@@ -57,7 +59,8 @@ FIGURES = ("chatter_x_share", "chatter_y_share", "zmp_rms_x_m", "zmp_rms_y_m")
 INTEGER_COLUMNS = ("walks", "law_walks", "sim_s", "generations")
 """Columns of counts (blank for a row not run)."""
 BOOTSTRAP_SEED = 20261218
-"""Seed of the bootstrap's generator (an instrument's own stream)."""
+"""Seed of the bootstrap's generators (an instrument's own stream; one per row and run seed,
+so a row's intervals do not depend on which other rows are listed)."""
 
 
 def expected_config(options: tuple[str, ...], seed: int, folder: Path):
@@ -176,7 +179,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
                 raise SystemExit(str(exc)) from None
             default = ns.root / ROWS[next(iter(ROWS))][0].format(seed=seed)
             if options and (default / "summary.json").exists():
-                rng = np.random.default_rng([BOOTSTRAP_SEED, seed, len(differences)])
+                rng = np.random.default_rng([BOOTSTRAP_SEED, seed, zlib.crc32(label.encode())])
                 differences.append({"row": label, "seed": seed,
                                     **paired(folder, default, rng)})
     table = pd.DataFrame(rows).astype({k: "Int64" for k in INTEGER_COLUMNS}, errors="ignore")
