@@ -190,3 +190,18 @@ def test_the_paired_j50_difference_resamples_the_same_scenarios_for_both(tmp_pat
     assert low == pytest.approx(np.percentile(values[:-1], 2.5), abs=0.03) and high < np.inf
     assert censored_interval(np.r_[np.zeros(10), np.inf * np.ones(10)])[1] == np.inf
     assert censored_interval(np.r_[np.zeros(10), np.full(10, np.nan)]) == (-np.inf, np.inf)
+
+
+def test_two_runs_part_where_a_logged_column_other_than_fitness_differs(experiment, tmp_path):
+    influence = experiment("critic_influence")
+    rows = pd.read_csv(FIXTURE / "generations.csv")
+    folders = {}
+    for name, changed in (("same", rows), ("scored", rows.assign(best_fitness_x=-1.0)),
+                          ("parted", rows.assign(sim_seconds_total=rows["sim_seconds_total"]
+                                                 + (rows["generation"] >= 2)))):
+        folders[name] = tmp_path / name
+        folders[name].mkdir()
+        changed.to_csv(folders[name] / "generations.csv", index=False)
+    assert influence.parting_generation(FIXTURE, folders["same"]) is None
+    assert influence.parting_generation(FIXTURE, folders["scored"]) is None  # critics' scores
+    assert influence.parting_generation(FIXTURE, folders["parted"]) == 2
