@@ -205,3 +205,26 @@ def test_two_runs_part_where_a_logged_column_other_than_fitness_differs(experime
     assert influence.parting_generation(FIXTURE, folders["same"]) is None
     assert influence.parting_generation(FIXTURE, folders["scored"]) is None  # critics' scores
     assert influence.parting_generation(FIXTURE, folders["parted"]) == 2
+
+
+def test_the_run_index_lists_what_each_folder_was_trained_with(experiment, tmp_path):
+    index = experiment("run_index")
+    root = tmp_path / "runs"
+    shutil.copytree(FIXTURE, root / "tiny")
+    unfinished = root / "stopped"
+    unfinished.mkdir()
+    for name in ("config.json", "checkpoint.json"):
+        shutil.copy(FIXTURE / name, unfinished / name)
+    table = index.main([str(root), "--out", str(tmp_path / "README.md")])
+    tiny = table.set_index("folder").loc["tiny"]
+    summary = json.loads((FIXTURE / "summary.json").read_text())
+    walks = {e["controller"]: e["successes"] for e in summary["held_out"]}
+    assert tiny["agent"] == "gafrl-a" and tiny["seed"] == 0 and tiny["protocol"] == "robust"
+    assert "--population 4" in tiny["options"] and "--held-out-seeds 2" in tiny["options"]
+    assert "--out" not in tiny["options"] and "--workers" not in tiny["options"]
+    assert tiny["held-out (law)"] == f"{walks['champion']} ({walks['linear']})"
+    assert table.set_index("folder").loc["stopped", "held-out (law)"] == "unfinished"
+    page = (tmp_path / "README.md").read_text()
+    assert page.startswith("# Run folders") and "| tiny | gafrl-a |" in page
+    with pytest.raises(SystemExit, match="holds no run folder"):
+        index.main([str(tmp_path / "README.md").replace("README.md", "empty")])
