@@ -5,8 +5,8 @@ For every folder holding a ``config.json`` it lists the agent, the run seed, the
 differ from the current code's defaults (``TrainConfig.command``, without where the run ran:
 its folder, workers, cluster address, reference cache and trace digits), the commit that
 trained it, the simulated seconds and generations, and the champion's held-out walks against
-the linear law's ("unfinished" for a checkpointed run without a ``summary.json``). ``--out`` writes the table as a
-Markdown page under a short header.
+the linear law's ("unfinished" for a checkpointed run without a ``summary.json``). ``--out``
+writes the table as a Markdown page under a short header.
 
     python experiments/run_index.py results/balance --out results/balance/README.md
 """

@@ -101,11 +101,9 @@ def paired_j50_difference(first: Path, second: Path, resamples: int = PAIRED_RES
                              f"impulses ({d}); a paired difference needs the same grid")
         if draws is None:
             draws = rng.integers(0, len(scen_a), (resamples, len(scen_a)))
-        def difference(rows) -> float:
-            return j50(grid_a, surv_a[rows].mean(axis=0)) - j50(grid_b, surv_b[rows].mean(axis=0))
-
-        boot = np.array([difference(k) for k in draws])
-        diff = difference(slice(None))
+        boot = np.array([j50(grid_a, surv_a[k].mean(axis=0)) - j50(grid_b, surv_b[k].mean(axis=0))
+                         for k in draws])
+        diff = j50(grid_a, surv_a.mean(axis=0)) - j50(grid_b, surv_b.mean(axis=0))
         out[d] = (float(diff), *censored_interval(boot))
     return out
 
