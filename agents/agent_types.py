@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import asn, nn_actor
-from .asn import FuzzyActionNetwork
+from .asn import FuzzyActionNetwork, OddFuzzyActionNetwork
 from .linear_law import LinearLaw, local_gains
 from .critics import AHCCritic, FuzzyCritic
 from .ga import GAConfig
@@ -78,9 +78,20 @@ def get_agent_type(name: str) -> AgentType:
     return AGENT_TYPES[name]
 
 
-ACTORS = {"fuzzy": FuzzyActionNetwork, "nn": NeuralActor, "linear": LinearLaw}
+ACTORS = {"fuzzy": FuzzyActionNetwork, "fuzzy-odd": OddFuzzyActionNetwork, "nn": NeuralActor,
+          "linear": LinearLaw}
 """The actor kinds by name: each class decodes a genome (``from_genome``). A new actor is one
 module with its class plus one entry here."""
+SURFACES = {"free": {}, "odd": {"fuzzy": "fuzzy-odd"}}
+"""Fuzzy control surfaces by name: the actor kind each replaces. "free" is the paper's (each
+group of centres placed freely); "odd" mirrors the centres about zero (θ(0, 0) = 0)."""
+
+
+def actor_kind(agent_type: AgentType, surface: str = "free") -> str:
+    """The actor kind that an agent type's genomes decode into under a fuzzy ``surface``."""
+    if surface not in SURFACES:
+        raise ValueError(f"unknown fuzzy surface {surface!r}; expected one of {sorted(SURFACES)}")
+    return SURFACES[surface].get(agent_type.actor, agent_type.actor)
 
 
 def actor_from_genome(kind: str, genome):

@@ -7,6 +7,11 @@ strength = **product** of the two memberships; 4) the 7 consequent labels NB …
 
 The genome is the 17 centres ``(a_1..a_5, b_1..b_5, c_1..c_7)`` in real-valued encoding.
 Decoding **sorts** each group, so any genome gives ordered MFs.
+
+``OddFuzzyActionNetwork`` (actor kind "fuzzy-odd", a robust-protocol option, not the paper's)
+decodes the same genome into mirrored centres, so that θ(−Δzmp, −Δżmp) = −θ(Δzmp, Δżmp)
+and θ(0, 0) = 0, as for a linear law: Table 3 is antisymmetric (label k at (i, j), label
+6 − k at (4 − i, 4 − j)), so mirrored input and output centres give an odd surface.
 """
 
 from __future__ import annotations
@@ -131,3 +136,29 @@ class FuzzyActionNetwork(GenomePolicy):
         """Named arrays for results and plots."""
         return {"input1_centres": self.c1.copy(), "input2_centres": self.c2.copy(),
                 "output_centres_deg": self.c_out.copy(), "rule_table": TABLE3_RULES.copy()}
+
+
+def mirrored(centres: np.ndarray) -> np.ndarray:
+    """Sorted centres made symmetric about zero: (c − reversed(c)) / 2, so the middle centre is
+    0 and c_k = −c_(n+1−k); sorted centres stay sorted."""
+    c = np.sort(np.asarray(centres, dtype=float))
+    return (c - c[::-1]) / 2.0
+
+
+class OddFuzzyActionNetwork(FuzzyActionNetwork):
+    """The ASN with its input and output centres mirrored about zero (``mirrored``): an odd
+    control surface, θ(−x) = −θ(x), with no command at zero error. Any 17-gene genome
+    decodes; the genes' symmetric part is ignored."""
+
+    kind = "fuzzy-odd"
+
+    def __init__(self, input1_centres, input2_centres, output_centres_deg) -> None:
+        super().__init__(mirrored(input1_centres), mirrored(input2_centres),
+                         mirrored(output_centres_deg))
+
+    def apply_update(self, delta_genome: np.ndarray) -> None:
+        """Add ``delta_genome`` (17,) to the centres, then mirror each group again."""
+        g = self.genome() + np.asarray(delta_genome, dtype=float)
+        self.c1, self.c2, self.c_out = (mirrored(g[:N_IN]), mirrored(g[N_IN:2 * N_IN]),
+                                        mirrored(g[2 * N_IN:]))
+        self._refresh()

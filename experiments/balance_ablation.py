@@ -40,6 +40,7 @@ ROWS: dict[str, tuple[str, tuple[str, ...]]] = {
     "default (graded-tracking)": ("tracking-gafrl-c-seed{seed}", ()),
     "no critic (its key held at 0)": ("nocritic-gafrl-c-seed{seed}",
                                       ("--critic-warmup-generations", "100")),
+    "odd fuzzy surface (no offset)": ("odd-gafrl-c-seed{seed}", ("--fuzzy-surface", "odd")),
     "crisp feedback (gafrl-b)": ("tracking-gafrl-b-seed{seed}", ("--agent", "gafrl-b")),
     "AHC critic, crisp feedback (gafrl-a)": ("tracking-gafrl-a-seed{seed}",
                                              ("--agent", "gafrl-a")),

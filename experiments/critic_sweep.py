@@ -169,7 +169,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
                 for seeds in sets:
                     for s in seeds:
                         out.append(make_rollout_task(
-                            agent_type.actor, {agent: genome, other: partners[other]},
+                            config.actor_kind, {agent: genome, other: partners[other]},
                             walked_with, s, seconds, len(out), disturbances=disturbances,
                             keep_transitions=keep))
         return out

@@ -49,7 +49,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     p.add_argument("--workers", type=int, default=2)
     ns = p.parse_args(argv)
     config, state = load_run(ns.run, need_state=True)
-    kind = config.agent_spec.actor
+    kind = config.actor_kind
     agent, other = ns.agent, AGENTS[1 - AGENTS.index(ns.agent)]
     plane = "x" if agent == "agent_x" else "y"
     population = state["ga"][agent]["population"]

@@ -63,3 +63,26 @@ def test_robust_keeps_going_after_success_unless_asked_and_paper_stops():
     assert config([*paper, "--keep-going"]).command()[-1] == "--keep-going"
     with pytest.raises(ValueError, match="stop_on_success must be true or false"):
         TrainConfig(stop_on_success="yes")
+
+
+def test_the_fuzzy_surface_option_is_checked_and_old_runs_read_as_free():
+    from biped_marl.workers.config import TrainConfig
+    from biped_marl.workers.run_folder import RunFolder
+
+    assert TrainConfig(fuzzy_surface="odd").actor_kind == "fuzzy-odd"
+    assert TrainConfig(agent_type="gafrl-a").actor_kind == "fuzzy"
+    with pytest.raises(ValueError, match="fuzzy_surface 'odd' is a robust-protocol option"):
+        TrainConfig(agent_type="garl", fuzzy_surface="odd")
+    with pytest.raises(ValueError, match="fuzzy_surface 'odd' is a robust-protocol option"):
+        TrainConfig(agent_type="gafrl-c", protocol="paper", fuzzy_surface="odd")
+    with pytest.raises(ValueError, match=r"fuzzy_surface must be one of \['free', 'odd'\]"):
+        TrainConfig(fuzzy_surface="even")
+    # a run recorded before the option existed is a "free" run, and not an "odd" one
+    run = ROOT / "results" / "balance" / "tracking-gafrl-c-seed0"
+    saved = json.loads((run / "config.json").read_text())["config"]
+    assert "fuzzy_surface" not in saved
+    config = TrainConfig(**{k: v for k, v in saved.items() if k != "out"})
+    assert RunFolder(run).finished_config_differs(config.result_affecting()) == []
+    odd = TrainConfig(**{**{k: v for k, v in saved.items() if k != "out"},
+                         "fuzzy_surface": "odd"})
+    assert RunFolder(run).finished_config_differs(odd.result_affecting()) == ["fuzzy_surface"]

@@ -10,7 +10,7 @@ import pytest
 from biped_marl.agents import asn
 from biped_marl.agents.agent_types import (AGENT_TYPES, actor_from_dict, get_agent_type, initial_actor,
                                 initial_critic, initial_search)
-from biped_marl.agents.asn import FuzzyActionNetwork, expert_genome
+from biped_marl.agents.asn import FuzzyActionNetwork, OddFuzzyActionNetwork, expert_genome
 from biped_marl.agents.critics import AHCCritic, FuzzyCritic, critic_from_dict, table4_initial_values
 from biped_marl.agents.frl import FRLLearner
 from biped_marl.agents.ga import GAConfig, RealCodedGA
@@ -68,6 +68,25 @@ def test_asn_genome_round_trip_sorts_groups():
                              "rule_table"}
     with pytest.raises(ValueError, match="17"):
         FuzzyActionNetwork.from_genome(np.zeros(16))
+
+
+def test_the_odd_surface_has_no_offset_and_keeps_the_expert():
+    rng = np.random.default_rng(3)
+    genome = expert_genome() + rng.uniform(-1, 1, 17) * np.r_[np.full(10, 0.3), np.full(7, 3.0)]
+    free = FuzzyActionNetwork.from_genome(genome)
+    odd = actor_from_dict(OddFuzzyActionNetwork.from_genome(genome).to_dict())
+    assert isinstance(odd, OddFuzzyActionNetwork) and abs(free.act(0.0, 0.0)) > 1e-3
+    assert odd.act(0.0, 0.0) == 0.0
+    x = rng.uniform(-1.5, 1.5, (400, 2))
+    assert np.allclose(odd(x), -odd(-x), atol=1e-12)
+    for centres in (odd.c1, odd.c2, odd.c_out):
+        assert np.all(np.diff(centres) >= 0) and np.array_equal(centres, -centres[::-1])
+    assert np.array_equal(OddFuzzyActionNetwork.from_genome(odd.genome()).genome(), odd.genome())
+    # the expert is odd already: both surfaces decode it alike
+    assert np.array_equal(OddFuzzyActionNetwork.from_genome(expert_genome()).genome(),
+                          expert_genome())
+    odd.apply_update(np.full(17, 0.5))  # a shift has no odd part: the update keeps the surface
+    assert odd.act(0.0, 0.0) == 0.0
 
 
 # ------------------------------------------------------------------ NN actor

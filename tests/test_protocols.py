@@ -426,6 +426,25 @@ def test_the_cmaes_baseline_is_robust_gafrl_c_with_another_search(tmp_path, caps
     assert not list(out.glob("*.pkl"))
 
 
+def test_an_odd_surface_run_walks_and_exports_a_champion_without_offset(tmp_path, shared_ray):
+    from biped_marl.agents.agent_types import actor_from_genome
+
+    out = tmp_path / "odd"
+    summary = train_main([*TINY, "--agent", "gafrl-c", "--fuzzy-surface", "odd",
+                          "--max-generations", "2", "--keep-going", "--out", str(out),
+                          "--workers", "2"])
+    policy = json.loads((out / "policy.json").read_text())
+    assert policy["actor_kind"] == "fuzzy-odd" and summary["iterations"] == 2
+    exports = np.load(out / "export_final.npz")
+    for agent in AGENTS:
+        genome = np.asarray(policy["agents"][agent]["genome"], dtype=float)
+        assert actor_from_genome("fuzzy-odd", genome).act(0.0, 0.0) == 0.0
+        centres = exports[f"{agent}/actor/output_centres_deg"]
+        assert np.array_equal(centres, -centres[::-1])
+    config = json.loads((out / "config.json").read_text())["config"]
+    assert config["fuzzy_surface"] == "odd"
+
+
 def test_an_in_process_pool_trains_the_same_bytes_as_ray(tmp_path, shared_ray):
     """The seam for tests and scripts: a run on InProcessPool (no Ray) writes the
     generations.csv that the same run writes on two Ray workers."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, fields
 
-from biped_marl.agents.agent_types import get_agent_type
+from biped_marl.agents.agent_types import actor_kind, get_agent_type
 from biped_marl.agents.ga import GAConfig
 from biped_marl.agents.paper import (CROSSOVER_PROBABILITY, MUTATION_PROBABILITY, MUTATION_RANGE,
                                      POPULATION, SUCCESS_WALK_TIME_S)
@@ -34,6 +34,9 @@ OPTION_NAMES = {"agent_type": "--agent"}
 RENAMED_FIELDS = {"agent": "agent_type"}
 """Older names of TrainConfig fields, as config.json and checkpoints written before the
 rename hold them (``current_fields`` reads them under the current names)."""
+ADDED_FIELDS = {"fuzzy_surface": "free"}
+"""TrainConfig fields added after runs were recorded, with the value that every run recorded
+before them computed with (``current_fields`` reads a missing one as that value)."""
 FLAG_NAMES = {"stop_on_success": "--keep-going", "common_seeds": "--no-common-seeds",
               "critics_learn_from_champion": "--no-critics-learn-from-champion"}
 """Boolean fields whose command-line option switches them off (the field defaults to True, or
@@ -47,13 +50,14 @@ CHOICES = {"pairing": ("coevolution", "index"),
            "ranking": ("graded-tracking", "graded-pushes", "graded", "smooth", "smooth-first",
                        "value", "survival", "tracking", "critic"),
            "champion": ("smooth", "sturdy", "calm", "validated", "argmax"),
-           "partner": ("best", "champion")}
+           "partner": ("best", "champion"), "fuzzy_surface": ("free", "odd")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
 
 def current_fields(record: dict) -> dict:
-    """A saved config's fields under their current names (``RENAMED_FIELDS``)."""
-    return {RENAMED_FIELDS.get(k, k): v for k, v in record.items()}
+    """A saved config's fields under their current names (``RENAMED_FIELDS``), with the
+    fields added since it was recorded at the values it computed with (``ADDED_FIELDS``)."""
+    return {**ADDED_FIELDS, **{RENAMED_FIELDS.get(k, k): v for k, v in record.items()}}
 
 
 def option_name(field_name: str) -> str:
@@ -157,6 +161,10 @@ class TrainConfig:
     (robust "best"; paper has no partner)."""
     critic_warmup_generations: int = 0
     """robust: generations in which the critic's score does not enter the ranking."""
+    fuzzy_surface: str = "free"
+    """robust, fuzzy actors: "free" (the paper's ASN: each group of MF centres evolves
+    freely) or "odd" (the centres mirrored about zero: θ(−Δzmp, −Δżmp) = −θ(Δzmp, Δżmp)
+    and no command at zero error, as for a linear law; ``agents.asn``)."""
     max_sim_seconds: float = 60000.0
     """Training budget (simulated s: windows, validation and champion walks, not the final
     held-out walks); a run stops before a generation once it has spent it."""
@@ -247,6 +255,11 @@ class TrainConfig:
             raise ValueError("partner, validation_top_k, ranking and champion are "
                              "robust-protocol options; paper pairs by index, validates "
                              "nothing and ranks by the critic alone")
+        if self.fuzzy_surface != "free" and (self.protocol != "robust"
+                                             or agent_type.actor != "fuzzy"):
+            raise ValueError(f"fuzzy_surface {self.fuzzy_surface!r} is a robust-protocol option "
+                             f"of the fuzzy actors; agent type {self.agent_type!r} under "
+                             f"--protocol {self.protocol} keeps 'free'")
         if not isinstance(self.stop_on_success, bool):
             raise ValueError(f"stop_on_success must be true or false, got "
                              f"{self.stop_on_success!r}")
@@ -286,6 +299,11 @@ class TrainConfig:
     def agent_spec(self):
         """The AgentType named by ``agent_type`` (actor, critic, search, feedback)."""
         return get_agent_type(self.agent_type)
+
+    @property
+    def actor_kind(self) -> str:
+        """The actor kind the run's genomes decode into (``fuzzy_surface`` applied)."""
+        return actor_kind(self.agent_spec, self.fuzzy_surface)
 
     def ga_config(self) -> GAConfig:
         """The GA's parameters (validated by GAConfig)."""

@@ -67,6 +67,7 @@ class Trainer:
         self.config = config
         self.pool = pool
         self.type = config.agent_spec
+        self.actor_kind = config.actor_kind
         self.out = Path(config.out)
         self.loggers = list(loggers or []) + ([ProgressLine(pool)] if progress else [])
         self.control_hz = config.control_hz
@@ -96,10 +97,10 @@ class Trainer:
         out = {}
         for agent in AGENTS:
             if self.type.learning == "ga":
-                actor = actor_from_genome(self.type.actor, state.champion[agent])
+                actor = actor_from_genome(self.actor_kind, state.champion[agent])
                 critic = critic_from_dict(state.critics[agent])
             else:
-                actor = actor_from_genome(self.type.actor,
+                actor = actor_from_genome(self.actor_kind,
                                           state.learners[agent]["actor"]["genome"])
                 critic = critic_from_dict(state.learners[agent]["critic"])
             out[agent] = {"actor": actor.export(), "critic": critic.export()}
@@ -164,7 +165,7 @@ class Trainer:
         pops = {a: gas[a].ask() for a in AGENTS}
         critics = {a: critic_from_dict(state.critics[a]) for a in AGENTS}
         ctx = GenerationContext(config=cfg, generation=state.generation,
-                                actor_kind=self.type.actor, map=self._map,
+                                actor_kind=self.actor_kind, map=self._map,
                                 incumbent={a: np.asarray(state.champion[a]) for a in AGENTS},
                                 memory=state.memory, learn=self._learn,
                                 stream=self.pool.stream, workers=self.pool.size)
@@ -192,7 +193,7 @@ class Trainer:
         sam_seeds = {a: derived_seed(cfg.seed, _SAM, i, k) for i, a in enumerate(AGENTS)}
         t0 = time.perf_counter()
         trial, learners = self.pool.map([("frl_trial", {
-            "actor_kind": self.type.actor, "learners": state.learners,
+            "actor_kind": self.actor_kind, "learners": state.learners,
             "seed": derived_seed(cfg.seed, _CHAMPION, k), "max_time_s": cfg.max_walk_time_s,
             "sam_seeds": sam_seeds, "record": True})])[0]
         state.learners = learners
@@ -248,7 +249,7 @@ class Trainer:
         if first.exists() and last.exists() and first.read_bytes() == last.read_bytes():
             first.unlink()  # the first success was the last walk: keep no byte copy
         artifacts.write_exports(self.out / "export_final.npz", self._exports(state))
-        policy = {"agent": cfg.agent_type, "actor_kind": self.type.actor,
+        policy = {"agent": cfg.agent_type, "actor_kind": self.actor_kind,
                   "agents": {a: {"genome": np.asarray(state.champion[a])} for a in AGENTS},
                   "critics": state.critics, "env": cfg.env_config_dict()}
         artifacts.write_policy(self.out / "policy.json", policy)
