@@ -1,46 +1,42 @@
 """The two-agent biped balance task as a PettingZoo ``ParallelEnv`` (paper §4, Fig. 7).
 
 This module ties the robot, gait, ZMP and feedback modules together; it holds no physics of
-its own. The user's documentation is docs/environment.md and the
+its own. What defines an env is ``env_config.EnvConfig``; the action checks are ``actions``. The user's documentation is docs/environment.md and the
 docstring of ``biped_walk_v1``.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import replace
 
 import gymnasium
 import numpy as np
 from pettingzoo import ParallelEnv
 
 
+from .actions import checked_action, validated_actions
 from .disturbances import DisturbanceConfig, sample_episode
-from .feedback import FEEDBACKS, crisp_feedback, fuzzy_feedback
-from .gait import GaitConfig, plan_gait, swing_targets_flat
+from .env_config import EnvConfig
+from .feedback import crisp_feedback, fuzzy_feedback
+from .gait import plan_gait, swing_targets_flat
 from .reward_tables import SWING_LIMIT_DEG
 from .geometry import (DEFAULT_GEOMETRY, GRAVITY_M_S2, JOINTS_PER_LEG, LEG_JOINTS,
-                       SENSORS_PER_FOOT, SIDES)
-from .robot import BipedRobot, PhysicsConfig
-from .tasks import DEFAULT_DISTURBANCES
-from .zmp import LOADED_THRESHOLD_N, ModelZmp, cop_xy, support_box
+                       SIDES)
+from .robot import BipedRobot
+from .zmp import ModelZmp, cop_xy, feet_loaded, foot_centre, support_box
 
 AGENTS = ("agent_x", "agent_y")
 """agent_x balances the sagittal plane (x), agent_y the frontal plane (y)."""
 AGENT_JOINTS = {"agent_x": ("hip_pitch", "knee", "ankle_pitch"),
                 "agent_y": ("hip_roll", "ankle_roll")}
 """Each agent's joint set, on both legs (left first)."""
-OBS_MODES = ("paper", "full")
-ACTION_MODES = ("swing", "joints")
 JOINT_OFFSET_LIMIT_DEG = 10.0
 """Box bound of each per-joint offset in ``action_mode="joints"`` (degrees)."""
 SIGNAL_TIME_CONSTANT_S = 0.02
 """Low-pass on the measured ZMP error before differencing (sensor anti-alias filter, s)."""
 RATE_TIME_CONSTANT_S = 0.05
 """Low-pass on the ZMP error rate Δżmp (s)."""
-MAX_WALK_TIME_LIMIT_S = 600.0
-"""Longest walk an env accepts (s): the gait is planned for the whole horizon up front
-(about 6 MB per minute of walk)."""
 STATE_SIZE = 16
 """Length of ``state()`` (see its docstring)."""
 START_CLEARANCE_M = 0.0005
@@ -49,84 +45,6 @@ ground (m)."""
 SUCCESS_DISTANCE_FRACTION = 0.8
 """A walk succeeds if it lasts max_walk_time_s without a fall and covers this much of the
 planned distance."""
-
-
-_FLOAT_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
-
-
-def _foot_centre(points: list, foot: int) -> tuple[float, float]:
-    """Mean (x, y) of one foot's 4 sensor positions (foot 0 left, 1 right), in a fixed order."""
-    a = foot * SENSORS_PER_FOOT
-    p0, p1, p2, p3 = points[a], points[a + 1], points[a + 2], points[a + 3]
-    return ((p0[0] + p1[0] + p2[0] + p3[0]) / SENSORS_PER_FOOT,
-            (p0[1] + p1[1] + p2[1] + p3[1]) / SENSORS_PER_FOOT)
-
-
-def _feet_loaded(forces_n: np.ndarray) -> np.ndarray:
-    """Whether each foot (left, right) carries more than the loaded threshold (N), summed in
-    a fixed order."""
-    f = forces_n.tolist()
-    return np.array([f[0] + f[1] + f[2] + f[3] > LOADED_THRESHOLD_N,
-                     f[4] + f[5] + f[6] + f[7] > LOADED_THRESHOLD_N])
-
-
-def default_disturbances() -> DisturbanceConfig:
-    """The calibrated default task (docs/calibration.md)."""
-    return DEFAULT_DISTURBANCES
-
-
-@dataclass(frozen=True)
-class EnvConfig:
-    """Everything that defines a biped_walk_v1 env."""
-
-    obs_mode: str = "paper"
-    """"paper": [Δzmp/pos_scale, Δżmp/rate_scale]; "full" adds joints, trunk, contacts."""
-    action_mode: str = "swing"
-    """"swing": body-swing angle θ (degrees); "joints": per-joint offsets (degrees)."""
-    feedback: str = "crisp"
-    """"crisp" (Eq. 12) or "fuzzy" (Table 4): each agent's reward."""
-    disturbances: DisturbanceConfig = field(default_factory=default_disturbances)
-    """Disturbance ranges; the default is the calibrated task."""
-    control_hz: int = 60
-    """Control (agent decision) rate; must divide physics_hz and be >= 50."""
-    max_walk_time_s: float = 120.0
-    """Truncation time (s); the paper's success criterion is 120 s."""
-    gait: GaitConfig = field(default_factory=GaitConfig)
-    """The nominal walk."""
-    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
-    """Simulation constants."""
-    render_mode: str | None = None
-    """None, "rgb_array" (offscreen H×W×3 uint8) or "human" (pybullet GUI)."""
-    swing_time_constant_s: float = 0.3
-    """Bandwidth of the body-swing actuation: commands pass a first-order lag (s)."""
-
-    def __post_init__(self) -> None:
-        for name, allowed in (("obs_mode", OBS_MODES), ("action_mode", ACTION_MODES),
-                              ("feedback", FEEDBACKS)):
-            if getattr(self, name) not in allowed:
-                raise ValueError(f"EnvConfig.{name} must be one of {allowed}, got "
-                                 f"{getattr(self, name)!r}")
-        if self.render_mode not in (None, "rgb_array", "human"):
-            raise ValueError("EnvConfig.render_mode must be None, 'rgb_array' or 'human', got "
-                             f"{self.render_mode!r}")
-        if not isinstance(self.control_hz, int) or self.control_hz < 50 or \
-                self.physics.physics_hz % self.control_hz:
-            raise ValueError(f"EnvConfig.control_hz must be an integer >= 50 dividing "
-                             f"physics_hz={self.physics.physics_hz}, got {self.control_hz!r}")
-        if not (isinstance(self.max_walk_time_s, (int, float))
-                and 0 < self.max_walk_time_s <= MAX_WALK_TIME_LIMIT_S):
-            raise ValueError(f"EnvConfig.max_walk_time_s must lie in (0, "
-                             f"{MAX_WALK_TIME_LIMIT_S:g}] s, got {self.max_walk_time_s!r}")
-        if not (math.isfinite(self.swing_time_constant_s) and self.swing_time_constant_s >= 0):
-            raise ValueError("EnvConfig.swing_time_constant_s must be a finite number >= 0, got "
-                             f"{self.swing_time_constant_s!r}")
-        if not isinstance(self.disturbances, DisturbanceConfig):
-            raise ValueError("EnvConfig.disturbances must be a DisturbanceConfig, got "
-                             f"{type(self.disturbances).__name__}")
-
-    def to_dict(self) -> dict:
-        """Plain nested dict, for config files."""
-        return asdict(self)
 
 
 class BipedWalkEnv(ParallelEnv):
@@ -332,18 +250,7 @@ class BipedWalkEnv(ParallelEnv):
         return observations, rewards, terminations, truncations, infos
 
     def _validated(self, actions) -> dict:
-        if not isinstance(actions, dict):
-            raise ValueError(f"actions must be a dict keyed by agent, got "
-                             f"{type(actions).__name__}")
-        if len(actions) != 2 or any(a not in actions for a in AGENTS):
-            unknown = set(actions) - set(AGENTS)
-            if unknown:
-                raise ValueError(f"actions has unknown agent key(s) "
-                                 f"{sorted(map(str, unknown))}; expected {list(AGENTS)}")
-            missing = [a for a in AGENTS if a not in actions]
-            raise ValueError(f"actions is missing agent {missing[0]!r}; expected keys "
-                             f"{list(AGENTS)}")
-        return {agent: self.validate_action(agent, actions[agent]) for agent in AGENTS}
+        return validated_actions(actions, AGENTS, self.validate_action)
 
     def validate_action(self, agent: str, raw) -> list[float]:
         """One agent's action as plain floats, clipped to its box (degrees).
@@ -354,29 +261,7 @@ class BipedWalkEnv(ParallelEnv):
         """
         space = self._action_spaces[self._check_agent(agent)]
         low, high = self._action_bounds[agent]
-        if type(raw) is np.ndarray and raw.dtype in _FLOAT_DTYPES and raw.shape == space.shape:
-            values = raw.tolist()  # the per-step fast path: same floats as the checks below
-            if all(math.isfinite(v) for v in values):
-                return [low if v < low else (high if v > high else v) for v in values]
-        expected = f"a real array of shape {space.shape} ({self.config.action_mode} mode)"
-        if raw is None:
-            raise ValueError(f"action of {agent} is None; expected {expected}")
-        try:
-            value = np.asarray(raw)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"action of {agent} must be {expected}, got {raw!r}") from exc
-        if value.dtype.kind not in "iuf":
-            raise ValueError(f"action of {agent} must be {expected}, got dtype {value.dtype} "
-                             f"({raw!r})")
-        if value.shape != space.shape:
-            raise ValueError(f"action of {agent} must have shape {space.shape} "
-                             f"({self.config.action_mode} mode), got shape {value.shape}")
-        out = []
-        for v in value.astype(np.float64).tolist():
-            if not math.isfinite(v):
-                raise ValueError(f"action of {agent} must be finite, got {value.tolist()}")
-            out.append(low if v < low else (high if v > high else v))  # documented clip
-        return out
+        return checked_action(agent, raw, space.shape, low, high, self.config.action_mode)
 
     # ------------------------------------------------------------------ measuring
     def _measure(self, reading) -> None:
@@ -394,8 +279,8 @@ class BipedWalkEnv(ParallelEnv):
         w = self._weight_left[i]
         planned = self._ankle_xy[i]
         desired = self._zmp_desired[i]
-        left_x, left_y = _foot_centre(points, 0)
-        right_x, right_y = _foot_centre(points, 1)
+        left_x, left_y = foot_centre(points, 0)
+        right_x, right_y = foot_centre(points, 1)
         self.zmp_desired_m = (
             desired[0] + w * (left_x - planned[0][0]) + (1 - w) * (right_x - planned[1][0]),
             desired[1] + w * (left_y - planned[0][1]) + (1 - w) * (right_y - planned[1][1]))
@@ -435,7 +320,7 @@ class BipedWalkEnv(ParallelEnv):
         obs = {a: self._paper_obs(a) for a in AGENTS}
         if self.config.obs_mode == "paper":
             return obs
-        loaded = _feet_loaded(reading.foot_forces_n)
+        loaded = feet_loaded(reading.foot_forces_n)
         trunk = [reading.trunk_rpy_rad[0], reading.trunk_rpy_rad[1], *reading.trunk_rates_rad_s]
         q = reading.joint_angles_rad.reshape(-1)
         dq = reading.joint_velocities_rad_s.reshape(-1)
@@ -491,7 +376,7 @@ class BipedWalkEnv(ParallelEnv):
         r = self._last_reading  # no new reading: state() draws no sensor noise
         phase = 2 * math.pi * (self.walk_time_s % self.config.gait.step_period_s) \
             / self.config.gait.step_period_s
-        loaded = _feet_loaded(r.foot_forces_n)
+        loaded = feet_loaded(r.foot_forces_n)
         values = [*self._paper_obs("agent_x"), *self._paper_obs("agent_y"),
                   r.trunk_rpy_rad[0], r.trunk_rpy_rad[1], *r.trunk_rates_rad_s,
                   r.com_velocity_m_s[0], r.com_velocity_m_s[1], r.com_m[2],

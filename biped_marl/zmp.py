@@ -18,6 +18,8 @@ import math
 
 import numpy as np
 
+from .geometry import SENSORS_PER_FOOT
+
 LOADED_THRESHOLD_N = 10.0
 """A sensor counts as loaded (part of S) above this normal force (N)."""
 SUPPORT_MARGIN_M = 0.01
@@ -133,3 +135,19 @@ class ModelZmp:
             self.value = (self.value[0] + a * (raw_x - self.value[0]),
                           self.value[1] + a * (raw_y - self.value[1]))
         return self.value
+
+
+def foot_centre(points: list, foot: int) -> tuple[float, float]:
+    """Mean (x, y) of one foot's 4 sensor positions (foot 0 left, 1 right), in a fixed order."""
+    a = foot * SENSORS_PER_FOOT
+    p0, p1, p2, p3 = points[a], points[a + 1], points[a + 2], points[a + 3]
+    return ((p0[0] + p1[0] + p2[0] + p3[0]) / SENSORS_PER_FOOT,
+            (p0[1] + p1[1] + p2[1] + p3[1]) / SENSORS_PER_FOOT)
+
+
+def feet_loaded(forces_n: np.ndarray) -> np.ndarray:
+    """Whether each foot (left, right) carries more than the loaded threshold (N), summed in
+    a fixed order."""
+    f = forces_n.tolist()
+    return np.array([f[0] + f[1] + f[2] + f[3] > LOADED_THRESHOLD_N,
+                     f[4] + f[5] + f[6] + f[7] > LOADED_THRESHOLD_N])
