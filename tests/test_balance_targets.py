@@ -228,3 +228,21 @@ def test_the_run_index_lists_what_each_folder_was_trained_with(experiment, tmp_p
     assert page.startswith("# Run folders") and "| tiny | gafrl-a |" in page
     with pytest.raises(SystemExit, match="holds no run folder"):
         index.main([str(tmp_path / "README.md").replace("README.md", "empty")])
+
+
+def test_the_surface_profile_reads_the_laws_gain_and_a_champions_local_gain(experiment,
+                                                                            capsys):
+    profile = experiment("surface_profile")
+    run = BALANCE / "tracking-gafrl-c-seed0"
+    rows = profile.main(["linear", str(run), "--errors", "0.01", "0.5"])
+    law = [r for r in rows if r["source"] == "linear"]
+    assert all(g == pytest.approx(3.0) for r in law for g in r["gains"])
+    summary = pd.read_csv(run / "held_out_summary.csv").set_index("controller")
+    mine = {r["agent"]: r["gains"] for r in rows if r["source"] == run.name}
+    # near the origin the secant gain is the local gain that the held-out summary logs
+    assert mine["agent_x"][0] == pytest.approx(summary.loc["champion", "gain1_x"], rel=1e-6)
+    assert mine["agent_y"][0] == pytest.approx(summary.loc["champion", "gain1_y"], rel=1e-6)
+    with pytest.raises(SystemExit):
+        profile.main(["linear", "--errors", "0"])
+    with pytest.raises(SystemExit, match="expected a run folder with policy.json"):
+        profile.main([str(BALANCE / "push")])
