@@ -1,6 +1,7 @@
 """A champion's control surface along the error axis: how much it commands for small errors.
 
-For each run folder (its ``policy.json``) or the linear law (3, 1) (``linear``), prints per
+For each controller (a run folder's champion, ``linear`` for the law (3, 1), ``expert``, or
+any other name ``workers.controllers`` knows), prints per
 agent the command θ(e, 0) − θ(0, 0) in degrees at the normalised ZMP errors ``--errors``
 (rate zero) and the secant gain −(θ(e, 0) − θ(0, 0)) / e in degrees per normalised unit, so
 a flat centre (a dead band: little command for small errors, more further out) shows as a
@@ -14,26 +15,23 @@ positive gain corrects.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from biped_marl.agents.agent_types import actor_from_genome
-from biped_marl.agents.linear_law import LinearLaw
+from biped_marl.workers.controllers import controller_policy
 
 ERRORS = (0.05, 0.1, 0.25, 0.5, 1.0)
 """Normalised ZMP errors Δzmp at which the surface is read (rate Δżmp = 0)."""
 
 
 def actors(source: str) -> dict:
-    """Per agent, a callable (Δzmp, Δżmp) -> θ in degrees: a run folder's champion, or the
-    linear law (3, 1) for ``linear``."""
-    if source == "linear":
-        law = LinearLaw.from_genome([3.0, 1.0])
-        return {"agent_x": law.act, "agent_y": law.act}
-    path = Path(source) / "policy.json"
-    if not path.exists():
-        raise SystemExit(f"{source}: expected a run folder with policy.json, or 'linear'")
-    policy = json.loads(path.read_text())
+    """Per agent, a callable (Δzmp, Δżmp) -> θ in degrees of the controller ``source``
+    names (``workers.controllers.controller_policy``: expert, linear, linear:K1,K2, a run
+    folder or a policy.json). SystemExit naming the source when it names none."""
+    try:
+        _, policy = controller_policy(source, env_config=None)  # read, never walked
+    except ValueError as exc:
+        raise SystemExit(str(exc)) from None
     return {agent: actor_from_genome(policy["actor_kind"], spec["genome"]).act
             for agent, spec in policy["agents"].items()}
 
@@ -46,7 +44,8 @@ def secant_gains(act, errors=ERRORS) -> list[float]:
 
 def main(argv: list[str] | None = None) -> list[dict]:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("sources", nargs="+", help="run folders, or 'linear' for the law (3, 1)")
+    p.add_argument("sources", nargs="+",
+                   help="controllers: run folders, 'linear' (the law (3, 1)), 'expert', ...")
     p.add_argument("--errors", type=float, nargs="+", default=list(ERRORS),
                    help="normalised errors at which to read the surface (each > 0)")
     ns = p.parse_args(argv)

@@ -244,5 +244,5 @@ def test_the_surface_profile_reads_the_laws_gain_and_a_champions_local_gain(expe
     assert mine["agent_y"][0] == pytest.approx(summary.loc["champion", "gain1_y"], rel=1e-6)
     with pytest.raises(SystemExit):
         profile.main(["linear", "--errors", "0"])
-    with pytest.raises(SystemExit, match="expected a run folder with policy.json"):
+    with pytest.raises(SystemExit, match="a run folder with a policy.json"):
         profile.main([str(BALANCE / "push")])

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, fields
 
-from biped_marl.agents.agent_types import actor_kind, get_agent_type
+from biped_marl.agents.agent_types import SURFACES, actor_kind, get_agent_type
 from biped_marl.agents.ga import GAConfig
 from biped_marl.agents.paper import (CROSSOVER_PROBABILITY, MUTATION_PROBABILITY, MUTATION_RANGE,
                                      POPULATION, SUCCESS_WALK_TIME_S)
@@ -50,7 +50,7 @@ CHOICES = {"pairing": ("coevolution", "index"),
            "ranking": ("graded-tracking", "graded-pushes", "graded", "smooth", "smooth-first",
                        "value", "survival", "tracking", "critic"),
            "champion": ("smooth", "sturdy", "calm", "validated", "argmax"),
-           "partner": ("best", "champion"), "fuzzy_surface": ("free", "odd")}
+           "partner": ("best", "champion"), "fuzzy_surface": tuple(SURFACES)}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
 
