@@ -24,7 +24,7 @@ import numpy as np
 
 from . import asn, nn_actor
 from .asn import FuzzyActionNetwork, OddFuzzyActionNetwork
-from .linear_law import LinearLaw, local_gains
+from .linear_law import REFERENCE_GAINS, LinearLaw, local_gains
 from .critics import AHCCritic, FuzzyCritic
 from .ga import GAConfig
 from .search import PopulationSearch, SearchStart, get_search
@@ -87,6 +87,21 @@ SURFACES = {"free": {}, "odd": {"fuzzy": "fuzzy-odd"}}
 group of centres placed freely); "odd" mirrors the centres about zero (θ(0, 0) = 0)."""
 
 
+FUZZY_STARTS = {"table3": asn.expert_genome,
+                "law": lambda: asn.gain_matched_genome(*REFERENCE_GAINS)}
+"""Where a fuzzy actor's search may start, by name: "table3" is the paper's (§5.1, Table 3's
+MFs, local gains 6.6 °/unit); "law" is Table 3's rules with the input MFs stretched so that
+the surface is the reference linear law (3, 1) on the inner cells
+(``asn.gain_matched_genome``): the expert knowledge of a tuned law, given as a rule base."""
+
+
+def fuzzy_start_genome(start: str = "table3") -> np.ndarray:
+    """The start genome of a fuzzy actor's search (``FUZZY_STARTS``)."""
+    if start not in FUZZY_STARTS:
+        raise ValueError(f"unknown fuzzy start {start!r}; expected one of {sorted(FUZZY_STARTS)}")
+    return FUZZY_STARTS[start]()
+
+
 def actor_kind(agent_type: AgentType, surface: str = "free") -> str:
     """The actor kind that an agent type's genomes decode into under a fuzzy ``surface``."""
     if surface not in SURFACES:
@@ -130,23 +145,26 @@ def initial_critic(agent_type: AgentType, rng: np.random.Generator):
     return AHCCritic.random(rng)
 
 
-def search_start(agent_type: AgentType) -> SearchStart:
-    """Where the agent type's population search starts: Table 3 (fuzzy actors), the expert's
-    local gains (linear laws), or NN weights uniform in ±INIT_RANGE."""
+def search_start(agent_type: AgentType, fuzzy_start: str = "table3") -> SearchStart:
+    """Where the agent type's population search starts: Table 3 or another of
+    ``FUZZY_STARTS`` (fuzzy actors), the expert's local gains (linear laws), or NN weights
+    uniform in ±INIT_RANGE."""
     if agent_type.actor == "fuzzy":
-        return SearchStart(asn.expert_genome(), asn.GENE_SCALE)
+        return SearchStart(fuzzy_start_genome(fuzzy_start), asn.GENE_SCALE)
     if agent_type.actor == "linear":
         return SearchStart(expert_linear_gains(), LinearLaw.GENE_SCALE)
     return SearchStart(None, nn_actor.GENE_SCALE,
                        (-nn_actor.INIT_RANGE, nn_actor.INIT_RANGE))
 
 
-def initial_search(agent_type: AgentType, config: GAConfig, rng: np.random.Generator
-                   ) -> PopulationSearch:
+def initial_search(agent_type: AgentType, config: GAConfig, rng: np.random.Generator,
+                   fuzzy_start: str = "table3") -> PopulationSearch:
     """A fresh population search of the agent type's kind (``search.SEARCHES``): the GA
-    starts at the expert plus perturbations (``init_noise`` gene scales) or at random NN
-    weights; CMA-ES is a normal distribution around the expert with σ0 = ``init_noise``."""
-    return get_search(agent_type.search).start(search_start(agent_type), config, rng)
+    starts at the expert (``fuzzy_start`` for fuzzy actors) plus perturbations
+    (``init_noise`` gene scales) or at random NN weights; CMA-ES is a normal distribution
+    around the expert with σ0 = ``init_noise``."""
+    return get_search(agent_type.search).start(search_start(agent_type, fuzzy_start), config,
+                                               rng)
 
 
 def search_from_dict(agent_type: AgentType, config: GAConfig, data: dict

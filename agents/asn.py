@@ -38,6 +38,26 @@ def expert_genome() -> np.ndarray:
                            INITIAL_OUTPUT_CENTRES_DEG])
 
 
+def gain_matched_genome(k1: float, k2: float) -> np.ndarray:
+    """Table 3's rules and output MFs with each input's centres stretched so that the
+    surface's local gains at the origin are (k1, k2), degrees per normalised unit.
+
+    Table 3's label at (i, j) is 7 − i − j (clipped to NB … PB) and its output centres are
+    3.3° apart, so with input steps 3.3/k1 and 3.3/k2 the surface is the linear law
+    θ = −(k1·Δzmp + k2·Δżmp) exactly on the inner cells (|Δzmp| ≤ 3.3/k1, |Δżmp| ≤
+    3.3/k2), within 0.1° (Table 3's outer centres are ±10°, not ±9.9°) out to the next
+    centres, and flat beyond. The expert's steps are 0.5, its gains 6.6 in both inputs.
+    The robust protocol's ``--fuzzy-start law`` starts the search here."""
+    gains = np.array([k1, k2], dtype=float)
+    if gains.shape != (2,) or not np.all(np.isfinite(gains)) or np.any(gains <= 0):
+        raise ValueError(f"gain_matched_genome needs two finite gains > 0 (°/unit), got "
+                         f"({k1!r}, {k2!r})")
+    step_deg = float(INITIAL_OUTPUT_CENTRES_DEG[4] - INITIAL_OUTPUT_CENTRES_DEG[3])
+    stretch = step_deg / INITIAL_INPUT_CENTRES[3] / gains  # expert gain / wanted gain
+    return np.concatenate([INITIAL_INPUT_CENTRES * stretch[0],
+                           INITIAL_INPUT_CENTRES * stretch[1], INITIAL_OUTPUT_CENTRES_DEG])
+
+
 class FuzzyActionNetwork(GenomePolicy):
     """A Table 3 ASN with given MF centres; maps observations (..., 2) to θ (..., 1) in degrees."""
 

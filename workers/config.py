@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, fields
 
-from biped_marl.agents.agent_types import SURFACES, actor_kind, get_agent_type
+from biped_marl.agents.agent_types import FUZZY_STARTS, SURFACES, actor_kind, get_agent_type
 from biped_marl.agents.ga import GAConfig
 from biped_marl.agents.paper import (CROSSOVER_PROBABILITY, MUTATION_PROBABILITY, MUTATION_RANGE,
                                      POPULATION, SUCCESS_WALK_TIME_S)
@@ -34,7 +34,7 @@ OPTION_NAMES = {"agent_type": "--agent"}
 RENAMED_FIELDS = {"agent": "agent_type"}
 """Older names of TrainConfig fields, as config.json and checkpoints written before the
 rename hold them (``current_fields`` reads them under the current names)."""
-ADDED_FIELDS = {"fuzzy_surface": "free"}
+ADDED_FIELDS = {"fuzzy_surface": "free", "fuzzy_start": "table3"}
 """TrainConfig fields added after runs were recorded, with the value that every run recorded
 before them computed with (``current_fields`` reads a missing one as that value)."""
 FLAG_NAMES = {"stop_on_success": "--keep-going", "common_seeds": "--no-common-seeds",
@@ -50,7 +50,7 @@ CHOICES = {"pairing": ("coevolution", "index"),
            "ranking": ("graded-tracking", "graded-pushes", "graded", "smooth", "smooth-first",
                        "value", "survival", "tracking", "critic"),
            "champion": ("smooth", "sturdy", "calm", "validated", "argmax"),
-           "partner": ("best", "champion"), "fuzzy_surface": tuple(SURFACES)}
+           "partner": ("best", "champion"), "fuzzy_surface": tuple(SURFACES), "fuzzy_start": tuple(FUZZY_STARTS)}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
 
@@ -165,6 +165,10 @@ class TrainConfig:
     """robust, fuzzy actors: "free" (the paper's ASN: each group of MF centres evolves
     freely) or "odd" (the centres mirrored about zero: θ(−Δzmp, −Δżmp) = −θ(Δzmp, Δżmp)
     and no command at zero error, as for a linear law; ``agents.asn``)."""
+    fuzzy_start: str = "table3"
+    """robust, fuzzy actors: where the GA's search starts: "table3" (the paper's §5.1:
+    Table 3's MFs) or "law" (Table 3's rules with the input MFs stretched so that the
+    surface is the reference linear law (3, 1) on its inner cells; ``agents.asn``)."""
     max_sim_seconds: float = 60000.0
     """Training budget (simulated s: windows, validation and champion walks, not the final
     held-out walks); a run stops before a generation once it has spent it."""
@@ -260,6 +264,13 @@ class TrainConfig:
             raise ValueError(f"fuzzy_surface {self.fuzzy_surface!r} is a robust-protocol option "
                              f"of the fuzzy actors; agent type {self.agent_type!r} under "
                              f"--protocol {self.protocol} keeps 'free'")
+        if self.fuzzy_start != "table3" and (self.protocol != "robust"
+                                             or agent_type.actor != "fuzzy"
+                                             or agent_type.learning != "ga"):
+            raise ValueError(f"fuzzy_start {self.fuzzy_start!r} is a robust-protocol option "
+                             f"of the GA-searched fuzzy actors; agent type "
+                             f"{self.agent_type!r} under --protocol {self.protocol} keeps "
+                             f"'table3'")
         if not isinstance(self.stop_on_success, bool):
             raise ValueError(f"stop_on_success must be true or false, got "
                              f"{self.stop_on_success!r}")

@@ -83,7 +83,8 @@ class Trainer:
             critic = initial_critic(self.type, agent_rng(cfg.seed, _CRITIC, k))
             state.critics[agent] = critic.to_dict()
             if self.type.learning == "ga":
-                ga = initial_search(self.type, cfg.ga_config(), agent_rng(cfg.seed, _GA, k))
+                ga = initial_search(self.type, cfg.ga_config(), agent_rng(cfg.seed, _GA, k),
+                                    cfg.fuzzy_start)
                 state.ga[agent] = ga.to_dict()
                 state.champion[agent] = ga.population[0].copy()
             else:
