@@ -86,3 +86,23 @@ def test_the_fuzzy_surface_option_is_checked_and_old_runs_read_as_free():
     odd = TrainConfig(**{**{k: v for k, v in saved.items() if k != "out"},
                          "fuzzy_surface": "odd"})
     assert RunFolder(run).finished_config_differs(odd.result_affecting()) == ["fuzzy_surface"]
+
+
+def test_the_fuzzy_start_option_is_checked_and_old_runs_read_as_table3():
+    from biped_marl.workers.config import TrainConfig
+    from biped_marl.workers.run_folder import RunFolder
+
+    assert TrainConfig(fuzzy_start="law", fuzzy_surface="odd").fuzzy_start == "law"
+    for bad in ({"agent_type": "garl"}, {"agent_type": "ga-linear"}, {"agent_type": "frl-c"},
+                {"protocol": "paper"}):
+        with pytest.raises(ValueError, match="fuzzy_start 'law' is a robust-protocol option"):
+            TrainConfig(fuzzy_start="law", **bad)
+    with pytest.raises(ValueError, match=r"fuzzy_start must be one of \['table3', 'law'\]"):
+        TrainConfig(fuzzy_start="pd")
+    run = ROOT / "results" / "balance" / "tracking-gafrl-c-seed0"
+    saved = {k: v for k, v in json.loads((run / "config.json").read_text())["config"].items()
+             if k != "out"}
+    assert "fuzzy_start" not in saved
+    assert RunFolder(run).finished_config_differs(TrainConfig(**saved).result_affecting()) == []
+    law = TrainConfig(**{**saved, "fuzzy_start": "law"})
+    assert RunFolder(run).finished_config_differs(law.result_affecting()) == ["fuzzy_start"]

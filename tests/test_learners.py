@@ -89,6 +89,30 @@ def test_the_odd_surface_has_no_offset_and_keeps_the_expert():
     assert odd.act(0.0, 0.0) == 0.0
 
 
+def test_the_law_start_is_the_reference_law_on_its_inner_cells_and_the_expert_stretched():
+    from biped_marl.agents.agent_types import FUZZY_STARTS, fuzzy_start_genome
+    from biped_marl.agents.linear_law import REFERENCE_GAINS, LinearLaw, local_gains
+
+    start = FuzzyActionNetwork.from_genome(fuzzy_start_genome("law"))
+    law = LinearLaw(*REFERENCE_GAINS)
+    assert local_gains(start) == pytest.approx(REFERENCE_GAINS, abs=1e-9)
+    inner = np.stack(np.meshgrid(np.linspace(-1.1, 1.1, 23), np.linspace(-3.3, 3.3, 23)), -1)
+    assert np.max(np.abs(start(inner) - law(inner))) < 1e-12
+    outer = np.stack(np.meshgrid(np.linspace(-2.2, 2.2, 45), np.linspace(-3.3, 3.3, 23)), -1)
+    assert np.max(np.abs(start(outer) - law(outer))) <= 0.1 + 1e-12  # ±10° against ±9.9°
+    assert np.array_equal(start.c_out, INITIAL_OUTPUT_CENTRES_DEG)  # Table 3's rules and labels
+    # Table 3 is the gain-matched genome of its own gains, and the default start
+    assert np.allclose(asn.gain_matched_genome(6.6, 6.6), expert_genome(), atol=1e-15)
+    assert np.array_equal(fuzzy_start_genome(), expert_genome()) and "table3" in FUZZY_STARTS
+    with pytest.raises(ValueError, match="gain_matched_genome needs two finite gains > 0"):
+        asn.gain_matched_genome(3.0, 0.0)
+    with pytest.raises(ValueError, match="unknown fuzzy start 'pd'"):
+        fuzzy_start_genome("pd")
+    ga = initial_search(get_agent_type("gafrl-c"), GAConfig(population=6, init_noise=3.0),
+                        np.random.default_rng(0), "law")
+    assert np.array_equal(ga.population[0], fuzzy_start_genome("law"))
+
+
 # ------------------------------------------------------------------ NN actor
 def test_nn_actor_round_trip_range_and_batch():
     actor = NeuralActor.random(np.random.default_rng(1))
