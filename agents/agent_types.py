@@ -87,19 +87,24 @@ SURFACES = {"free": {}, "odd": {"fuzzy": "fuzzy-odd"}}
 group of centres placed freely); "odd" mirrors the centres about zero (θ(0, 0) = 0)."""
 
 
-FUZZY_STARTS = {"table3": asn.expert_genome,
-                "law": lambda: asn.gain_matched_genome(*REFERENCE_GAINS)}
-"""Where a fuzzy actor's search may start, by name: "table3" is the paper's (§5.1, Table 3's
-MFs, local gains 6.6 °/unit); "law" is Table 3's rules with the input MFs stretched so that
-the surface is the reference linear law (3, 1) on the inner cells
-(``asn.gain_matched_genome``): the expert knowledge of a tuned law, given as a rule base."""
+STARTS = {"table3": {"fuzzy": asn.expert_genome, "linear": lambda: expert_linear_gains()},
+          "law": {"fuzzy": lambda: asn.gain_matched_genome(*REFERENCE_GAINS),
+                  "linear": lambda: np.array(REFERENCE_GAINS, dtype=float)}}
+"""Where an expert-initialised actor's search may start, by name, then actor: "table3" is the
+paper's (§5.1: Table 3's MFs, local gains 6.6 °/unit; a linear law starts at those gains);
+"law" is the reference linear law (3, 1): Table 3's rules with the input MFs stretched so
+that the surface is that law on the inner cells (``asn.gain_matched_genome``), or the two
+gains themselves. NN actors start at random weights under either."""
 
 
-def fuzzy_start_genome(start: str = "table3") -> np.ndarray:
-    """The start genome of a fuzzy actor's search (``FUZZY_STARTS``)."""
-    if start not in FUZZY_STARTS:
-        raise ValueError(f"unknown fuzzy start {start!r}; expected one of {sorted(FUZZY_STARTS)}")
-    return FUZZY_STARTS[start]()
+def start_genome(actor: str, start: str = "table3") -> np.ndarray:
+    """The start genome of a fuzzy or linear actor's search (``STARTS``)."""
+    if start not in STARTS:
+        raise ValueError(f"unknown search start {start!r}; expected one of {sorted(STARTS)}")
+    if actor not in STARTS[start]:
+        raise ValueError(f"search start {start!r} has no genome for the {actor!r} actor; "
+                         f"expected one of {sorted(STARTS[start])}")
+    return STARTS[start][actor]()
 
 
 def actor_kind(agent_type: AgentType, surface: str = "free") -> str:
@@ -145,26 +150,24 @@ def initial_critic(agent_type: AgentType, rng: np.random.Generator):
     return AHCCritic.random(rng)
 
 
-def search_start(agent_type: AgentType, fuzzy_start: str = "table3") -> SearchStart:
-    """Where the agent type's population search starts: Table 3 or another of
-    ``FUZZY_STARTS`` (fuzzy actors), the expert's local gains (linear laws), or NN weights
-    uniform in ±INIT_RANGE."""
+def search_start(agent_type: AgentType, start: str = "table3") -> SearchStart:
+    """Where the agent type's population search starts: ``STARTS[start]`` (Table 3 or the
+    law (3, 1), as a fuzzy surface or as two gains), or NN weights uniform in ±INIT_RANGE."""
     if agent_type.actor == "fuzzy":
-        return SearchStart(fuzzy_start_genome(fuzzy_start), asn.GENE_SCALE)
+        return SearchStart(start_genome("fuzzy", start), asn.GENE_SCALE)
     if agent_type.actor == "linear":
-        return SearchStart(expert_linear_gains(), LinearLaw.GENE_SCALE)
+        return SearchStart(start_genome("linear", start), LinearLaw.GENE_SCALE)
     return SearchStart(None, nn_actor.GENE_SCALE,
                        (-nn_actor.INIT_RANGE, nn_actor.INIT_RANGE))
 
 
 def initial_search(agent_type: AgentType, config: GAConfig, rng: np.random.Generator,
-                   fuzzy_start: str = "table3") -> PopulationSearch:
+                   start: str = "table3") -> PopulationSearch:
     """A fresh population search of the agent type's kind (``search.SEARCHES``): the GA
-    starts at the expert (``fuzzy_start`` for fuzzy actors) plus perturbations
+    starts at the expert (``STARTS[start]``) plus perturbations
     (``init_noise`` gene scales) or at random NN weights; CMA-ES is a normal distribution
     around the expert with σ0 = ``init_noise``."""
-    return get_search(agent_type.search).start(search_start(agent_type, fuzzy_start), config,
-                                               rng)
+    return get_search(agent_type.search).start(search_start(agent_type, start), config, rng)
 
 
 def search_from_dict(agent_type: AgentType, config: GAConfig, data: dict

@@ -47,7 +47,7 @@ def gain_matched_genome(k1: float, k2: float) -> np.ndarray:
     θ = −(k1·Δzmp + k2·Δżmp) exactly on the inner cells (|Δzmp| ≤ 3.3/k1, |Δżmp| ≤
     3.3/k2), within 0.1° (Table 3's outer centres are ±10°, not ±9.9°) out to the next
     centres, and flat beyond. The expert's steps are 0.5, its gains 6.6 in both inputs.
-    The robust protocol's ``--fuzzy-start law`` starts the search here."""
+    The robust protocol's ``--start law`` starts a fuzzy search here."""
     gains = np.array([k1, k2], dtype=float)
     if gains.shape != (2,) or not np.all(np.isfinite(gains)) or np.any(gains <= 0):
         raise ValueError(f"gain_matched_genome needs two finite gains > 0 (°/unit), got "

@@ -88,21 +88,23 @@ def test_the_fuzzy_surface_option_is_checked_and_old_runs_read_as_free():
     assert RunFolder(run).finished_config_differs(odd.result_affecting()) == ["fuzzy_surface"]
 
 
-def test_the_fuzzy_start_option_is_checked_and_old_runs_read_as_table3():
-    from biped_marl.workers.config import TrainConfig
+def test_the_start_option_is_checked_and_old_runs_read_as_table3():
+    from biped_marl.workers.config import TrainConfig, current_fields
     from biped_marl.workers.run_folder import RunFolder
 
-    assert TrainConfig(fuzzy_start="law", fuzzy_surface="odd").fuzzy_start == "law"
-    for bad in ({"agent_type": "garl"}, {"agent_type": "ga-linear"}, {"agent_type": "frl-c"},
-                {"protocol": "paper"}):
-        with pytest.raises(ValueError, match="fuzzy_start 'law' is a robust-protocol option"):
-            TrainConfig(fuzzy_start="law", **bad)
-    with pytest.raises(ValueError, match=r"fuzzy_start must be one of \['table3', 'law'\]"):
-        TrainConfig(fuzzy_start="pd")
+    assert TrainConfig(start="law", fuzzy_surface="odd").start == "law"
+    assert TrainConfig(agent_type="ga-linear", start="law").start == "law"
+    for bad in ({"agent_type": "garl"}, {"agent_type": "frl-c"}, {"protocol": "paper"}):
+        with pytest.raises(ValueError, match="start 'law' is a robust-protocol option"):
+            TrainConfig(start="law", **bad)
+    with pytest.raises(ValueError, match=r"start must be one of \['table3', 'law'\]"):
+        TrainConfig(start="pd")
+    # the option's first name is read under its current one
+    assert current_fields({"fuzzy_start": "law"})["start"] == "law"
     run = ROOT / "results" / "balance" / "tracking-gafrl-c-seed0"
     saved = {k: v for k, v in json.loads((run / "config.json").read_text())["config"].items()
              if k != "out"}
-    assert "fuzzy_start" not in saved
+    assert "start" not in saved
     assert RunFolder(run).finished_config_differs(TrainConfig(**saved).result_affecting()) == []
-    law = TrainConfig(**{**saved, "fuzzy_start": "law"})
-    assert RunFolder(run).finished_config_differs(law.result_affecting()) == ["fuzzy_start"]
+    law = TrainConfig(**{**saved, "start": "law"})
+    assert RunFolder(run).finished_config_differs(law.result_affecting()) == ["start"]

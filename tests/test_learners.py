@@ -90,10 +90,10 @@ def test_the_odd_surface_has_no_offset_and_keeps_the_expert():
 
 
 def test_the_law_start_is_the_reference_law_on_its_inner_cells_and_the_expert_stretched():
-    from biped_marl.agents.agent_types import FUZZY_STARTS, fuzzy_start_genome
+    from biped_marl.agents.agent_types import expert_linear_gains, start_genome
     from biped_marl.agents.linear_law import REFERENCE_GAINS, LinearLaw, local_gains
 
-    start = FuzzyActionNetwork.from_genome(fuzzy_start_genome("law"))
+    start = FuzzyActionNetwork.from_genome(start_genome("fuzzy", "law"))
     law = LinearLaw(*REFERENCE_GAINS)
     assert local_gains(start) == pytest.approx(REFERENCE_GAINS, abs=1e-9)
     inner = np.stack(np.meshgrid(np.linspace(-1.1, 1.1, 23), np.linspace(-3.3, 3.3, 23)), -1)
@@ -103,14 +103,21 @@ def test_the_law_start_is_the_reference_law_on_its_inner_cells_and_the_expert_st
     assert np.array_equal(start.c_out, INITIAL_OUTPUT_CENTRES_DEG)  # Table 3's rules and labels
     # Table 3 is the gain-matched genome of its own gains, and the default start
     assert np.allclose(asn.gain_matched_genome(6.6, 6.6), expert_genome(), atol=1e-15)
-    assert np.array_equal(fuzzy_start_genome(), expert_genome()) and "table3" in FUZZY_STARTS
+    assert np.array_equal(start_genome("fuzzy"), expert_genome())
+    # a linear law starts at the same law, or at Table 3's local gains
+    assert np.array_equal(start_genome("linear", "law"), REFERENCE_GAINS)
+    assert np.array_equal(start_genome("linear"), expert_linear_gains())
     with pytest.raises(ValueError, match="gain_matched_genome needs two finite gains > 0"):
         asn.gain_matched_genome(3.0, 0.0)
-    with pytest.raises(ValueError, match="unknown fuzzy start 'pd'"):
-        fuzzy_start_genome("pd")
-    ga = initial_search(get_agent_type("gafrl-c"), GAConfig(population=6, init_noise=3.0),
-                        np.random.default_rng(0), "law")
-    assert np.array_equal(ga.population[0], fuzzy_start_genome("law"))
+    with pytest.raises(ValueError, match="unknown search start 'pd'"):
+        start_genome("fuzzy", "pd")
+    with pytest.raises(ValueError, match="search start 'law' has no genome for the 'nn' actor"):
+        start_genome("nn", "law")
+    for name, genome in (("gafrl-c", start_genome("fuzzy", "law")),
+                         ("ga-linear", np.array(REFERENCE_GAINS))):
+        ga = initial_search(get_agent_type(name), GAConfig(population=6, init_noise=3.0),
+                            np.random.default_rng(0), "law")
+        assert np.array_equal(ga.population[0], genome)
 
 
 # ------------------------------------------------------------------ NN actor

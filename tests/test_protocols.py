@@ -446,17 +446,17 @@ def test_an_odd_surface_run_walks_and_exports_a_champion_without_offset(tmp_path
 
 
 def test_a_law_start_run_starts_its_population_at_the_gain_matched_table3(tmp_path, shared_ray):
-    from biped_marl.agents.agent_types import fuzzy_start_genome
+    from biped_marl.agents.agent_types import start_genome
 
     out = tmp_path / "law"
-    train_main([*TINY, "--agent", "gafrl-b", "--fuzzy-start", "law", "--max-generations", "1",
+    train_main([*TINY, "--agent", "gafrl-b", "--start", "law", "--max-generations", "1",
                 "--keep-going", "--out", str(out), "--workers", "2"])
     start = np.load(out / "export_initial.npz")
-    law = fuzzy_start_genome("law")
+    law = start_genome("fuzzy", "law")
     for agent in AGENTS:
         assert np.array_equal(start[f"{agent}/actor/input1_centres"], law[:5])
         assert np.array_equal(start[f"{agent}/actor/input2_centres"], law[5:10])
-    assert json.loads((out / "config.json").read_text())["config"]["fuzzy_start"] == "law"
+    assert json.loads((out / "config.json").read_text())["config"]["start"] == "law"
 
 
 def test_an_in_process_pool_trains_the_same_bytes_as_ray(tmp_path, shared_ray):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, fields
 
-from biped_marl.agents.agent_types import FUZZY_STARTS, SURFACES, actor_kind, get_agent_type
+from biped_marl.agents.agent_types import STARTS, SURFACES, actor_kind, get_agent_type
 from biped_marl.agents.ga import GAConfig
 from biped_marl.agents.paper import (CROSSOVER_PROBABILITY, MUTATION_PROBABILITY, MUTATION_RANGE,
                                      POPULATION, SUCCESS_WALK_TIME_S)
@@ -31,10 +31,10 @@ NON_RESULT_FIELDS = frozenset({"workers", "address", "out", "max_generations",
 """TrainConfig fields that say where and how long a run executes, not what it computes."""
 OPTION_NAMES = {"agent_type": "--agent"}
 """Fields whose command-line option is not ``--field-name``."""
-RENAMED_FIELDS = {"agent": "agent_type"}
+RENAMED_FIELDS = {"agent": "agent_type", "fuzzy_start": "start"}
 """Older names of TrainConfig fields, as config.json and checkpoints written before the
 rename hold them (``current_fields`` reads them under the current names)."""
-ADDED_FIELDS = {"fuzzy_surface": "free", "fuzzy_start": "table3"}
+ADDED_FIELDS = {"fuzzy_surface": "free", "start": "table3"}
 """TrainConfig fields added after runs were recorded, with the value that every run recorded
 before them computed with (``current_fields`` reads a missing one as that value)."""
 FLAG_NAMES = {"stop_on_success": "--keep-going", "common_seeds": "--no-common-seeds",
@@ -50,7 +50,7 @@ CHOICES = {"pairing": ("coevolution", "index"),
            "ranking": ("graded-tracking", "graded-pushes", "graded", "smooth", "smooth-first",
                        "value", "survival", "tracking", "critic"),
            "champion": ("smooth", "sturdy", "calm", "validated", "argmax"),
-           "partner": ("best", "champion"), "fuzzy_surface": tuple(SURFACES), "fuzzy_start": tuple(FUZZY_STARTS)}
+           "partner": ("best", "champion"), "fuzzy_surface": tuple(SURFACES), "start": tuple(STARTS)}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
 
@@ -165,10 +165,11 @@ class TrainConfig:
     """robust, fuzzy actors: "free" (the paper's ASN: each group of MF centres evolves
     freely) or "odd" (the centres mirrored about zero: θ(−Δzmp, −Δżmp) = −θ(Δzmp, Δżmp)
     and no command at zero error, as for a linear law; ``agents.asn``)."""
-    fuzzy_start: str = "table3"
-    """robust, fuzzy actors: where the GA's search starts: "table3" (the paper's §5.1:
-    Table 3's MFs) or "law" (Table 3's rules with the input MFs stretched so that the
-    surface is the reference linear law (3, 1) on its inner cells; ``agents.asn``)."""
+    start: str = "table3"
+    """robust, fuzzy and linear actors: where the search starts: "table3" (the paper's §5.1:
+    Table 3's MFs, or their local gains for a linear law) or "law" (the reference linear law
+    (3, 1): Table 3's rules with the input MFs stretched so that the surface is that law on
+    its inner cells, or the two gains; ``agent_types.STARTS``)."""
     max_sim_seconds: float = 60000.0
     """Training budget (simulated s: windows, validation and champion walks, not the final
     held-out walks); a run stops before a generation once it has spent it."""
@@ -264,11 +265,11 @@ class TrainConfig:
             raise ValueError(f"fuzzy_surface {self.fuzzy_surface!r} is a robust-protocol option "
                              f"of the fuzzy actors; agent type {self.agent_type!r} under "
                              f"--protocol {self.protocol} keeps 'free'")
-        if self.fuzzy_start != "table3" and (self.protocol != "robust"
-                                             or agent_type.actor != "fuzzy"
-                                             or agent_type.learning != "ga"):
-            raise ValueError(f"fuzzy_start {self.fuzzy_start!r} is a robust-protocol option "
-                             f"of the GA-searched fuzzy actors; agent type "
+        if self.start != "table3" and (self.protocol != "robust"
+                                       or agent_type.actor not in ("fuzzy", "linear")
+                                       or agent_type.learning != "ga"):
+            raise ValueError(f"start {self.start!r} is a robust-protocol option of the "
+                             f"population-searched fuzzy and linear actors; agent type "
                              f"{self.agent_type!r} under --protocol {self.protocol} keeps "
                              f"'table3'")
         if not isinstance(self.stop_on_success, bool):

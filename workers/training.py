@@ -84,7 +84,7 @@ class Trainer:
             state.critics[agent] = critic.to_dict()
             if self.type.learning == "ga":
                 ga = initial_search(self.type, cfg.ga_config(), agent_rng(cfg.seed, _GA, k),
-                                    cfg.fuzzy_start)
+                                    cfg.start)
                 state.ga[agent] = ga.to_dict()
                 state.champion[agent] = ga.population[0].copy()
             else:
