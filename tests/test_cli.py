@@ -99,8 +99,11 @@ def test_the_start_option_is_checked_and_old_runs_read_as_table3():
             TrainConfig(start="law", **bad)
     with pytest.raises(ValueError, match=r"start must be one of \['table3', 'law'\]"):
         TrainConfig(start="pd")
-    # the option's first name is read under its current one
+    # the option's first name is read under its current one, in records and on the CLI
     assert current_fields({"fuzzy_start": "law"})["start"] == "law"
+    from biped_marl.workers.cli import parse_train_args
+    assert parse_train_args(["--fuzzy-start", "law"])[0] == parse_train_args(["--start", "law"])[0]
+    assert parse_train_args(["--start", "law"])[0].start == "law"
     run = ROOT / "results" / "balance" / "tracking-gafrl-c-seed0"
     saved = {k: v for k, v in json.loads((run / "config.json").read_text())["config"].items()
              if k != "out"}

@@ -17,7 +17,7 @@ from biped_marl.tasks import PRESETS
 from .config import CHOICES as ROBUST_CHOICES
 from .config import PROTOCOL_DEFAULTS
 from .config import FLAG_NAMES  # noqa: F401  (re-exported: the CLI's boolean flags)
-from .config import OPTION_NAMES, STOP_FLAG, TrainConfig, option_name
+from .config import OPTION_ALIASES, OPTION_NAMES, STOP_FLAG, TrainConfig, option_name
 
 
 CHOICES = {"protocol": tuple(PROTOCOL_DEFAULTS), "feedback": FEEDBACKS, **ROBUST_CHOICES,
@@ -43,12 +43,14 @@ def field_docs(cls) -> dict[str, str]:
 
 
 def add_dataclass_options(parser: argparse.ArgumentParser, cls, switches: dict | None = None,
-                          choices: dict | None = None, names: dict | None = None) -> None:
+                          choices: dict | None = None, names: dict | None = None,
+                          aliases: dict | None = None) -> None:
     """Every field of the dataclass ``cls`` becomes an option ``--field-name``, its type from
     the annotation (int, float, else str), its help text the field's docstring. ``switches``
     maps a boolean field to ``(flag, action)``: ``store_false`` for a field on by default,
     ``store_true`` for one off by default. ``choices`` restricts fields to listed values;
-    ``names`` gives a field another option name."""
+    ``names`` gives a field another option name; ``aliases`` adds older option names that
+    still parse (recorded commands keep running after a rename)."""
     import dataclasses
 
     docs = field_docs(cls)
@@ -63,8 +65,8 @@ def add_dataclass_options(parser: argparse.ArgumentParser, cls, switches: dict |
         kind = str(f.type)
         convert = int if kind.startswith("int") else float if kind.startswith("float") else str
         flag = (names or {}).get(f.name, "--" + f.name.replace("_", "-"))
-        parser.add_argument(flag, dest=f.name, type=convert, default=f.default,
-                            choices=choices.get(f.name), help=help_text)
+        parser.add_argument(flag, *(aliases or {}).get(f.name, ()), dest=f.name, type=convert,
+                            default=f.default, choices=choices.get(f.name), help=help_text)
 
 
 def _train_parser() -> argparse.ArgumentParser:
@@ -75,7 +77,7 @@ def _train_parser() -> argparse.ArgumentParser:
                    help="stop at the first successful iteration (robust; paper always does)")
     add_dataclass_options(p, TrainConfig,
                           {name: (flag, "store_false") for name, flag in FLAG_NAMES.items()},
-                          CHOICES, OPTION_NAMES)
+                          CHOICES, OPTION_NAMES, OPTION_ALIASES)
     p.add_argument("--resume", action="store_true",
                    help="continue the run checkpointed in --out (same options)")
     p.add_argument("--overwrite", action="store_true",

@@ -31,6 +31,9 @@ NON_RESULT_FIELDS = frozenset({"workers", "address", "out", "max_generations",
 """TrainConfig fields that say where and how long a run executes, not what it computes."""
 OPTION_NAMES = {"agent_type": "--agent"}
 """Fields whose command-line option is not ``--field-name``."""
+OPTION_ALIASES = {"start": ("--fuzzy-start",)}
+"""Older options of renamed fields (``RENAMED_FIELDS``), still parsed, so that the commands
+recorded in run folders before a rename run as written."""
 RENAMED_FIELDS = {"agent": "agent_type", "fuzzy_start": "start"}
 """Older names of TrainConfig fields, as config.json and checkpoints written before the
 rename hold them (``current_fields`` reads them under the current names)."""
