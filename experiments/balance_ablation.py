@@ -42,6 +42,8 @@ ROWS: dict[str, tuple[str, tuple[str, ...]]] = {
                                       ("--critic-warmup-generations", "100")),
     "odd fuzzy surface (no offset)": ("odd-gafrl-c-seed{seed}", ("--fuzzy-surface", "odd")),
     "search started at the law (3, 1)": ("law-gafrl-c-seed{seed}", ("--start", "law")),
+    "started at the law, odd surface": ("law-odd-gafrl-c-seed{seed}",
+                                        ("--start", "law", "--fuzzy-surface", "odd")),
     "crisp feedback (gafrl-b)": ("tracking-gafrl-b-seed{seed}", ("--agent", "gafrl-b")),
     "AHC critic, crisp feedback (gafrl-a)": ("tracking-gafrl-a-seed{seed}",
                                              ("--agent", "gafrl-a")),
