@@ -87,26 +87,6 @@ SURFACES = {"free": {}, "odd": {"fuzzy": "fuzzy-odd"}}
 group of centres placed freely); "odd" mirrors the centres about zero (θ(0, 0) = 0)."""
 
 
-STARTS = {"table3": {"fuzzy": asn.expert_genome, "linear": lambda: expert_linear_gains()},
-          "law": {"fuzzy": lambda: asn.gain_matched_genome(*REFERENCE_GAINS),
-                  "linear": lambda: np.array(REFERENCE_GAINS, dtype=float)}}
-"""Where an expert-initialised actor's search may start, by name, then actor: "table3" is the
-paper's (§5.1: Table 3's MFs, local gains 6.6 °/unit; a linear law starts at those gains);
-"law" is the reference linear law (3, 1): Table 3's rules with the input MFs stretched so
-that the surface is that law on the inner cells (``asn.gain_matched_genome``), or the two
-gains themselves. NN actors start at random weights under either."""
-
-
-def start_genome(actor: str, start: str = "table3") -> np.ndarray:
-    """The start genome of a fuzzy or linear actor's search (``STARTS``)."""
-    if start not in STARTS:
-        raise ValueError(f"unknown search start {start!r}; expected one of {sorted(STARTS)}")
-    if actor not in STARTS[start]:
-        raise ValueError(f"search start {start!r} has no genome for the {actor!r} actor; "
-                         f"expected one of {sorted(STARTS[start])}")
-    return STARTS[start][actor]()
-
-
 def actor_kind(agent_type: AgentType, surface: str = "free") -> str:
     """The actor kind that an agent type's genomes decode into under a fuzzy ``surface``."""
     if surface not in SURFACES:
@@ -131,6 +111,26 @@ def expert_linear_gains() -> np.ndarray:
     normalised unit: where a linear-law search starts, as the fuzzy searches start at
     Table 3."""
     return np.array(local_gains(FuzzyActionNetwork.from_genome(asn.expert_genome())))
+
+
+STARTS = {"table3": {"fuzzy": asn.expert_genome, "linear": expert_linear_gains},
+          "law": {"fuzzy": lambda: asn.gain_matched_genome(*REFERENCE_GAINS),
+                  "linear": lambda: np.array(REFERENCE_GAINS, dtype=float)}}
+"""Where an expert-initialised actor's search may start, by name, then actor: "table3" is the
+paper's (§5.1: Table 3's MFs, local gains 6.6 °/unit; a linear law starts at those gains);
+"law" is the reference linear law (3, 1): Table 3's rules with the input MFs stretched so
+that the surface is that law on the inner cells (``asn.gain_matched_genome``), or the two
+gains themselves. NN actors start at random weights under either."""
+
+
+def start_genome(actor: str, start: str = "table3") -> np.ndarray:
+    """The start genome of a fuzzy or linear actor's search (``STARTS``)."""
+    if start not in STARTS:
+        raise ValueError(f"unknown search start {start!r}; expected one of {sorted(STARTS)}")
+    if actor not in STARTS[start]:
+        raise ValueError(f"search start {start!r} has no genome for the {actor!r} actor; "
+                         f"expected one of {sorted(STARTS[start])}")
+    return STARTS[start][actor]()
 
 
 def initial_actor(agent_type: AgentType, rng: np.random.Generator):
@@ -164,9 +164,9 @@ def search_start(agent_type: AgentType, start: str = "table3") -> SearchStart:
 def initial_search(agent_type: AgentType, config: GAConfig, rng: np.random.Generator,
                    start: str = "table3") -> PopulationSearch:
     """A fresh population search of the agent type's kind (``search.SEARCHES``): the GA
-    starts at the expert (``STARTS[start]``) plus perturbations
-    (``init_noise`` gene scales) or at random NN weights; CMA-ES is a normal distribution
-    around the expert with σ0 = ``init_noise``."""
+    starts at the expert (``STARTS[start]``) plus perturbations (``init_noise`` gene scales)
+    or at random NN weights; CMA-ES is a normal distribution around the expert with σ0 =
+    ``init_noise``."""
     return get_search(agent_type.search).start(search_start(agent_type, start), config, rng)
 
 

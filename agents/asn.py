@@ -49,7 +49,7 @@ def gain_matched_genome(k1: float, k2: float) -> np.ndarray:
     centres, and flat beyond. The expert's steps are 0.5, its gains 6.6 in both inputs.
     The robust protocol's ``--start law`` starts a fuzzy search here."""
     gains = np.array([k1, k2], dtype=float)
-    if gains.shape != (2,) or not np.all(np.isfinite(gains)) or np.any(gains <= 0):
+    if not (np.all(np.isfinite(gains)) and np.all(gains > 0)):
         raise ValueError(f"gain_matched_genome needs two finite gains > 0 (°/unit), got "
                          f"({k1!r}, {k2!r})")
     step_deg = float(INITIAL_OUTPUT_CENTRES_DEG[4] - INITIAL_OUTPUT_CENTRES_DEG[3])
