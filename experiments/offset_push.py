@@ -60,6 +60,10 @@ def main(argv: list[str] | None = None) -> list[dict]:
     if len(rows) >= 3:
         x = [r["theta00_agent_x_deg"] for r in rows]
         d = [r["j50_forward_minus_backward_ns"] for r in rows]
+        if len(set(x)) == 1 or len(set(d)) == 1:
+            print("sagittal θ(0, 0) against J50 forward − backward: no rank correlation "
+                  "(one of the two is the same on every run)")
+            return rows
         print(f"sagittal θ(0, 0) against J50 forward − backward: Spearman ρ = "
               f"{spearman_rho(x, d):+.2f}, exact p = {permutation_p(x, d):.3f} "
               f"({len(rows)} runs)")

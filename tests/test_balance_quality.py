@@ -259,3 +259,21 @@ def test_the_zmp_figure_draws_a_run_and_reads_its_window(tmp_path, experiment):
     assert path == tmp_path / "zmp_tracking_tiny-robust.png" and path.stat().st_size > 0
     with pytest.raises(SystemExit):
         zmp_figure.main([str(tmp_path), "--out", str(tmp_path)])  # no trace in that folder
+
+
+def test_the_zmp_figure_replays_a_champion_and_a_reference_on_a_held_out_seed(
+        tmp_path, experiment, capsys):
+    zmp_figure = experiment("zmp_figure")
+    run = ROOT / "tests" / "fixtures" / "tiny-robust"
+    out = tmp_path / "figures"
+    paths = zmp_figure.main([str(run), "linear", "--held-out", "1", "--max-walk-time-s", "11",
+                             "--out", str(out)])
+    assert [p.name for p in paths] == ["zmp_tracking_tiny-robust_heldout1.png",
+                                       "zmp_tracking_linear_heldout1.png"]
+    assert sorted(p.name for p in out.iterdir()) == sorted(p.name for p in paths)  # no traces
+    printed = capsys.readouterr().out
+    assert printed.count("chatter x") == 2
+    with pytest.raises(SystemExit):
+        zmp_figure.main(["linear", "--held-out", "0", "--out", str(out)])  # no task to take
+    with pytest.raises(SystemExit):
+        zmp_figure.main([str(run), "--held-out", "-1", "--out", str(out)])
