@@ -10,7 +10,8 @@ By default a run folder's trace is its ``zmp_last.csv`` (the final champion's fi
 validation walk). With ``--held-out K`` each controller (a run folder, ``linear``,
 ``linear:K1,K2``, ``expert`` or a policy.json) is replayed instead on held-out seed K of the
 first run folder's run seed, on that folder's task, so that a champion whose folder keeps no
-trace is drawn, and a reference beside it on the same seed (``..._heldoutK.png``).
+trace is drawn, and a reference beside it on the same seed
+(``zmp_tracking_<name>_run<run seed>_heldout<K>.png``).
 
     python experiments/zmp_figure.py results/balance/tracking-gafrl-c-seed2 --out results/balance
     python experiments/zmp_figure.py results/balance/law-odd-gafrl-c-seed1 linear --held-out 0
@@ -125,7 +126,7 @@ def main(argv: list[str] | None = None) -> list[Path]:
             except ValueError as exc:
                 p.error(str(exc))
             name = f"{label.replace('/', '_').replace(':', '_').replace(',', '_')}" \
-                   f"_heldout{ns.held_out}"
+                   f"_run{run_seed}_heldout{ns.held_out}"
             written.append(draw(trace_csv, ns.out, name,
                                 f"Sagittal ZMP tracking, {label}, held-out seed {ns.held_out} "
                                 f"of run seed {run_seed}"))

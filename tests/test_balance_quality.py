@@ -2,6 +2,7 @@
 fitness rankings that see tracking, and the same-search linear law (the balance issue)."""
 
 import importlib.util
+import json
 import math
 import sys
 from pathlib import Path
@@ -268,8 +269,9 @@ def test_the_zmp_figure_replays_a_champion_and_a_reference_on_a_held_out_seed(
     out = tmp_path / "figures"
     paths = zmp_figure.main([str(run), "linear", "--held-out", "1", "--max-walk-time-s", "11",
                              "--out", str(out)])
-    assert [p.name for p in paths] == ["zmp_tracking_tiny-robust_heldout1.png",
-                                       "zmp_tracking_linear_heldout1.png"]
+    seed = json.loads((run / "config.json").read_text())["config"]["seed"]
+    assert [p.name for p in paths] == [f"zmp_tracking_tiny-robust_run{seed}_heldout1.png",
+                                       f"zmp_tracking_linear_run{seed}_heldout1.png"]
     assert sorted(p.name for p in out.iterdir()) == sorted(p.name for p in paths)  # no traces
     printed = capsys.readouterr().out
     assert printed.count("chatter x") == 2
