@@ -116,6 +116,8 @@ def main(argv: list[str] | None = None) -> list[Path]:
         return written
     if ns.held_out < 0:
         p.error(f"--held-out must be a held-out seed index >= 0, got {ns.held_out}")
+    if not ns.max_walk_time_s > 0:
+        p.error(f"--max-walk-time-s must be a walk length > 0 s, got {ns.max_walk_time_s}")
     env_config, run_seed = replay_task(Path(ns.runs[0]))
     written = []
     with tempfile.TemporaryDirectory() as tmp:

@@ -279,3 +279,5 @@ def test_the_zmp_figure_replays_a_champion_and_a_reference_on_a_held_out_seed(
         zmp_figure.main(["linear", "--held-out", "0", "--out", str(out)])  # no task to take
     with pytest.raises(SystemExit):
         zmp_figure.main([str(run), "--held-out", "-1", "--out", str(out)])
+    with pytest.raises(SystemExit):
+        zmp_figure.main([str(run), "--held-out", "0", "--max-walk-time-s", "0", "--out", str(out)])
