@@ -45,29 +45,19 @@ def window_figures(trace: pd.DataFrame) -> dict:
             "zmp_rms_x_m": float(np.sqrt(np.mean(error ** 2)))}
 
 
-def replayed_trace(spec: str, env_config: dict, run_seed: int, index: int,
+def replayed_trace(pool, spec: str, env_config: dict, run_seed: int, index: int,
                    max_time_s: float, path: Path) -> tuple[str, Path]:
-    """(label, path): ``spec`` replayed on held-out seed ``index`` of ``run_seed``, its
-    per-step trace written to ``path``."""
-    import numpy as np
-
-    from biped_marl.env import AGENTS, BipedWalkEnv
+    """(label, path): ``spec`` walked by ``pool`` on held-out seed ``index`` of
+    ``run_seed`` (``held_out.evaluate_policy``), its per-step trace written to ``path``."""
     from biped_marl.workers import artifacts
-    from biped_marl.workers.config import env_config_from_dict
     from biped_marl.workers.controllers import controller_policy
-    from biped_marl.workers.evaluation import rollout
+    from biped_marl.workers.held_out import evaluate_policy
     from biped_marl.workers.seeds import held_out_seeds
 
     label, policy = controller_policy(spec, env_config)
-    env = BipedWalkEnv(env_config_from_dict(policy["env"]))
-    try:
-        genomes = {a: np.asarray(policy["agents"][a]["genome"]) for a in AGENTS}
-        seed = held_out_seeds(run_seed, index + 1)[index]
-        result = rollout(env, policy["actor_kind"], genomes, policy["critics"], seed,
-                         max_time_s, record=True, keep_transitions=False)
-    finally:
-        env.close()
-    artifacts.write_trace(path, result.trace)
+    seed = held_out_seeds(run_seed, index + 1)[index]
+    (row,) = evaluate_policy(pool, policy, run_seed, 1, max_time_s, record=True, seeds=[seed])
+    artifacts.write_trace(path, row["trace"])
     return label, path
 
 
@@ -118,13 +108,16 @@ def main(argv: list[str] | None = None) -> list[Path]:
         p.error(f"--held-out must be a held-out seed index >= 0, got {ns.held_out}")
     if not ns.max_walk_time_s > 0:
         p.error(f"--max-walk-time-s must be a walk length > 0 s, got {ns.max_walk_time_s}")
+    from biped_marl.workers.pool import InProcessPool
+
     env_config, run_seed = replay_task(Path(ns.runs[0]))
     written = []
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp, InProcessPool(env_config) as pool:
         for k, spec in enumerate(ns.runs):
             try:
-                label, trace_csv = replayed_trace(spec, env_config, run_seed, ns.held_out,
-                                                  ns.max_walk_time_s, Path(tmp) / f"{k}.csv")
+                label, trace_csv = replayed_trace(pool, spec, env_config, run_seed,
+                                                  ns.held_out, ns.max_walk_time_s,
+                                                  Path(tmp) / f"{k}.csv")
             except ValueError as exc:
                 p.error(str(exc))
             name = f"{label.replace('/', '_').replace(':', '_').replace(',', '_')}" \
