@@ -135,8 +135,22 @@ def plot(curves: dict, bound: dict, impulses: tuple, path: Path) -> None:
         ax.legend(fontsize=7, loc="lower left")
     axes[0].set_ylabel("share surviving")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_palette_png(fig, path)
     plt.close(fig)
+
+
+def save_palette_png(fig, path: Path, dpi: int = 110) -> None:
+    """Write ``fig`` as a 256-colour palette PNG: line plots look the same at about 40 % of
+    the size of matplotlib's RGBA file, which keeps the committed push grids small."""
+    import io
+
+    from PIL import Image
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi)
+    buffer.seek(0)
+    with Image.open(buffer) as image:
+        image.convert("RGB").quantize(colors=256).save(path, format="PNG", optimize=True)
 
 
 def main(argv: list[str] | None = None) -> dict:

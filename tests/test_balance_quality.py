@@ -164,6 +164,22 @@ def test_the_capture_point_bound_follows_the_robot():
     assert bound["y"] == pytest.approx(12.0 * omega * 0.05, rel=1e-3)
 
 
+def test_push_recovery_figures_are_palette_pngs_that_keep_the_curves(tmp_path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from PIL import Image
+
+    fig, ax = plt.subplots(figsize=(4, 3))
+    ax.plot([0, 1], [0, 1], color="#ff0000", lw=4)
+    _push_recovery().save_palette_png(fig, tmp_path / "f.png")
+    plt.close(fig)
+    with Image.open(tmp_path / "f.png") as image:
+        assert image.mode == "P" and image.size == (440, 330)  # 4 × 3 in at 110 dpi
+        colours = {c for _, c in image.convert("RGB").getcolors(256)}
+    assert any(r > 200 and g < 60 and b < 60 for r, g, b in colours)  # the red line is kept
+
+
 @pytest.mark.slow
 @pytest.mark.ray
 def test_push_recovery_walks_a_grid_and_draws_it(tmp_path, shared_ray):
