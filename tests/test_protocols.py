@@ -7,14 +7,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from biped_marl.agents.agent_types import initial_critic, get_agent_type
+from biped_marl.agents.agent_types import get_agent_type, initial_critic, start_genome
 from biped_marl.agents.asn import expert_genome
 from biped_marl.env import BipedWalkEnv
 from biped_marl.workers.cli import parse_train_args, train_main
 from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.evaluation import AGENTS, rollout
 from biped_marl.workers.pool import InProcessPool, WorkerPool
-from biped_marl.workers.validation import best_record, lookahead, successes_of
+from biped_marl.workers.validation import best_record, lookahead, pair_key, successes_of
 from biped_marl.workers.protocols import (GenerationContext, RobustProtocol, ValidationWalk,
                                           ranks, select_champion, smooth_enough, walk_record,
                                survival_key)
@@ -153,6 +153,21 @@ def test_the_smooth_champion_prefers_tracking_among_alike_records():
         ValidationWalk.from_list(legacy[0]).zmp_rms_x_m  # NaN: not measured
 
 
+def test_the_start_floor_keeps_every_seed_the_start_walks():
+    def walk(ok, rms):
+        return ValidationWalk(120.0 if ok else 50.0, ok, 1.0, 1.0, rms, rms, 0.1,
+                              0.1).to_list()
+
+    start = [walk(True, 0.05)] * 3 + [walk(False, 0.05)]     # 3 of 4, tracks worst
+    sharper = [walk(True, 0.03)] * 2 + [walk(False, 0.03)] * 2  # 2 of 4: within the slack
+    better = [walk(True, 0.04)] * 4                          # 4 of 4
+    assert select_champion([start, sharper], "smooth") == (1, 2, 340.0)  # the slack trades
+    assert select_champion([start, sharper], "smooth", start_floor=3)[0] == 0  # not below
+    assert select_champion([start, sharper, better], "smooth", start_floor=3)[0] == 2
+    assert select_champion([sharper], "smooth", start_floor=3)[0] == 0  # none reaches it
+    assert select_champion([start, sharper], "validated", start_floor=3)[0] == 0
+
+
 def test_the_calm_champion_counts_only_smooth_walks():
     def walk(ok, chatter_x, chatter_y=0.1, rms=0.04):
         return ValidationWalk(120.0 if ok else 50.0, ok, 1.0, 1.0, rms, rms, chatter_x,
@@ -235,6 +250,33 @@ def test_partner_best_evolves_as_argmax_but_keeps_the_validated_champion(tmp_pat
     # top k = 0: only the generation's best pair is new to validation
     assert (pairs["candidates_walked"] <= 1).all()
     assert set(pairs["champion_source"]) <= {"incumbent", "both"}
+
+
+def test_the_start_floor_remembers_the_start_and_never_goes_below_its_record(tmp_path,
+                                                                          shared_ray):
+    """--champion-floor start: the run's memory keeps the start pair's key (the law on both
+    agents), its validation record is cached, and no champion walks fewer seeds than it."""
+    out = tmp_path / "floor"
+    train_main([*TINY, "--start", "law", "--champion-floor", "start", "--max-generations",
+                "3", "--keep-going", "--validation-seeds", "4", "--max-walk-time-s", "3",
+                "--out", str(out), "--workers", "2"])
+    memory = json.loads((out / "checkpoint.json").read_text())["state"]["memory"]
+    law = get_agent_type("gafrl-b")  # the TINY agent
+    start = {a: start_genome(law.actor, "law") for a in AGENTS}
+    assert memory["start_pair"] == pair_key(start)
+    floor = successes_of(memory["validation"][memory["start_pair"]])
+    rows = pd.read_csv(out / "generations.csv")
+    assert (rows["validation_successes"] >= floor).all()
+    assert json.loads((out / "config.json").read_text())["config"]["champion_floor"] == "start"
+
+
+def test_the_start_floor_is_an_option_of_the_quality_champion_rules(capsys):
+    for bad in (["--protocol", "paper"], ["--champion", "validated"], ["--champion", "argmax"]):
+        with pytest.raises(SystemExit):
+            parse_train_args(["--champion-floor", "start", *bad])
+        assert "champion_floor 'start' applies to" in capsys.readouterr().err
+    assert parse_train_args(["--champion-floor", "start"])[0].champion_floor == "start"
+    assert TrainConfig().champion_floor == "none"  # the default keeps every recorded run
 
 
 def test_partner_and_top_k_are_robust_options(capsys):

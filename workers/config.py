@@ -37,7 +37,7 @@ recorded in run folders before a rename run as written."""
 RENAMED_FIELDS = {"agent": "agent_type", "fuzzy_start": "start"}
 """Older names of TrainConfig fields, as config.json and checkpoints written before the
 rename hold them (``current_fields`` reads them under the current names)."""
-ADDED_FIELDS = {"fuzzy_surface": "free", "start": "table3"}
+ADDED_FIELDS = {"fuzzy_surface": "free", "start": "table3", "champion_floor": "none"}
 """TrainConfig fields added after runs were recorded, with the value that every run recorded
 before them computed with (``current_fields`` reads a missing one as that value)."""
 FLAG_NAMES = {"stop_on_success": "--keep-going", "common_seeds": "--no-common-seeds",
@@ -53,7 +53,8 @@ CHOICES = {"pairing": ("coevolution", "index"),
            "ranking": ("graded-tracking", "graded-pushes", "graded", "smooth", "smooth-first",
                        "value", "survival", "tracking", "critic"),
            "champion": ("smooth", "sturdy", "calm", "validated", "argmax"),
-           "partner": ("best", "champion"), "fuzzy_surface": tuple(SURFACES), "start": tuple(STARTS)}
+           "partner": ("best", "champion"), "fuzzy_surface": tuple(SURFACES), "start": tuple(STARTS),
+           "champion_floor": ("none", "start")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
 
@@ -157,6 +158,11 @@ class TrainConfig:
     walked, then the longest walk; success is all M seeds) or "argmax" (the top genome of
     each agent, validated only for the success test); None: the protocol's (robust
     "smooth"; paper keeps "validated")."""
+    champion_floor: str = "none"
+    """robust, champion rules "smooth", "sturdy" and "calm": "none" (a candidate may trail
+    the best record by the rule's slack of one validation seed) or "start" (it must also walk
+    at least as many validation seeds as the start pair, the run's first incumbent: the
+    search never trades a walked seed of its start for tracking; ``validation.select_champion``)."""
     partner: str | None = None
     """robust, coevolution: whom each genome walks with: "champion" (the other agent's
     validated champion) or "best" (the other agent's top genome of the previous generation,
@@ -275,6 +281,13 @@ class TrainConfig:
                              f"population-searched fuzzy and linear actors; agent type "
                              f"{self.agent_type!r} under --protocol {self.protocol} keeps "
                              f"'table3'")
+        from .validation import QUALITY_RULES
+        if self.champion_floor != "none" and (self.protocol != "robust"
+                                              or self.champion not in QUALITY_RULES):
+            raise ValueError(f"champion_floor {self.champion_floor!r} applies to the robust "
+                             f"protocol's champion rules {', '.join(QUALITY_RULES)}; "
+                             f"champion {self.champion!r} under --protocol {self.protocol} "
+                             f"keeps 'none'")
         if not isinstance(self.stop_on_success, bool):
             raise ValueError(f"stop_on_success must be true or false, got "
                              f"{self.stop_on_success!r}")

@@ -55,6 +55,17 @@ GRADE_COLUMNS = ["mean_push_grade_x", "mean_push_grade_y", "best_push_grade_x",
 (``workers.push_grade``) averaged over the population and of the top genome, per agent."""
 
 
+def start_floor(ctx: GenerationContext, cache: dict) -> int:
+    """Validation seeds the start pair walked (``champion_floor`` "start"; 0 under "none").
+    The start is the run's first incumbent, remembered by its key in the run's memory; a
+    start the race dropped counts the seeds it walked before that (fewer than the winner's,
+    so the floor does not bind)."""
+    if ctx.config.champion_floor != "start":
+        return 0
+    key = ctx.memory.setdefault("start_pair", pair_key(ctx.incumbent))
+    return successes_of(cache[key], ctx.config.champion) if key in cache else 0
+
+
 @dataclass
 class Scores:
     """What the reduce step gives: per agent, by genome index."""
@@ -257,7 +268,8 @@ class RobustProtocol:
             walks = walks + pushed
         best_ever = best_record(cache, cfg.champion) if smooth else 0
         index, successes, walked = select_champion([cache[k] for _, _, k in unique],
-                                                   cfg.champion, best_ever, scores, best_push)
+                                                   cfg.champion, best_ever, scores, best_push,
+                                                   start_floor(ctx, cache))
         source, champion, key = unique[index]
         return Validation(source=source,
                           champion={a: np.array(champion[a], dtype=float) for a in AGENTS},

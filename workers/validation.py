@@ -112,8 +112,8 @@ def success_floor(records: list[list], rule: str, best_ever: int = 0) -> int:
 
 
 def select_champion(records: list[list], rule: str = "validated", best_ever: int = 0,
-                    push_scores: list | None = None, best_push: int = 0
-                    ) -> tuple[int, int, float]:
+                    push_scores: list | None = None, best_push: int = 0,
+                    start_floor: int = 0) -> tuple[int, int, float]:
     """The best candidate on validation; ``records[c]`` holds one walk list per validation
     seed (``ValidationWalk``'s list form).
 
@@ -130,10 +130,14 @@ def select_champion(records: list[list], rule: str = "validated", best_ever: int
       the bar (``sturdy_candidates``): ``best_push``, the best of the run, or, when no
       candidate here that walks as well comes within PUSH_SLACK of that, the best of them.
 
+    Under the quality rules, ``start_floor`` (the start pair's successes, ``champion_floor``
+    "start") raises the floor to at least that, as far as some candidate here reaches it.
+
     Returns (index, successes, total walk time in s)."""
     if not records:
         raise ValueError("select_champion needs at least one candidate")
-    floor = success_floor(records, rule, best_ever)
+    most = max(successes_of(r, rule) for r in records)
+    floor = max(success_floor(records, rule, best_ever), min(start_floor, most))
     eligible = [n for n, r in enumerate(records)
                 if rule not in QUALITY_RULES or successes_of(r, rule) >= floor]
     if rule == "sturdy":
