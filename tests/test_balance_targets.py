@@ -12,7 +12,8 @@ from biped_marl.workers.balance_targets import (PUSH_DIRECTIONS, Targets, pooled
                                                 read_j50, score_run, score_runs)
 from biped_marl.workers.seeds import held_out_seeds
 
-FIXTURE = Path(__file__).resolve().parent / "fixtures" / "tiny-robust"
+ROOT = Path(__file__).resolve().parent.parent
+FIXTURE = ROOT / "tests" / "fixtures" / "tiny-robust"
 
 
 @pytest.fixture
@@ -246,3 +247,21 @@ def test_the_surface_profile_reads_the_laws_gain_and_a_champions_local_gain(expe
         profile.main(["linear", "--errors", "0"])
     with pytest.raises(SystemExit, match="a run folder with a policy.json"):
         profile.main([str(BALANCE / "push")])
+
+
+def test_start_record_reads_the_start_and_the_champion_from_a_committed_run(experiment, capsys):
+    """law-odd-gafrl-c-seed2: the start (the law) walked 14 of 16 validation seeds, the
+    champion that the smooth rule's slack let in 13, and it walks 37 held-out seeds against
+    the law's 43."""
+    run = ROOT / "results" / "balance" / "law-odd-gafrl-c-seed2"
+    start_record = experiment("start_record")
+    with pytest.raises(SystemExit, match="no-such-run is not a run folder"):
+        start_record.main([str(run), str(run.parent / "no-such-run")])
+    capsys.readouterr()
+    table = start_record.main([str(run)])
+    row = table.iloc[0]
+    assert len(table) == 1 and row["run"] == run.name and row["floor"] == "none"
+    assert (row["start_walks"], row["champion_walks"]) == (14, 13)
+    assert row["start_cm"] > row["champion_cm"]  # it won on tracking, within the slack
+    assert (row["held_out_champion"], row["held_out_law"], row["held_out_gap"]) == (37, 43, -6)
+    assert "champion below its start on validation: 1 runs" in capsys.readouterr().out
