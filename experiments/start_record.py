@@ -7,9 +7,14 @@ champion: seeds walked 120 s of M and the mean over the walks of both planes' RM
 (cm). Beside them, from ``held_out_summary.csv``, the held-out walks of the champion and of
 the linear law (3, 1) on the same seeds. Under the ``smooth`` champion rule a candidate
 within one validation seed of the best record wins on tracking, so a champion may walk one
-seed fewer than its start; ``--champion-floor start`` forbids that. The last lines pool the
-champion-minus-law held-out walks of the runs whose champion walks fewer validation seeds
-than its start, and of the others. Nothing is walked.
+seed fewer than its start; ``--champion-floor start`` forbids that. ``floor_free`` says
+whether that option would have changed nothing: the champion of every generation
+(``generations.csv``) walks at least the start's seeds, so it stays eligible under the floor,
+and the floor only removes candidates, so every generation, given the same incumbent,
+chooses as this run did; by induction from the first generation (whose incumbent is the
+start) such a run is, byte for byte, the run under the floor. The last lines pool the champion-minus-law held-out walks
+of the runs whose champion walks fewer validation seeds than its start, and of the others.
+Nothing is walked.
 
     python experiments/start_record.py results/balance/law-*
 """
@@ -45,16 +50,20 @@ def run_row(run: Path) -> dict | None:
     cache = state["memory"].get("validation", {})
     actor = get_agent_type(config.agent_type).actor
     start_walks, start_cm = None, None  # NN actors start at random weights: no start pair
-    if actor in ("fuzzy", "linear"):
-        start = {a: start_genome(actor, config.start) for a in AGENTS}
-        start_walks, start_cm = record_figures(cache.get(pair_key(start)),
-                                               config.validation_seeds)
+    key = state["memory"].get("start_pair")  # kept by runs under --champion-floor start
+    if key is None and actor in ("fuzzy", "linear"):
+        key = pair_key({a: start_genome(actor, config.start) for a in AGENTS})
+    if key is not None:
+        start_walks, start_cm = record_figures(cache.get(key), config.validation_seeds)
+    chosen = pd.read_csv(run / "generations.csv")["validation_successes"]
+    floor_free = None if start_walks is None else bool((chosen >= start_walks).all())
     champ_walks, champ_cm = record_figures(cache.get(pair_key(state["champion"])),
                                            config.validation_seeds)
     summary = pd.read_csv(summary_path).set_index("controller")
     return {"run": run.name, "floor": config.champion_floor, "M": config.validation_seeds,
             "start_walks": start_walks, "start_cm": start_cm,
             "champion_walks": champ_walks, "champion_cm": champ_cm,
+            "floor_free": floor_free,
             "held_out_champion": int(summary.loc["champion", "successes"]),
             "held_out_law": int(summary.loc["linear", "successes"])}
 

@@ -265,3 +265,6 @@ def test_start_record_reads_the_start_and_the_champion_from_a_committed_run(expe
     assert row["start_cm"] > row["champion_cm"]  # it won on tracking, within the slack
     assert (row["held_out_champion"], row["held_out_law"], row["held_out_gap"]) == (37, 43, -6)
     assert "champion below its start on validation: 1 runs" in capsys.readouterr().out
+    assert not row["floor_free"]  # --champion-floor start chose otherwise (42 walks)
+    free = start_record.main([str(run.parent / "law-odd-gafrl-c-seed3")]).iloc[0]
+    assert free["floor_free"] and free["start_walks"] == free["champion_walks"] == 16
