@@ -14,7 +14,8 @@ from biped_marl.workers.cli import parse_train_args, train_main
 from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.evaluation import AGENTS, rollout
 from biped_marl.workers.pool import InProcessPool, WorkerPool
-from biped_marl.workers.validation import best_record, lookahead, pair_key, successes_of
+from biped_marl.workers.validation import (best_record, choice_floor, lookahead, pair_key,
+                                           successes_of)
 from biped_marl.workers.protocols import (GenerationContext, RobustProtocol, ValidationWalk,
                                           ranks, select_champion, smooth_enough, walk_record,
                                survival_key)
@@ -166,6 +167,9 @@ def test_the_start_floor_keeps_every_seed_the_start_walks():
     assert select_champion([start, sharper, better], "smooth", start_floor=3)[0] == 2
     assert select_champion([sharper], "smooth", start_floor=3)[0] == 0  # none reaches it
     assert select_champion([start, sharper], "validated", start_floor=3)[0] == 0
+    assert choice_floor([start, sharper], "smooth", start_floor=3) == 3
+    assert choice_floor([sharper], "smooth", start_floor=3) == 2  # as far as one reaches it
+    assert choice_floor([start, sharper], "smooth") == 2  # the rule's slack alone
 
 
 def test_the_calm_champion_counts_only_smooth_walks():

@@ -1,5 +1,6 @@
 """The sturdy champion rule: candidates also take pushes near the capture-point bound."""
 
+import json
 import math
 
 import pandas as pd
@@ -10,7 +11,8 @@ from biped_marl.workers.cli import train_main
 from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.pushes import DIRECTIONS_DEG, capture_point_bound, gait_facts
 from biped_marl.workers.seeds import held_out_seeds, validation_seeds
-from biped_marl.workers.validation import ValidationWalk, select_champion, sturdy_candidates
+from biped_marl.workers.validation import (ValidationWalk, select_champion, sturdy_candidates,
+                                           successes_of)
 
 def _record(survived: dict) -> list:
     """A push record with ``survived[name]`` of ``n`` pushes survived per direction."""
@@ -115,3 +117,22 @@ def test_a_sturdy_run_logs_push_scores_and_resumes_to_the_same_bits(tmp_path, ex
     score = (min(survived["forward"], survived["backward"])
              + min(survived["left"], survived["right"]))
     assert score == rows["validation_push_score"].iloc[-1]
+
+
+@pytest.mark.slow
+@pytest.mark.ray
+def test_under_the_start_floor_no_candidate_below_the_start_takes_pushes(tmp_path, shared_ray):
+    """--champion sturdy --champion-floor start: push walks go only to candidates the choice
+    may pick (``choice_floor``), so none walks fewer validation seeds than the start."""
+    out = tmp_path / "floor"
+    train_main(["--agent", "gafrl-b", "--seed", "4", "--population", "3", "--scenarios", "1",
+                "--window-s", "0.4", "--validation-seeds", "3", "--max-walk-time-s", "9.5",
+                "--held-out-seeds", "1", "--champion", "sturdy", "--champion-floor", "start",
+                "--start", "law", "--keep-going", "--quiet", "--workers", "2",
+                "--max-generations", "3", "--out", str(out)])
+    memory = json.loads((out / "checkpoint.json").read_text())["state"]["memory"]
+    cache, pushed = memory["validation"], memory["push_validation"]
+    start = successes_of(cache[memory["start_pair"]], "sturdy")
+    assert pushed and memory["start_pair"] in pushed
+    assert min(successes_of(cache[k], "sturdy") for k in pushed) >= start
+    assert any(successes_of(r, "sturdy") < start for r in cache.values())  # some were not

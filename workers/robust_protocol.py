@@ -34,8 +34,8 @@ from .push_validation import push_record, push_score, push_tasks
 from .quality import PLANES
 from .ranking import ranking_key, ranks
 from .seeds import scenario_seeds, validation_seeds
-from .validation import (QUALITY_RULES, ValidationWalk, best_record, pair_key, race,
-                         select_champion, smooth_enough, success_floor, successes_of)
+from .validation import (QUALITY_RULES, ValidationWalk, best_record, choice_floor, pair_key,
+                         race, select_champion, smooth_enough, successes_of)
 
 ROBUST_COLUMNS = [
     "mean_survived_x", "mean_survived_y", "best_survived_x", "best_survived_y",
@@ -281,13 +281,14 @@ class RobustProtocol:
     @staticmethod
     def _push_validate(ctx: GenerationContext, unique: list, frozen: dict
                        ) -> tuple[list, int, list]:
-        """Push-walk the candidates that walk as well as the best (within the rule's slack)
-        and have no push record yet; return every candidate's push score (None when not
+        """Push-walk the candidates that walk as well as the best (within the rule's slack, and
+        not below the start under ``--champion-floor start``: ``choice_floor``, the floor
+        the choice applies) and have no push record yet; return every candidate's push score (None when not
         push-walked), the best push score of the run, and the walks."""
         cfg, cache = ctx.config, ctx.memory["validation"]
         pushes = ctx.memory.setdefault("push_validation", {})
-        floor = success_floor([cache[k] for _, _, k in unique], cfg.champion,
-                              best_record(cache, cfg.champion))
+        floor = choice_floor([cache[k] for _, _, k in unique], cfg.champion,
+                             best_record(cache, cfg.champion), start_floor(ctx, cache))
         todo = [(genomes, k) for _, genomes, k in unique
                 if k not in pushes and successes_of(cache[k], cfg.champion) >= floor]
         jobs, tasks = [], []

@@ -111,6 +111,15 @@ def success_floor(records: list[list], rule: str, best_ever: int = 0) -> int:
     return max([best_ever] + [successes_of(r, rule) for r in records]) - slack(rule)
 
 
+def choice_floor(records: list[list], rule: str, best_ever: int = 0,
+                 start_floor: int = 0) -> int:
+    """The fewest successes a candidate of ``records`` may have and still be chosen (or, under
+    ``sturdy``, push-walked): ``success_floor``, raised to ``start_floor`` (the start pair's
+    successes, ``champion_floor`` "start") as far as some candidate here reaches it."""
+    most = max(successes_of(r, rule) for r in records)
+    return max(success_floor(records, rule, best_ever), min(start_floor, most))
+
+
 def select_champion(records: list[list], rule: str = "validated", best_ever: int = 0,
                     push_scores: list | None = None, best_push: int = 0,
                     start_floor: int = 0) -> tuple[int, int, float]:
@@ -136,8 +145,7 @@ def select_champion(records: list[list], rule: str = "validated", best_ever: int
     Returns (index, successes, total walk time in s)."""
     if not records:
         raise ValueError("select_champion needs at least one candidate")
-    most = max(successes_of(r, rule) for r in records)
-    floor = max(success_floor(records, rule, best_ever), min(start_floor, most))
+    floor = choice_floor(records, rule, best_ever, start_floor)
     eligible = [n for n, r in enumerate(records)
                 if rule not in QUALITY_RULES or successes_of(r, rule) >= floor]
     if rule == "sturdy":
