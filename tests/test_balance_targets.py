@@ -268,3 +268,25 @@ def test_start_record_reads_the_start_and_the_champion_from_a_committed_run(expe
     assert not row["floor_free"]  # --champion-floor start chose otherwise (42 walks)
     free = start_record.main([str(run.parent / "law-odd-gafrl-c-seed3")]).iloc[0]
     assert free["floor_free"] and free["start_walks"] == free["champion_walks"] == 16
+
+
+def test_floor_convergence_tells_a_floor_run_that_became_the_run_without_it(experiment,
+                                                                            capsys):
+    """Run seed 0's floor run took the run without the floor's 16-of-16 pair in generation 4
+    and was that run from then on; run seed 2's kept a champion the other run did not."""
+    balance = ROOT / "results" / "balance"
+    convergence = experiment("floor_convergence")
+    same = convergence.main([str(balance / "law-odd-floor-gafrl-c-seed0"),
+                             str(balance / "law-odd-gafrl-c-seed0")])
+    assert same["converged"] and same["generation"] == 16 and same["start_walks"] == 15
+    other = convergence.main([str(balance / "law-odd-floor-gafrl-c-seed2"),
+                              str(balance / "law-odd-gafrl-c-seed2")])
+    assert other["search"] and other["cache"]  # the same search ...
+    assert not other["champion"] and not other["converged"]  # ... and another champion
+    assert "is the other run from generation 15 on: False" in capsys.readouterr().out
+    with pytest.raises(SystemExit, match="not trained alike: they differ in seed"):
+        convergence.main([str(balance / "law-odd-floor-gafrl-c-seed0"),
+                          str(balance / "law-odd-gafrl-c-seed1")])
+    with pytest.raises(SystemExit, match="expected a run under --champion-floor start"):
+        convergence.main([str(balance / "law-odd-gafrl-c-seed0"),
+                          str(balance / "law-odd-floor-gafrl-c-seed0")])
