@@ -8,7 +8,7 @@ finished or stopped at its checkpoint after generation g, and the finished run w
 floor, this checks, from the two folders alone:
 
 1. the same search: the search columns of ``generations.csv`` (fitness, windows survived,
-   simulated seconds, candidates walked) are equal over the floor run's generations, and
+   simulated seconds, candidates walked, and the success flag) are equal over the floor run's generations, and
    its validation cache is the other run's first entries, key for key and walk for walk;
 2. the same champion after generation g: the two runs log the same champion record for
    generation g (the ``validation_*`` columns: successes, walk time, chatter and RMS error
@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from biped_marl.workers.robust_protocol import VALIDATION_FIGURES
@@ -38,8 +39,9 @@ from biped_marl.workers.validation import pair_key, successes_of
 
 SEARCH_COLUMNS = ("best_fitness_x", "best_fitness_y", "mean_fitness_x", "mean_fitness_y",
                   "mean_survived_x", "mean_survived_y", "best_survived_x", "best_survived_y",
-                  "sim_seconds_total", "candidates_walked")
-"""generations.csv columns that the search alone sets (not the champion's figures)."""
+                  "sim_seconds_total", "candidates_walked", "success")
+"""generations.csv columns that the search alone sets, and the success flag (the summary's
+first success: it must be the same generation's in both for the summaries to agree)."""
 CHAMPION_COLUMNS = ("validation_successes", "validation_walk_time_s",
                     *(f"validation_{f}" for f in VALIDATION_FIGURES))
 """generations.csv columns of the generation's champion record."""
@@ -68,16 +70,22 @@ def load_pair(floor_run: Path, run: Path) -> tuple:
     return config, floor_state, state, floor_rows, rows
 
 
+def same_values(a: pd.Series, b: pd.Series) -> bool:
+    """Equal as float64 values, whatever dtype the CSV reader gave each (a column of 1s in a
+    few rows reads as int, the same column of a longer run as float)."""
+    return np.array_equal(a.to_numpy(dtype=float), b.to_numpy(dtype=float), equal_nan=True)
+
+
 def check(floor_run: Path, run: Path) -> dict:
     """The three conditions of the module doc, each True or False, and the figures used."""
     config, floor_state, state, floor_rows, rows = load_pair(floor_run, run)
     g = len(floor_rows)
-    search = all(floor_rows[c].equals(rows[c].iloc[:g]) for c in SEARCH_COLUMNS)
+    search = all(same_values(floor_rows[c], rows[c].iloc[:g]) for c in SEARCH_COLUMNS)
     floor_cache = list(floor_state["memory"]["validation"].items())
     cache = list(state["memory"]["validation"].items())
     same_cache = cache[:len(floor_cache)] == floor_cache
     columns = list(CHAMPION_COLUMNS)
-    same_champion = (floor_rows[columns].iloc[g - 1].equals(rows[columns].iloc[g - 1])
+    same_champion = (same_values(floor_rows[columns].iloc[g - 1], rows[columns].iloc[g - 1])
                      and pair_key(floor_state["champion"]) in state["memory"]["validation"])
     start = successes_of(floor_state["memory"]["validation"][floor_state["memory"]["start_pair"]],
                          config.champion)
