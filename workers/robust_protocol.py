@@ -283,8 +283,8 @@ class RobustProtocol:
                        ) -> tuple[list, int, list]:
         """Push-walk the candidates that walk as well as the best (within the rule's slack, and
         not below the start under ``--champion-floor start``: ``choice_floor``, the floor
-        the choice applies) and have no push record yet; return every candidate's push score (None when not
-        push-walked), the best push score of the run, and the walks."""
+        the choice applies) and have no push record yet; return every candidate's push
+        score (None when not push-walked), the best push score of the run, and the walks."""
         cfg, cache = ctx.config, ctx.memory["validation"]
         pushes = ctx.memory.setdefault("push_validation", {})
         floor = choice_floor([cache[k] for _, _, k in unique], cfg.champion,
