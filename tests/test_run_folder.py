@@ -94,9 +94,55 @@ def test_a_second_run_on_a_locked_folder_is_refused_and_told_the_owner(tmp_path,
         owner.close()
 
 
-def test_resume_of_an_empty_or_mistyped_folder_is_refused(tmp_path, capsys):
-    assert "holds no" in _refused([*TINY, "--out", str(tmp_path / "typo"), "--resume"],
-                                  capsys)
+def test_resume_of_an_empty_or_mistyped_folder_is_refused_and_leaves_nothing(tmp_path,
+                                                                               capsys):
+    typo = tmp_path / "typo" / "run"
+    assert "holds no" in _refused([*TINY, "--out", str(typo), "--resume"], capsys)
+    assert list(tmp_path.iterdir()) == []  # neither folder nor lock file stays behind
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert "holds no" in _refused([*TINY, "--out", str(empty), "--resume"], capsys)
+    assert empty.is_dir() and list(empty.iterdir()) == []  # the user's folder stays
+
+
+def test_a_finished_or_refused_run_leaves_no_lock_file(finished_run, tmp_path, capsys):
+    assert not (finished_run / ".lock").exists()
+    out = tmp_path / "R"
+    shutil.copytree(finished_run, out)
+    assert "already holds a run" in _refused([*TINY, "--out", str(out)], capsys)
+    assert not (out / ".lock").exists()
+
+
+def test_a_lock_taken_as_the_owner_lets_go_is_retaken_on_the_live_file(tmp_path,
+                                                                      monkeypatch):
+    """B opens .lock just before the owner removes it and lets go: B's flock then holds a
+    removed file, and B must lock the one at the path, or a third run could take the
+    folder beside B."""
+    import biped_marl.workers.run_folder as run_folder
+
+    out = tmp_path / "R"
+    owner = RunFolder(out)
+    owner.open({}, resume=False, overwrite=False)
+    real_open, opened = open, []
+
+    def open_then_owner_lets_go(path, *args, **kwargs):
+        handle = real_open(path, *args, **kwargs)
+        if not opened:
+            opened.append(path)
+            owner.close()
+        return handle
+
+    monkeypatch.setattr(run_folder, "open", open_then_owner_lets_go, raising=False)
+    second = RunFolder(out)
+    second.open({}, resume=False, overwrite=False)
+    monkeypatch.undo()
+    try:
+        assert opened and (out / ".lock").exists()
+        with pytest.raises(RunFolderError, match="in use by"):
+            RunFolder(out).open({}, resume=False, overwrite=False)
+    finally:
+        second.close()
+    assert not (out / ".lock").exists()
 
 
 @pytest.mark.parametrize("extra, match", [

@@ -2,6 +2,7 @@
 
 - **One owner.** An exclusive ``fcntl.flock`` on ``.lock`` (which names the owner's host and
   PID) is held for the whole run; a second run on the folder is refused and told the owner.
+  The owner removes ``.lock`` when it lets go, and a refused run removes what it made.
 - **No silent mixing.** A fresh run in a folder that already holds a run is refused unless
   ``overwrite``, which first removes the old run's files; ``resume`` needs a checkpoint, and
   refuses one whose config differs from the run's.
@@ -141,9 +142,10 @@ class RunFolder:
         checkpoint, a pickle, a corrupt file, or a checkpoint of another config.
         """
         self.check_path(self.path)
+        made = [p for p in [self.path, *self.path.parents] if not p.exists()]
         self.path.mkdir(parents=True, exist_ok=True)
-        self._lock()
         try:
+            self._lock()
             if resume:
                 return self._load(result_affecting)
             if self.holds_a_run():
@@ -158,18 +160,31 @@ class RunFolder:
             return None
         except BaseException:
             self.close()
+            for folder in made:  # innermost first; only the folders this call made
+                if folder.exists() and not any(folder.iterdir()):
+                    folder.rmdir()
             raise
 
     def _lock(self) -> None:
-        handle = open(self.path / LOCK, "a+")
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            handle.seek(0)
-            owner = handle.read().strip() or "another process"
+        path = self.path / LOCK
+        while True:
+            handle = open(path, "a+")
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                handle.seek(0)
+                owner = handle.read().strip() or "another process"
+                handle.close()
+                raise RunFolderError(f"--out {str(self.path)!r} is in use by {owner}; wait "
+                                     f"for it or use another --out") from None
+            # an owner that let go in the meantime removed the file this handle locks:
+            # that lock guards nothing, so lock the file now at the path instead
+            try:
+                if os.stat(path).st_ino == os.fstat(handle.fileno()).st_ino:
+                    break
+            except FileNotFoundError:
+                pass
             handle.close()
-            raise RunFolderError(f"--out {str(self.path)!r} is in use by {owner}; wait for "
-                                 f"it or use another --out") from None
         handle.seek(0)
         handle.truncate()
         handle.write(f"host {socket.gethostname()} pid {os.getpid()}\n")
@@ -177,8 +192,10 @@ class RunFolder:
         self._lock_handle = handle
 
     def close(self) -> None:
-        """Release the lock."""
+        """Remove ``.lock`` and release the lock (in that order, so that no second owner
+        can hold the file being removed)."""
         if self._lock_handle is not None:
+            (self.path / LOCK).unlink(missing_ok=True)
             fcntl.flock(self._lock_handle, fcntl.LOCK_UN)
             self._lock_handle.close()
             self._lock_handle = None
