@@ -16,7 +16,6 @@ and walks the result on the run's held-out seeds. It writes a folder that
 from __future__ import annotations
 
 import argparse
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -62,11 +61,7 @@ def main(argv: list[str] | None = None) -> Path:
     with WorkerPool(config.env_config_dict(), workers=ns.workers) as pool:
         rows = evaluate_policy(pool, policy, config.seed, config.held_out_seeds,
                                config.max_walk_time_s)
-    ns.out.mkdir(parents=True)
-    shutil.copy(ns.run / "config.json", ns.out / "config.json")
-    artifacts.write_policy(ns.out / "policy.json", policy)
-    artifacts.write_table(ns.out / "held_out.csv",
-                          [{k: v for k, v in r.items() if k != "trace"} for r in rows])
+    artifacts.write_replay(ns.out, ns.run, policy, rows)
     print(f"centred champion of {ns.run}: {sum(r['success'] for r in rows)} of {len(rows)} "
           f"held-out seeds walked -> {ns.out}")
     return ns.out

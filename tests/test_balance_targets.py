@@ -290,3 +290,42 @@ def test_floor_convergence_tells_a_floor_run_that_became_the_run_without_it(expe
     with pytest.raises(SystemExit, match="expected a run under --champion-floor start"):
         convergence.main([str(balance / "law-odd-gafrl-c-seed0"),
                           str(balance / "law-odd-floor-gafrl-c-seed0")])
+
+
+def test_the_start_pair_is_the_runs_start_genome_decoded_as_its_actors(experiment):
+    """The law start's fuzzy pair has the law's local gains (3, 1) at the origin; a run of an
+    NN actor has no start pair and is refused by name."""
+    from biped_marl.agents.agent_types import actor_from_genome, start_genome
+    from biped_marl.agents.linear_law import local_gains
+
+    walks = experiment("start_walks")
+    run = BALANCE / "law-odd-floor-gafrl-b-seed2"
+    policy = walks.start_policy(run)
+    assert policy["actor_kind"] == "fuzzy-odd"
+    for agent in ("agent_x", "agent_y"):
+        genome = policy["agents"][agent]["genome"]
+        assert np.array_equal(genome, start_genome("fuzzy", "law"))
+        assert np.allclose(local_gains(actor_from_genome("fuzzy-odd", genome)), (3, 1))
+    with pytest.raises(ValueError, match="tracking-garl-seed0: a start pair needs"):
+        walks.start_policy(BALANCE / "tracking-garl-seed0")
+
+
+@pytest.mark.slow
+def test_the_start_walks_replay_the_committed_start_rows_bit_for_bit(experiment, tmp_path,
+                                                                      shared_ray, capsys):
+    """Walked again in this process on the first 2 held-out seeds, the start pair gives the
+    very rows of results/balance/start-law-odd-seed2, and the champion's and law's walks on
+    those seeds are read beside them."""
+    walks = experiment("start_walks")
+    run, out = BALANCE / "law-odd-floor-gafrl-b-seed2", tmp_path / "start"
+    with pytest.raises(SystemExit, match="--seeds must lie in 1..50"):
+        walks.main([str(run), "--out", str(out), "--seeds", "51"])
+    table = walks.main([str(run), "--out", str(out), "--seeds", "2", "--workers", "1"])
+    committed = (BALANCE / "start-law-odd-seed2" / "held_out.csv").read_text().splitlines()
+    assert (out / "held_out.csv").read_text().splitlines() == committed[:3]
+    assert json.loads((out / "config.json").read_text()) == \
+        json.loads((run / "config.json").read_text())
+    champion = pd.read_csv(run / "held_out.csv")["success"][:2].sum()
+    assert table.iloc[0]["champion"] == champion and table.iloc[0]["start"] <= 2
+    with pytest.raises(SystemExit, match="exists; choose a new folder"):
+        walks.main([str(run), "--out", str(out)])

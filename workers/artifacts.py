@@ -148,3 +148,17 @@ def read_policy(path: Path) -> dict:
     out = arrays(data)
     out["env"] = env
     return out
+
+
+def write_replay(out: Path, run: Path, policy: dict, rows: list[dict]) -> None:
+    """A new folder of a policy derived from ``run`` and replayed on its held-out seeds, as
+    ``experiments/paired_quality.py`` reads one beside the run: the run's config.json, the
+    policy's policy.json and its walks' held_out.csv. FileExistsError when ``out`` exists."""
+    import shutil
+
+    out = Path(out)
+    out.mkdir(parents=True)
+    shutil.copy(Path(run) / "config.json", out / "config.json")
+    write_policy(out / "policy.json", policy)
+    write_table(out / "held_out.csv", [{k: v for k, v in r.items() if k != "trace"}
+                                       for r in rows])

@@ -1,0 +1,90 @@
+"""A run's start pair walked on the run's held-out seeds: does the champion walk less than
+where its search began?
+
+``--champion-floor start`` keeps the start pair's record on the M validation seeds; this
+measures the same question on the 50 held-out seeds. The start pair is the start genome of
+the run's ``--start`` on both agents, decoded as the run's actors are (``--fuzzy-surface``).
+It writes a folder that ``experiments/paired_quality.py`` reads beside the run (the run's
+``config.json``, the start's ``policy.json`` and ``held_out.csv``) and prints the walks of
+the start, the champion and the linear law (3, 1) on the same seeds, with the champion's
+discordant seeds against the start and the exact McNemar p-value. The start depends on the
+actor and ``--start`` only, so runs of one run seed share it.
+
+    python experiments/start_walks.py results/balance/law-odd-floor-gafrl-b-seed2 \\
+        --out results/balance/start-law-odd-seed2
+    python experiments/paired_quality.py results/balance/start-law-odd-seed2 \\
+        results/balance/law-odd-floor-gafrl-b-seed2 results/balance/law-odd-floor-gafrl-c-seed2
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import pandas as pd
+
+from biped_marl.agents.agent_types import get_agent_type, start_genome
+from biped_marl.env import AGENTS
+from biped_marl.workers import artifacts
+from biped_marl.workers.balance_targets import law_rows
+from biped_marl.workers.controllers import load_policy
+from biped_marl.workers.held_out import evaluate_policy
+from biped_marl.workers.pool import WorkerPool
+from biped_marl.workers.run_folder import RunFolderError, load_run
+from biped_marl.workers.statistics import discordant, mcnemar_exact
+
+
+def start_policy(run: Path) -> dict:
+    """The run's champion policy with both agents' genomes replaced by the start genome.
+    ValueError for a run whose actors have no start genome (NN actors start at random)."""
+    config, _ = load_run(run)
+    actor = get_agent_type(config.agent_type).actor
+    if config.protocol != "robust" or actor not in ("fuzzy", "linear"):
+        raise ValueError(f"{run}: a start pair needs a robust run of a fuzzy or linear actor, "
+                         f"got {config.agent_type!r} under --protocol {config.protocol}")
+    policy = load_policy(run / "policy.json")
+    genome = start_genome(actor, config.start)
+    return {**policy, "agents": {a: {**policy["agents"][a], "genome": genome.copy()}
+                                 for a in AGENTS}}
+
+
+def main(argv: list[str] | None = None) -> pd.DataFrame:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("run", type=Path, help="a finished robust run folder")
+    p.add_argument("--out", type=Path, required=True, help="the folder to write (new)")
+    p.add_argument("--workers", type=int, default=2, help="Ray workers (default 2)")
+    p.add_argument("--seeds", type=int, default=None,
+                   help="walk only the first N of the run's held-out seeds (default: all)")
+    ns = p.parse_args(argv)
+    if ns.out.exists():
+        raise SystemExit(f"--out {ns.out} exists; choose a new folder")
+    try:
+        config, _ = load_run(ns.run)
+        policy = start_policy(ns.run)
+    except (RunFolderError, ValueError) as error:
+        raise SystemExit(str(error)) from None
+    count = config.held_out_seeds if ns.seeds is None else ns.seeds
+    if not 1 <= count <= config.held_out_seeds:
+        raise SystemExit(f"--seeds must lie in 1..{config.held_out_seeds} (the run's held-out "
+                         f"seeds), got {count}")
+    with WorkerPool(config.env_config_dict(), workers=ns.workers) as pool:
+        rows = evaluate_policy(pool, policy, config.seed, count, config.max_walk_time_s)
+    artifacts.write_replay(ns.out, ns.run, policy, rows)
+    start = pd.DataFrame(rows).set_index("seed")["success"].astype(bool)
+    champion = pd.read_csv(ns.run / "held_out.csv").set_index("seed")["success"].astype(bool)
+    champion = champion[start.index]  # the held-out seeds are a prefix-stable sequence
+    law = law_rows(ns.run)
+    law = None if law is None else law["success"].astype(bool)[start.index]
+    only_champion, only_start = discordant(champion.tolist(), start.tolist())
+    table = pd.DataFrame([{"run": ns.run.name, "start": int(start.sum()),
+                           "champion": int(champion.sum()),
+                           "law": None if law is None else int(law.sum()),
+                           "champion_only": only_champion, "start_only": only_start,
+                           "mcnemar_p": round(mcnemar_exact(only_champion, only_start), 3)}])
+    print(table.to_string(index=False))
+    print(f"start pair of {ns.run} -> {ns.out}")
+    return table
+
+
+if __name__ == "__main__":
+    main()
