@@ -25,6 +25,7 @@ import numpy as np
 from . import asn, nn_actor
 from .asn import FuzzyActionNetwork, OddFuzzyActionNetwork
 from .linear_law import REFERENCE_GAINS, LinearLaw, local_gains
+from .paper import SWING_LIMIT_DEG
 from .critics import AHCCritic, FuzzyCritic
 from .ga import GAConfig
 from .search import PopulationSearch, SearchStart, get_search
@@ -115,12 +116,18 @@ def expert_linear_gains() -> np.ndarray:
 
 STARTS = {"table3": {"fuzzy": asn.expert_genome, "linear": expert_linear_gains},
           "law": {"fuzzy": lambda: asn.gain_matched_genome(*REFERENCE_GAINS),
-                  "linear": lambda: np.array(REFERENCE_GAINS, dtype=float)}}
+                  "linear": lambda: np.array(REFERENCE_GAINS, dtype=float)},
+          "law-wide": {"fuzzy": lambda: asn.gain_matched_genome(*REFERENCE_GAINS,
+                                                                reach_deg=SWING_LIMIT_DEG),
+                       "linear": lambda: np.array(REFERENCE_GAINS, dtype=float)}}
 """Where an expert-initialised actor's search may start, by name, then actor: "table3" is the
 paper's (§5.1: Table 3's MFs, local gains 6.6 °/unit; a linear law starts at those gains);
 "law" is the reference linear law (3, 1): Table 3's rules with the input MFs stretched so
 that the surface is that law on the inner cells (``asn.gain_matched_genome``), or the two
-gains themselves. NN actors start at random weights under either."""
+gains themselves; "law-wide" is that law out to the ±10° swing limit: output centres 5°
+apart, so that the surface reaches the limit along each input alone where "law"'s stops at
+6.6° (a linear law starts at the two gains under both). NN actors start at random weights
+under any."""
 
 
 def start_genome(actor: str, start: str = "table3") -> np.ndarray:

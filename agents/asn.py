@@ -38,24 +38,38 @@ def expert_genome() -> np.ndarray:
                            INITIAL_OUTPUT_CENTRES_DEG])
 
 
-def gain_matched_genome(k1: float, k2: float) -> np.ndarray:
-    """Table 3's rules and output MFs with each input's centres stretched so that the
-    surface's local gains at the origin are (k1, k2), degrees per normalised unit.
+def gain_matched_genome(k1: float, k2: float, reach_deg: float | None = None) -> np.ndarray:
+    """Table 3's rules with each input's centres stretched so that the surface's local gains
+    at the origin are (k1, k2), degrees per normalised unit.
 
-    Table 3's label at (i, j) is 7 − i − j (clipped to NB … PB) and its output centres are
-    3.3° apart, so with input steps 3.3/k1 and 3.3/k2 the surface is the linear law
-    θ = −(k1·Δzmp + k2·Δżmp) exactly on the inner cells (|Δzmp| ≤ 3.3/k1, |Δżmp| ≤
-    3.3/k2), within 0.1° (Table 3's outer centres are ±10°, not ±9.9°) out to the next
-    centres, and flat beyond. The expert's steps are 0.5, its gains 6.6 in both inputs.
-    The robust protocol's ``--start law`` starts a fuzzy search here."""
+    Table 3's label at (i, j) is 7 − i − j (clipped to NB … PB). With ``reach_deg`` None its
+    output centres stay, 3.3° apart, so with input steps 3.3/k1 and 3.3/k2 the surface is the
+    linear law θ = −(k1·Δzmp + k2·Δżmp) exactly on the inner cells (|Δzmp| ≤ 3.3/k1,
+    |Δżmp| ≤ 3.3/k2), within 0.1° (Table 3's outer centres are ±10°, not ±9.9°) out to the
+    next centres, and flat beyond: along each input alone it stops at ±6.6°. The expert's
+    steps are 0.5, its gains 6.6 in both inputs. The robust protocol's ``--start law``
+    starts a fuzzy search here.
+
+    With ``reach_deg`` R the output centres are R/2 apart and clipped to ±R, the input steps
+    (R/2)/k1 and (R/2)/k2: the surface is the law clipped to ±R at every node of the rule
+    grid, exact on every cell that the law's saturation line does not cross, and it reaches
+    ±R along each input alone (``--start law-wide``, R the swing limit 10°)."""
     gains = np.array([k1, k2], dtype=float)
     if not (np.all(np.isfinite(gains)) and np.all(gains > 0)):
         raise ValueError(f"gain_matched_genome needs two finite gains > 0 (°/unit), got "
                          f"({k1!r}, {k2!r})")
-    step_deg = float(INITIAL_OUTPUT_CENTRES_DEG[4] - INITIAL_OUTPUT_CENTRES_DEG[3])
+    if reach_deg is None:
+        step_deg = float(INITIAL_OUTPUT_CENTRES_DEG[4] - INITIAL_OUTPUT_CENTRES_DEG[3])
+        outputs = INITIAL_OUTPUT_CENTRES_DEG
+    elif np.isfinite(reach_deg) and reach_deg > 0:
+        step_deg = reach_deg / 2
+        outputs = np.clip(step_deg * np.arange(-3.0, 4.0), -reach_deg, reach_deg)
+    else:
+        raise ValueError(f"gain_matched_genome: reach_deg must be a finite angle > 0 "
+                         f"(degrees) or None, got {reach_deg!r}")
     stretch = step_deg / INITIAL_INPUT_CENTRES[3] / gains  # expert gain / wanted gain
     return np.concatenate([INITIAL_INPUT_CENTRES * stretch[0],
-                           INITIAL_INPUT_CENTRES * stretch[1], INITIAL_OUTPUT_CENTRES_DEG])
+                           INITIAL_INPUT_CENTRES * stretch[1], outputs])
 
 
 class FuzzyActionNetwork(GenomePolicy):

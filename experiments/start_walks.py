@@ -4,7 +4,7 @@ where its search began?
 ``--champion-floor start`` keeps the start pair's record on the M validation seeds; this
 measures the same question on the 50 held-out seeds. The start pair is the start genome of
 the run's ``--start`` on both agents, decoded as the run's actors are (``--fuzzy-surface``).
-It writes a folder that ``experiments/paired_quality.py`` reads beside the run (the run's
+``--start`` walks another start on the same seeds. It writes a folder that ``experiments/paired_quality.py`` reads beside the run (the run's
 ``config.json``, the start's ``policy.json`` and ``held_out.csv``) and prints the walks of
 the start, the champion and the linear law (3, 1) on the same seeds, with the champion's
 discordant seeds against the start and the exact McNemar p-value. The start depends on the
@@ -34,16 +34,17 @@ from biped_marl.workers.run_folder import RunFolderError, load_run
 from biped_marl.workers.statistics import discordant, mcnemar_exact
 
 
-def start_policy(run: Path) -> dict:
-    """The run's champion policy with both agents' genomes replaced by the start genome.
-    ValueError for a run whose actors have no start genome (NN actors start at random)."""
+def start_policy(run: Path, start: str | None = None) -> dict:
+    """The run's champion policy with both agents' genomes replaced by the start genome of
+    ``start`` (default: the run's ``--start``). ValueError for a run whose actors have no
+    start genome (NN actors start at random) or an unknown start."""
     config, _ = load_run(run)
     actor = get_agent_type(config.agent_type).actor
     if config.protocol != "robust" or actor not in ("fuzzy", "linear"):
         raise ValueError(f"{run}: a start pair needs a robust run of a fuzzy or linear actor, "
                          f"got {config.agent_type!r} under --protocol {config.protocol}")
     policy = load_policy(run / "policy.json")
-    genome = start_genome(actor, config.start)
+    genome = start_genome(actor, config.start if start is None else start)
     return {**policy, "agents": {a: {**policy["agents"][a], "genome": genome.copy()}
                                  for a in AGENTS}}
 
@@ -53,6 +54,8 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     p.add_argument("run", type=Path, help="a finished robust run folder")
     p.add_argument("--out", type=Path, required=True, help="the folder to write (new)")
     p.add_argument("--workers", type=int, default=2, help="Ray workers (default 2)")
+    p.add_argument("--start", default=None,
+                   help="walk this search start instead of the run's (agent_types.STARTS)")
     p.add_argument("--seeds", type=int, default=None,
                    help="walk only the first N of the run's held-out seeds (default: all)")
     ns = p.parse_args(argv)
@@ -60,7 +63,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
         raise SystemExit(f"--out {ns.out} exists; choose a new folder")
     try:
         config, _ = load_run(ns.run)
-        policy = start_policy(ns.run)
+        policy = start_policy(ns.run, ns.start)
     except (RunFolderError, ValueError) as error:
         raise SystemExit(str(error)) from None
     count = config.held_out_seeds if ns.seeds is None else ns.seeds

@@ -109,6 +109,8 @@ def test_the_law_start_is_the_reference_law_on_its_inner_cells_and_the_expert_st
     assert np.array_equal(start_genome("linear"), expert_linear_gains())
     with pytest.raises(ValueError, match="gain_matched_genome needs two finite gains > 0"):
         asn.gain_matched_genome(3.0, 0.0)
+    with pytest.raises(ValueError, match="reach_deg must be a finite angle > 0"):
+        asn.gain_matched_genome(3.0, 1.0, reach_deg=0.0)
     with pytest.raises(ValueError, match="unknown search start 'pd'"):
         start_genome("fuzzy", "pd")
     with pytest.raises(ValueError, match="search start 'law' has no genome for the 'nn' actor"):
@@ -118,6 +120,29 @@ def test_the_law_start_is_the_reference_law_on_its_inner_cells_and_the_expert_st
         ga = initial_search(get_agent_type(name), GAConfig(population=6, init_noise=3.0),
                             np.random.default_rng(0), "law")
         assert np.array_equal(ga.population[0], genome)
+
+
+def test_the_wide_law_start_is_the_law_out_to_the_swing_limit_along_each_input():
+    """"law-wide": the law's gains at the origin, the law itself on every cell of the rule grid
+    that its saturation line does not cross, and ±10° along each input alone, where the
+    "law" start stops at 6.6°."""
+    from biped_marl.agents.agent_types import actor_from_genome, start_genome
+    from biped_marl.agents.linear_law import REFERENCE_GAINS, LinearLaw, local_gains
+
+    law = LinearLaw(*REFERENCE_GAINS)
+    wide = FuzzyActionNetwork.from_genome(start_genome("fuzzy", "law-wide"))
+    narrow = FuzzyActionNetwork.from_genome(start_genome("fuzzy", "law"))
+    assert np.allclose(local_gains(wide), REFERENCE_GAINS, atol=1e-9)
+    assert np.allclose(wide.c_out, [-10, -10, -5, 0, 5, 10, 10])
+    unsaturated = np.stack(np.meshgrid(np.linspace(-5 / 3, 5 / 3, 31),
+                                       np.linspace(-5, 5, 31)), -1)  # |3x + y| <= 10
+    assert np.max(np.abs(wide(unsaturated) - law(unsaturated))) < 1e-9
+    for x1, x2 in ((3.4, 0.0), (-4.0, 0.0), (0.0, 10.5), (0.0, -12.0)):
+        assert abs(wide.act(x1, x2) - law.act(x1, x2)) < 1e-9  # both at the ±10° limit
+        assert abs(narrow.act(x1, x2)) == pytest.approx(6.6)
+    assert np.array_equal(start_genome("linear", "law-wide"), start_genome("linear", "law"))
+    odd = actor_from_genome("fuzzy-odd", start_genome("fuzzy", "law-wide"))
+    assert np.allclose(odd(unsaturated), wide(unsaturated), atol=1e-12)  # already odd
 
 
 # ------------------------------------------------------------------ NN actor

@@ -547,3 +547,79 @@ def test_loggers_see_every_generation_and_the_end_and_change_nothing(tmp_path):
     assert seen.generations == [(1, 1), (2, 2)] and seen.finished == 1
     assert "gen 2" in line.getvalue() and line.getvalue().endswith("\n")
     assert outputs[0] == outputs[1]
+
+
+def _walks(successes: list[bool]) -> list[list]:
+    return [ValidationWalk(120.0 if s else 3.0, s, 1.0, 1.0, 0.03, 0.04, 0.1, 0.1).to_list()
+            for s in successes]
+
+
+def test_a_challenger_takes_over_only_if_it_walks_the_starts_seeds_on_all_m_plus_c():
+    """The decision of ``workers.confirmation.confirm`` on kept records (nothing walked): the
+    M + C seeds of the challenger against the start's, ties going to the challenger."""
+    from biped_marl.workers.confirmation import confirm, confirmation_seeds
+
+    config = TrainConfig(champion_floor="start", confirmation_seeds=3, validation_seeds=4)
+    cache = {"start": _walks([True, True, True, False]), "new": _walks([True] * 3 + [False]),
+             "short": _walks([True, False])}
+    memory = {"start_pair": "start", "start_genomes": {a: np.zeros(17) for a in AGENTS},
+              "confirmation": {"start": _walks([True, True, False]),
+                               "new": _walks([True, False, False])}}
+
+    def no_walks(tasks):
+        raise AssertionError(f"walked {len(tasks)} tasks; every record was kept")
+
+    ctx = GenerationContext(config=config, generation=3, actor_kind="fuzzy", map=no_walks,
+                            incumbent={}, memory=memory, learn=Trainer._learn)
+    assert confirm(ctx, {}, "new", cache, {}) == (False, [])  # 4 of 7 against the start's 5
+    memory["confirmation"]["new"] = _walks([True, True, False])
+    assert confirm(ctx, {}, "new", cache, {}) == (True, [])  # 5 of 7: a tie takes over
+    cache["start"] = cache["short"]  # a start the race dropped confirms any challenger
+    assert confirm(ctx, {}, "new", cache, {}) == (True, [])
+    seeds = confirmation_seeds(4, 4, 3)  # the validation stream's next seeds
+    assert seeds == validation_seeds(4, 7)[4:] and not set(seeds) & set(validation_seeds(4, 4))
+
+
+def test_confirmation_walks_the_challenger_and_the_start_and_counts_the_walks(tmp_path,
+                                                                           shared_ray):
+    """--confirmation-seeds 3 under the start floor, from Table 3 (run seed 4: a challenger
+    takes over in generation 2): the memory keeps the start's genomes and both confirmation
+    records (3 walks each), the champion walks at least the start's seeds of the M + C, and
+    the run is the run without confirmation but for the 6 walks' seconds."""
+    from biped_marl.workers.run_folder import from_data
+
+    def run(name: str, *extra: str) -> tuple[dict, dict, pd.DataFrame]:
+        out = tmp_path / name
+        train_main([*TINY, "--champion-floor", "start", *extra, "--max-generations", "2",
+                    "--keep-going", "--validation-seeds", "4", "--max-walk-time-s", "3",
+                    "--out", str(out), "--workers", "2"])
+        state = from_data(json.loads((out / "checkpoint.json").read_text())["state"])
+        return state["memory"], state["champion"], pd.read_csv(out / "generations.csv")
+
+    memory, champion, rows = run("confirmed", "--confirmation-seeds", "3")
+    assert all(np.array_equal(memory["start_genomes"][a], expert_genome()) for a in AGENTS)
+    start, key, kept = memory["start_pair"], pair_key(champion), memory["confirmation"]
+    assert list(rows["champion_source"]) == ["incumbent", "y"] and set(kept) == {key, start}
+    assert all(len(r) == 3 for r in kept.values())
+
+    def walked(k):
+        return successes_of(memory["validation"][k] + kept[k])
+
+    assert walked(key) >= walked(start) > successes_of(memory["validation"][start])
+    plain_memory, plain_champion, plain = run("plain")
+    assert "start_genomes" not in plain_memory and "confirmation" not in plain_memory
+    assert pair_key(plain_champion) == key  # confirmed: the same choice
+    extra = sum(ValidationWalk.from_list(w).walk_time_s for r in kept.values() for w in r)
+    assert rows["sim_seconds_total"].iloc[0] == plain["sim_seconds_total"].iloc[0]
+    assert rows["sim_seconds_total"].iloc[1] - plain["sim_seconds_total"].iloc[1] == \
+        pytest.approx(extra, abs=1e-6)
+
+
+def test_confirmation_needs_the_start_floor_and_a_count(capsys):
+    with pytest.raises(SystemExit):
+        parse_train_args(["--confirmation-seeds", "16"])
+    assert "needs --champion-floor start" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        parse_train_args(["--champion-floor", "start", "--confirmation-seeds", "-1"])
+    assert "confirmation_seeds must be an integer >= 0" in capsys.readouterr().err
+    assert TrainConfig().confirmation_seeds == 0  # the default keeps every recorded run

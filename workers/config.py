@@ -37,7 +37,8 @@ recorded in run folders before a rename run as written."""
 RENAMED_FIELDS = {"agent": "agent_type", "fuzzy_start": "start"}
 """Older names of TrainConfig fields, as config.json and checkpoints written before the
 rename hold them (``current_fields`` reads them under the current names)."""
-ADDED_FIELDS = {"fuzzy_surface": "free", "start": "table3", "champion_floor": "none"}
+ADDED_FIELDS = {"fuzzy_surface": "free", "start": "table3", "champion_floor": "none",
+                "confirmation_seeds": 0}
 """TrainConfig fields added after runs were recorded, with the value that every run recorded
 before them computed with (``current_fields`` reads a missing one as that value)."""
 FLAG_NAMES = {"stop_on_success": "--keep-going", "common_seeds": "--no-common-seeds",
@@ -163,6 +164,11 @@ class TrainConfig:
     the best record by the rule's slack of one validation seed) or "start" (it must also walk
     at least as many validation seeds as the start pair, the run's first incumbent: the
     search never trades a walked seed of its start for tracking; ``validation.select_champion``)."""
+    confirmation_seeds: int = 0
+    """robust, ``champion_floor`` "start": the C seeds after the M validation seeds (the same
+    stream) that a candidate chosen over the incumbent, and the start pair once, also walk;
+    it takes over only if it walks at least as many of the M + C seeds as the start (0: no
+    confirmation; ``workers.confirmation``)."""
     partner: str | None = None
     """robust, coevolution: whom each genome walks with: "champion" (the other agent's
     validated champion) or "best" (the other agent's top genome of the previous generation,
@@ -288,6 +294,13 @@ class TrainConfig:
                              f"protocol's champion rules {', '.join(QUALITY_RULES)}; "
                              f"champion {self.champion!r} under --protocol {self.protocol} "
                              f"keeps 'none'")
+        if not isinstance(self.confirmation_seeds, int) or self.confirmation_seeds < 0:
+            raise ValueError(f"confirmation_seeds must be an integer >= 0, got "
+                             f"{self.confirmation_seeds!r}")
+        if self.confirmation_seeds and self.champion_floor != "start":
+            raise ValueError(f"confirmation_seeds {self.confirmation_seeds} confirms a "
+                             f"challenger against the start pair and needs "
+                             f"--champion-floor start, got {self.champion_floor!r}")
         if not isinstance(self.stop_on_success, bool):
             raise ValueError(f"stop_on_success must be true or false, got "
                              f"{self.stop_on_success!r}")

@@ -34,8 +34,9 @@ from .push_validation import push_record, push_score, push_tasks
 from .quality import PLANES
 from .ranking import ranking_key, ranks
 from .seeds import scenario_seeds, validation_seeds
+from .confirmation import confirm, remember_start
 from .validation import (QUALITY_RULES, ValidationWalk, best_record, choice_floor, pair_key,
-                         race, select_champion, smooth_enough, successes_of)
+                         race, select_champion, smooth_enough, successes_of, total_walk_s)
 
 ROBUST_COLUMNS = [
     "mean_survived_x", "mean_survived_y", "best_survived_x", "best_survived_y",
@@ -62,6 +63,7 @@ def start_floor(ctx: GenerationContext, cache: dict) -> int:
     so the floor does not bind)."""
     if ctx.config.champion_floor != "start":
         return 0
+    remember_start(ctx)
     key = ctx.memory.setdefault("start_pair", pair_key(ctx.incumbent))
     return successes_of(cache[key], ctx.config.champion) if key in cache else 0
 
@@ -270,6 +272,13 @@ class RobustProtocol:
         index, successes, walked = select_champion([cache[k] for _, _, k in unique],
                                                    cfg.champion, best_ever, scores, best_push,
                                                    start_floor(ctx, cache))
+        if cfg.confirmation_seeds and index != 0:  # a challenger to the incumbent (first)
+            confirmed, more = confirm(ctx, unique[index][1], unique[index][2], cache, frozen)
+            walks = walks + more
+            if not confirmed:
+                index = 0
+                successes = successes_of(cache[unique[0][2]], cfg.champion)
+                walked = total_walk_s(cache[unique[0][2]])
         source, champion, key = unique[index]
         return Validation(source=source,
                           champion={a: np.array(champion[a], dtype=float) for a in AGENTS},

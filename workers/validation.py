@@ -153,7 +153,7 @@ def select_champion(records: list[list], rule: str = "validated", best_ever: int
     keys = []
     for n in eligible:
         walks = [ValidationWalk.from_list(w) for w in records[n]]
-        walked = fixed_order.fsum([w.walk_time_s for w in walks])
+        walked = total_walk_s(records[n])
         if rule in QUALITY_RULES:
             keys.append((-tracking_error_m(walks), successes_of(records[n], rule), walked, -n))
         else:
@@ -161,6 +161,11 @@ def select_champion(records: list[list], rule: str = "validated", best_ever: int
     best = max(keys)
     index = -best[-1]
     return index, successes_of(records[index], rule), best[-2]
+
+
+def total_walk_s(record: list) -> float:
+    """Seconds walked over a record's walks (s), summed in a fixed order."""
+    return fixed_order.fsum([ValidationWalk.from_list(w).walk_time_s for w in record])
 
 
 def sturdy_candidates(eligible: list[int], push_scores: list | None, best_push: int
