@@ -4,16 +4,21 @@ where its search began?
 ``--champion-floor start`` keeps the start pair's record on the M validation seeds; this
 measures the same question on the 50 held-out seeds. The start pair is the start genome of
 the run's ``--start`` on both agents, decoded as the run's actors are (``--fuzzy-surface``).
-``--start`` walks another start on the same seeds. It writes a folder that ``experiments/paired_quality.py`` reads beside the run (the run's
-``config.json``, the start's ``policy.json`` and ``held_out.csv``) and prints the walks of
-the start, the champion and the linear law (3, 1) on the same seeds, with the champion's
-discordant seeds against the start and the exact McNemar p-value. The start depends on the
-actor and ``--start`` only, so runs of one run seed share it.
+``--start`` walks another start on the same seeds. It writes a folder that
+``experiments/paired_quality.py`` reads beside the run (the run's ``config.json``, the
+start's ``policy.json`` and ``held_out.csv``) and prints the walks of the start, the
+champion and the linear law (3, 1) on the same seeds, with the champion's discordant seeds
+against the start and the exact McNemar p-value. The start depends on the actor and
+``--start`` only, so runs of one run seed share it.
 
     python experiments/start_walks.py results/balance/law-odd-floor-gafrl-b-seed2 \\
         --out results/balance/start-law-odd-seed2
     python experiments/paired_quality.py results/balance/start-law-odd-seed2 \\
         results/balance/law-odd-floor-gafrl-b-seed2 results/balance/law-odd-floor-gafrl-c-seed2
+    python experiments/start_walks.py --table \\
+        results/balance/law-odd-floor-gafrl-c-seed0=results/balance/start-law-odd-seed0 ...
+
+``--table`` walks nothing: it reads RUN=START pairs and pools their discordant seeds.
 """
 
 from __future__ import annotations
@@ -49,18 +54,44 @@ def start_policy(run: Path, start: str | None = None) -> dict:
                                  for a in AGENTS}}
 
 
-def main(argv: list[str] | None = None) -> pd.DataFrame:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("run", type=Path, help="a finished robust run folder")
-    p.add_argument("--out", type=Path, required=True, help="the folder to write (new)")
-    p.add_argument("--workers", type=int, default=2, help="Ray workers (default 2)")
-    p.add_argument("--start", default=None,
-                   help="walk this search start instead of the run's (agent_types.STARTS)")
-    p.add_argument("--seeds", type=int, default=None,
-                   help="walk only the first N of the run's held-out seeds (default: all)")
-    ns = p.parse_args(argv)
-    if ns.out.exists():
-        raise SystemExit(f"--out {ns.out} exists; choose a new folder")
+def compare(run: Path, start: pd.Series) -> dict:
+    """One row: the walks of the start (``start``: success by seed), the champion and the
+    law on the start's seeds, and the champion's discordant seeds against the start."""
+    champion = pd.read_csv(run / "held_out.csv").set_index("seed")["success"].astype(bool)
+    champion = champion[start.index]  # the held-out seeds are a prefix-stable sequence
+    law = law_rows(run)
+    law = None if law is None else law["success"].astype(bool)[start.index]
+    only_champion, only_start = discordant(champion.tolist(), start.tolist())
+    return {"run": run.name, "seeds": len(start), "start": int(start.sum()),
+            "champion": int(champion.sum()), "law": None if law is None else int(law.sum()),
+            "champion_only": only_champion, "start_only": only_start,
+            "mcnemar_p": round(mcnemar_exact(only_champion, only_start), 3)}
+
+
+def read_pairs(pairs: list[str]) -> list[dict]:
+    """Rows of RUN=START pairs, START a folder this script wrote for RUN's run seed."""
+    rows = []
+    for pair in pairs:
+        run, sep, folder = pair.partition("=")
+        if not sep:
+            raise SystemExit(f"--table takes RUN=START pairs, got {pair!r}")
+        run, folder = Path(run), Path(folder)
+        try:
+            seed, walked = load_run(run)[0].seed, load_run(folder)[0].seed
+        except RunFolderError as error:
+            raise SystemExit(str(error)) from None
+        if seed != walked:
+            raise SystemExit(f"{folder} holds walks of run seed {walked}, {run} is run seed "
+                             f"{seed}: not the same held-out seeds")
+        start = pd.read_csv(folder / "held_out.csv").set_index("seed")["success"]
+        rows.append(compare(run, start.astype(bool)))
+    return rows
+
+
+def walk(ns: argparse.Namespace) -> dict:
+    """Walk the run's start pair (module doc) and write the folder; return its row."""
+    if ns.out is None or ns.out.exists():
+        raise SystemExit(f"--out {ns.out} exists or is missing; give a new folder")
     try:
         config, _ = load_run(ns.run)
         policy = start_policy(ns.run, ns.start)
@@ -73,19 +104,33 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     with WorkerPool(config.env_config_dict(), workers=ns.workers) as pool:
         rows = evaluate_policy(pool, policy, config.seed, count, config.max_walk_time_s)
     artifacts.write_replay(ns.out, ns.run, policy, rows)
-    start = pd.DataFrame(rows).set_index("seed")["success"].astype(bool)
-    champion = pd.read_csv(ns.run / "held_out.csv").set_index("seed")["success"].astype(bool)
-    champion = champion[start.index]  # the held-out seeds are a prefix-stable sequence
-    law = law_rows(ns.run)
-    law = None if law is None else law["success"].astype(bool)[start.index]
-    only_champion, only_start = discordant(champion.tolist(), start.tolist())
-    table = pd.DataFrame([{"run": ns.run.name, "start": int(start.sum()),
-                           "champion": int(champion.sum()),
-                           "law": None if law is None else int(law.sum()),
-                           "champion_only": only_champion, "start_only": only_start,
-                           "mcnemar_p": round(mcnemar_exact(only_champion, only_start), 3)}])
-    print(table.to_string(index=False))
     print(f"start pair of {ns.run} -> {ns.out}")
+    return compare(ns.run, pd.DataFrame(rows).set_index("seed")["success"].astype(bool))
+
+
+def main(argv: list[str] | None = None) -> pd.DataFrame:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("run", type=Path, nargs="?", help="a finished robust run folder to walk")
+    p.add_argument("--out", type=Path, help="the folder to write (new)")
+    p.add_argument("--workers", type=int, default=2, help="Ray workers (default 2)")
+    p.add_argument("--start", default=None,
+                   help="walk this search start instead of the run's (agent_types.STARTS)")
+    p.add_argument("--seeds", type=int, default=None,
+                   help="walk only the first N of the run's held-out seeds (default: all)")
+    p.add_argument("--table", nargs="+", metavar="RUN=START",
+                   help="walk nothing: compare runs with start folders written before, and "
+                        "pool their discordant seeds")
+    ns = p.parse_args(argv)
+    if (ns.run is None) == (ns.table is None):
+        raise SystemExit("give a run folder to walk, or --table RUN=START pairs")
+    table = pd.DataFrame(read_pairs(ns.table) if ns.table else [walk(ns)])
+    print(table.to_string(index=False))
+    if len(table) > 1:
+        champion_only, start_only = table["champion_only"].sum(), table["start_only"].sum()
+        print(f"pooled over {len(table)} runs: champion {table['champion'].sum()}, start "
+              f"{table['start'].sum()}; seeds only the champion walks {champion_only}, only "
+              f"the start {start_only}, McNemar p = "
+              f"{mcnemar_exact(int(champion_only), int(start_only)):.3f}")
     return table
 
 

@@ -327,5 +327,28 @@ def test_the_start_walks_replay_the_committed_start_rows_bit_for_bit(experiment,
         json.loads((run / "config.json").read_text())
     champion = pd.read_csv(run / "held_out.csv")["success"][:2].sum()
     assert table.iloc[0]["champion"] == champion and table.iloc[0]["start"] <= 2
-    with pytest.raises(SystemExit, match="exists; choose a new folder"):
+    with pytest.raises(SystemExit, match="exists or is missing; give a new folder"):
         walks.main([str(run), "--out", str(out)])
+
+
+def test_the_start_table_pools_what_the_champions_trade_against_their_start(experiment,
+                                                                             capsys):
+    """The committed start walks against the floor champions: gafrl-c's run seed 0 walks 3
+    seeds its start walks and none it does not; pooled over the six runs of gafrl-b and
+    gafrl-c, 2 seeds against 10 (McNemar p = 0.039). A start of another run seed is refused."""
+    walks = experiment("start_walks")
+    runs = ["law-odd-floor-gafrl-c-seed0", "law-odd-floor-gafrl-c-seed1",
+            "law-odd-floor-gafrl-c-seed2", "law-odd-gafrl-b-seed0",
+            "law-odd-floor-gafrl-b-seed1", "law-odd-floor-gafrl-b-seed2"]
+    pairs = [f"{BALANCE / run}={BALANCE / f'start-law-odd-seed{run[-1]}'}" for run in runs]
+    table = walks.main(["--table", *pairs]).set_index("run")
+    assert tuple(table.loc["law-odd-floor-gafrl-c-seed0", ["start", "champion", "law",
+                                                           "champion_only", "start_only"]]) \
+        == (46, 43, 45, 0, 3)
+    assert (table["champion_only"].sum(), table["start_only"].sum()) == (2, 10)
+    assert "McNemar p = 0.039" in capsys.readouterr().out
+    with pytest.raises(SystemExit, match="run seed 1, .* is run seed 0"):
+        walks.main(["--table", f"{BALANCE / 'law-odd-floor-gafrl-c-seed0'}="
+                               f"{BALANCE / 'start-law-odd-seed1'}"])
+    with pytest.raises(SystemExit, match="give a run folder to walk, or --table"):
+        walks.main([])
