@@ -61,7 +61,8 @@ def main(argv: list[str] | None = None) -> Path:
     with WorkerPool(config.env_config_dict(), workers=ns.workers) as pool:
         rows = evaluate_policy(pool, policy, config.seed, config.held_out_seeds,
                                config.max_walk_time_s)
-    artifacts.write_replay(ns.out, ns.run, policy, rows)
+    artifacts.write_replay(ns.out, ns.run, policy, rows, "the champion with each agent's "
+                           "offset θ(0, 0) removed")
     print(f"centred champion of {ns.run}: {sum(r['success'] for r in rows)} of {len(rows)} "
           f"held-out seeds walked -> {ns.out}")
     return ns.out

@@ -103,7 +103,8 @@ def walk(ns: argparse.Namespace) -> dict:
                          f"seeds), got {count}")
     with WorkerPool(config.env_config_dict(), workers=ns.workers) as pool:
         rows = evaluate_policy(pool, policy, config.seed, count, config.max_walk_time_s)
-    artifacts.write_replay(ns.out, ns.run, policy, rows)
+    artifacts.write_replay(ns.out, ns.run, policy, rows,
+                           f"the start pair of --start {ns.start or config.start}")
     print(f"start pair of {ns.run} -> {ns.out}")
     return compare(ns.run, pd.DataFrame(rows).set_index("seed")["success"].astype(bool))
 

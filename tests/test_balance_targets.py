@@ -325,6 +325,8 @@ def test_the_start_walks_replay_the_committed_start_rows_bit_for_bit(experiment,
     assert (out / "held_out.csv").read_text().splitlines() == committed[:3]
     assert json.loads((out / "config.json").read_text()) == \
         json.loads((run / "config.json").read_text())
+    assert json.loads((out / "replay.json").read_text()) == json.loads(
+        (BALANCE / "start-law-odd-seed2" / "replay.json").read_text())
     champion = pd.read_csv(run / "held_out.csv")["success"][:2].sum()
     assert table.iloc[0]["champion"] == champion and table.iloc[0]["start"] <= 2
     with pytest.raises(SystemExit, match="exists or is missing; give a new folder"):

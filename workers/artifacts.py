@@ -150,10 +150,11 @@ def read_policy(path: Path) -> dict:
     return out
 
 
-def write_replay(out: Path, run: Path, policy: dict, rows: list[dict]) -> None:
+def write_replay(out: Path, run: Path, policy: dict, rows: list[dict], what: str) -> None:
     """A new folder of a policy derived from ``run`` and replayed on its held-out seeds, as
-    ``experiments/paired_quality.py`` reads one beside the run: the run's config.json, the
-    policy's policy.json and its walks' held_out.csv. FileExistsError when ``out`` exists."""
+    ``experiments/paired_quality.py`` reads one beside the run: the run's config.json (its
+    seeds and task), the policy's policy.json, its walks' held_out.csv and replay.json
+    (:func:`write_replay_note`). FileExistsError when ``out`` exists."""
     import shutil
 
     out = Path(out)
@@ -162,3 +163,11 @@ def write_replay(out: Path, run: Path, policy: dict, rows: list[dict]) -> None:
     write_policy(out / "policy.json", policy)
     write_table(out / "held_out.csv", [{k: v for k, v in r.items() if k != "trace"}
                                        for r in rows])
+    write_replay_note(out, run, what)
+
+
+def write_replay_note(out: Path, run: Path, what: str) -> None:
+    """replay.json: which run's folder a replay folder's config.json comes from (its name)
+    and what policy was replayed on its held-out seeds, since the config is the run's."""
+    note = {"run": Path(run).name, "replayed": what}
+    atomic_write(Path(out) / "replay.json", json.dumps(note, indent=2) + "\n")
