@@ -182,9 +182,10 @@ class TrainConfig:
     and no command at zero error, as for a linear law; ``agents.asn``)."""
     start: str = "table3"
     """robust, fuzzy and linear actors: where the search starts: "table3" (the paper's §5.1:
-    Table 3's MFs, or their local gains for a linear law) or "law" (the reference linear law
+    Table 3's MFs, or their local gains for a linear law), "law" (the reference linear law
     (3, 1): Table 3's rules with the input MFs stretched so that the surface is that law on
-    its inner cells, or the two gains; ``agent_types.STARTS``)."""
+    its inner cells, or the two gains) or "law-wide" (that law out to the ±10° swing limit
+    along each input, where "law"'s surface stops at 6.6°; ``agent_types.STARTS``)."""
     max_sim_seconds: float = 60000.0
     """Training budget (simulated s: windows, validation and champion walks, not the final
     held-out walks); a run stops before a generation once it has spent it."""
