@@ -97,7 +97,7 @@ def test_the_start_option_is_checked_and_old_runs_read_as_table3():
     for bad in ({"agent_type": "garl"}, {"agent_type": "frl-c"}, {"protocol": "paper"}):
         with pytest.raises(ValueError, match="start 'law' is a robust-protocol option"):
             TrainConfig(start="law", **bad)
-    with pytest.raises(ValueError, match=r"start must be one of \['table3', 'law'\]"):
+    with pytest.raises(ValueError, match=r"start must be one of \['table3', 'law', 'law-wide'\]"):
         TrainConfig(start="pd")
     # the option's first name is read under its current one, in records and on the CLI
     assert current_fields({"fuzzy_start": "law"})["start"] == "law"
