@@ -5,7 +5,8 @@ For every folder holding a ``config.json`` it lists the agent, the run seed, the
 differ from the current code's defaults (``TrainConfig.command``, without where the run ran:
 its folder, workers, cluster address, reference cache and trace digits), the commit that
 trained it, the simulated seconds and generations, and the champion's held-out walks against
-the linear law's ("unfinished" for a checkpointed run without a ``summary.json``). ``--out``
+the linear law's ("unfinished" for a checkpointed run without a ``summary.json``; for a
+replay folder, whose config is its run's, what was replayed: ``replay.json``). ``--out``
 writes the table as a Markdown page under a short header.
 
     python experiments/run_index.py results/balance --out results/balance/README.md
@@ -59,6 +60,10 @@ def entry(folder: Path) -> dict:
            "seed": config.seed, "options": f"`{options(config.command())}`",
            "commit": str(record.get("git_commit") or "")[:7]}
     summary_path = folder / "summary.json"
+    if (folder / "replay.json").exists():  # a replay: the run's config, another policy
+        note = json.loads((folder / "replay.json").read_text())
+        return {**row, "simulated s": "", "generations": "",
+                "held-out (law)": f"replay of {note['run']}: {note['replayed']}"}
     if not summary_path.exists():
         state = "unfinished" if (folder / "checkpoint.json").exists() else "no summary.json"
         return {**row, "simulated s": "", "generations": "", "held-out (law)": state}

@@ -216,7 +216,10 @@ def test_the_run_index_lists_what_each_folder_was_trained_with(experiment, tmp_p
     unfinished.mkdir()
     for name in ("config.json", "checkpoint.json"):
         shutil.copy(FIXTURE / name, unfinished / name)
+    shutil.copytree(BALANCE / "start-law-wide-odd-seed2", root / "replayed")
     table = index.main([str(root), "--out", str(tmp_path / "README.md")])
+    assert table.set_index("folder").loc["replayed", "held-out (law)"] == \
+        "replay of law-odd-floor-gafrl-b-seed2: the start pair of --start law-wide"
     tiny = table.set_index("folder").loc["tiny"]
     summary = json.loads((FIXTURE / "summary.json").read_text())
     walks = {e["controller"]: e["successes"] for e in summary["held_out"]}
