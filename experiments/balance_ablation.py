@@ -61,6 +61,18 @@ ROWS: dict[str, tuple[str, tuple[str, ...]]] = {
                                                      ("--agent", "gafrl-a", "--start", "law",
                                                       "--fuzzy-surface", "odd",
                                                       "--champion-floor", "start")),
+    "law start, odd surface, start floor, confirmed, gafrl-b": (
+        "law-odd-confirm-gafrl-b-seed{seed}",
+        ("--agent", "gafrl-b", "--start", "law", "--fuzzy-surface", "odd",
+         "--champion-floor", "start", "--confirmation-seeds", "16")),
+    "law start, odd surface, start floor, confirmed, gafrl-c": (
+        "law-odd-confirm-gafrl-c-seed{seed}",
+        ("--start", "law", "--fuzzy-surface", "odd", "--champion-floor", "start",
+         "--confirmation-seeds", "16")),
+    "law start, odd surface, start floor, confirmed, gafrl-a": (
+        "law-odd-confirm-gafrl-a-seed{seed}",
+        ("--agent", "gafrl-a", "--start", "law", "--fuzzy-surface", "odd",
+         "--champion-floor", "start", "--confirmation-seeds", "16")),
     "crisp feedback (gafrl-b)": ("tracking-gafrl-b-seed{seed}", ("--agent", "gafrl-b")),
     "AHC critic, crisp feedback (gafrl-a)": ("tracking-gafrl-a-seed{seed}",
                                              ("--agent", "gafrl-a")),

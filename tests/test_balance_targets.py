@@ -311,6 +311,13 @@ def test_the_start_pair_is_the_runs_start_genome_decoded_as_its_actors(experimen
         assert np.allclose(local_gains(actor_from_genome("fuzzy-odd", genome)), (3, 1))
     with pytest.raises(ValueError, match="tracking-garl-seed0: a start pair needs"):
         walks.start_policy(BALANCE / "tracking-garl-seed0")
+    champion = json.loads((run / "policy.json").read_text())["agents"]
+    frontal = walks.start_policy(run, agents=("agent_y",))["agents"]
+    assert np.array_equal(frontal["agent_y"]["genome"], start_genome("fuzzy", "law"))
+    assert np.array_equal(frontal["agent_x"]["genome"], champion["agent_x"]["genome"])
+    assert not np.array_equal(frontal["agent_x"]["genome"], frontal["agent_y"]["genome"])
+    with pytest.raises(ValueError, match=r"agents must be some of .*'agent_z'"):
+        walks.start_policy(run, agents=("agent_z",))
 
 
 @pytest.mark.slow
@@ -339,8 +346,10 @@ def test_the_start_walks_replay_the_committed_start_rows_bit_for_bit(experiment,
 def test_the_start_table_pools_what_the_champions_trade_against_their_start(experiment,
                                                                              capsys):
     """The committed start walks against the floor champions: gafrl-c's run seed 0 walks 3
-    seeds its start walks and none it does not; pooled over the six runs of gafrl-b and
-    gafrl-c, 2 seeds against 10 (McNemar p = 0.039). A start of another run seed is refused."""
+    seeds its start walks and none it does not; pooled per type, over run seeds 0-2, gafrl-b
+    0 seeds against 6 (McNemar p = 0.031), gafrl-c 2 against 4; the six runs together share
+    each run seed's held-out seeds, so they are summed (2 against 10) but not tested. A start
+    of another run seed is refused."""
     walks = experiment("start_walks")
     runs = ["law-odd-floor-gafrl-c-seed0", "law-odd-floor-gafrl-c-seed1",
             "law-odd-floor-gafrl-c-seed2", "law-odd-gafrl-b-seed0",
@@ -351,9 +360,58 @@ def test_the_start_table_pools_what_the_champions_trade_against_their_start(expe
                                                            "champion_only", "start_only"]]) \
         == (46, 43, 45, 0, 3)
     assert (table["champion_only"].sum(), table["start_only"].sum()) == (2, 10)
-    assert "McNemar p = 0.039" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "the 3 runs of gafrl-b: champion 125, start 131; seeds only the champion walks 0, " \
+           "only the start 6, McNemar p = 0.031" in out
+    assert "the 3 runs of gafrl-c: champion 129, start 131; seeds only the champion walks 2, " \
+           "only the start 4, McNemar p = 0.688" in out
+    assert "only the start 10 (no McNemar p: runs of one run seed walk the same held-out " \
+           "seeds)" in out
+    distinct = walks.main(["--table", *pairs[:3]])  # one type: distinct run seeds, tested
+    assert len(distinct) == 3 and "over 3 runs: champion 129, start 131; seeds only the " \
+        "champion walks 2, only the start 4, McNemar p = 0.688" in capsys.readouterr().out
     with pytest.raises(SystemExit, match="run seed 1, .* is run seed 0"):
         walks.main(["--table", f"{BALANCE / 'law-odd-floor-gafrl-c-seed0'}="
                                f"{BALANCE / 'start-law-odd-seed1'}"])
     with pytest.raises(SystemExit, match="give a run folder to walk, or --table"):
         walks.main([])
+
+
+def test_the_fall_causes_name_the_push_before_each_held_out_fall(experiment, tmp_path, capsys):
+    """Every fall of the committed start walks of run seed 0 is listed with the push before
+    it, which the env draws for the walk's seed; they all came after a side push toward the
+    downhill side (4 of 4), the law's 4 of its 5. A fall before the first push names none."""
+    causes = experiment("fall_causes")
+    start = BALANCE / "start-law-odd-seed0"
+    table = causes.main([str(start), "--law", "--list"]).set_index("walks")
+    assert table.loc["start-law-odd-seed0", "falls"] == \
+        pd.read_csv(start / "held_out.csv")["fell"].sum() == 4
+    assert table.loc["start-law-odd-seed0", "after_downhill_side_push"] == 4
+    assert tuple(table.loc["law (3, 1), run seed 0", ["falls", "after_downhill_side_push"]]) \
+        == (5, 4)
+    assert 0.05 < table.loc["start-law-odd-seed0", "share_of_pushes_walked"] < 0.2
+    assert "990236870  111.35           1.74        1.32             73" in \
+        capsys.readouterr().out
+    from biped_marl.env import BipedWalkEnv
+    from biped_marl.workers.config import env_config_from_dict
+    from biped_marl.workers.run_folder import load_run
+
+    env = BipedWalkEnv(env_config_from_dict(load_run(start)[0].env_config_dict()))
+    try:
+        pushes, roll_deg = causes.episode_pushes(env, 990236870)
+        walks = pd.DataFrame({"seed": [990236870, 990236870], "fell": [True, True],
+                              "walk_time_s": [111.35, 1.0]}).set_index("seed")
+        rows, _, _ = causes.fall_rows(env, walks, 3.0, 1.0)
+    finally:
+        env.close()
+    before = [p for p in pushes if p["start_s"] < 111.35][-1]
+    assert roll_deg < 0 < before["downhill_lateral_ns"]  # pushed left, the left side lower
+    assert rows[0]["push_before_s"] == round(111.35 - before["start_s"], 2)
+    assert rows[1]["push_before_s"] is None and not rows[1]["downhill_side_push"]
+    with pytest.raises(SystemExit, match="--within and --lateral must be > 0"):
+        causes.main([str(start), "--within", "0"])
+    bare = tmp_path / "no-walks"
+    bare.mkdir()
+    shutil.copy(start / "config.json", bare / "config.json")
+    with pytest.raises(SystemExit, match="no-walks: no held_out.csv"):
+        causes.main([str(bare)])
