@@ -113,13 +113,14 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
         raise SystemExit(f"--within and --lateral must be > 0, got {ns.within}, {ns.lateral}")
     from biped_marl.env import BipedWalkEnv
 
-    summary = []
+    summary, falls = [], []
     for name, folder, walks in sources(ns.folders, ns.law):
         env = BipedWalkEnv(env_config_from_dict(load_run(folder)[0].env_config_dict()))
         try:
             rows, causes, pushes = fall_rows(env, walks, ns.within, ns.lateral)
         finally:
             env.close()
+        falls += rows
         if ns.list and rows:
             print(f"{name}:\n{pd.DataFrame(rows).to_string(index=False)}")
         summary.append({"walks": name, "seeds": len(walks), "falls": len(rows),
@@ -129,7 +130,23 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     print(f"falls within {ns.within:g} s of a push with ≥ {ns.lateral:g} N·s lateral impulse "
           f"toward the downhill side (base rate: the share of the walked pushes that are such):")
     print(table.to_string(index=False))
+    if len(table) > 1 and falls:
+        print(pooled_line(pd.DataFrame(falls), len(table)))
     return table
+
+
+def pooled_line(falls: pd.DataFrame, sets: int) -> str:
+    """The falls of all walk sets together: how many follow a downhill side push, how long
+    after it, and how many distinct seeds they fall on."""
+    counted = falls[falls["downhill_side_push"]]
+    line = (f"pooled over {sets} walk sets: {len(falls)} falls on {falls['seed'].nunique()} "
+            f"distinct seeds, {len(counted)} ({100 * len(counted) / len(falls):.0f} %) after a "
+            f"downhill side push")
+    if len(counted):
+        line += (f", {counted['push_before_s'].min():.1f}–{counted['push_before_s'].max():.1f} s "
+                 f"after a push of {counted['impulse_ns'].min():.2f}–"
+                 f"{counted['impulse_ns'].max():.2f} N·s")
+    return line
 
 
 if __name__ == "__main__":

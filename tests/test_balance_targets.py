@@ -390,8 +390,10 @@ def test_the_fall_causes_name_the_push_before_each_held_out_fall(experiment, tmp
     assert tuple(table.loc["law (3, 1), run seed 0", ["falls", "after_downhill_side_push"]]) \
         == (5, 4)
     assert 0.05 < table.loc["start-law-odd-seed0", "share_of_pushes_walked"] < 0.2
-    assert "990236870  111.35           1.74        1.32             73" in \
-        capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "990236870  111.35           1.74        1.32             73" in out
+    assert "pooled over 2 walk sets: 9 falls on 6 distinct seeds, 8 (89 %) after a downhill " \
+           "side push" in out  # the two share three fallen seeds
     from biped_marl.env import BipedWalkEnv
     from biped_marl.workers.config import env_config_from_dict
     from biped_marl.workers.run_folder import load_run
