@@ -77,8 +77,9 @@ def fall_row(seed: int, fall_s: float, last: list[dict], roll_deg: float, within
     return row
 
 
-def sources(folders: list[Path], law: bool) -> list[tuple[str, Path, pd.DataFrame]]:
-    """(name, run folder for the env, walks by seed) per folder, and the law's per run seed."""
+def sources(folders: list[Path], law: bool) -> list[tuple[str, dict, pd.DataFrame]]:
+    """(name, the run's env config dict, walks by seed) per folder, and the law's per run
+    seed."""
     out, law_seen = [], set()
     for folder in folders:
         try:
@@ -88,13 +89,13 @@ def sources(folders: list[Path], law: bool) -> list[tuple[str, Path, pd.DataFram
         path = folder / "held_out.csv"
         if not path.exists():
             raise SystemExit(f"{folder}: no held_out.csv (a finished run or replay folder)")
-        out.append((folder.name, folder, pd.read_csv(path).set_index("seed")))
+        out.append((folder.name, config.env_config_dict(), pd.read_csv(path).set_index("seed")))
         if law and config.seed not in law_seen:
             rows = law_rows(folder)
             if rows is None:
                 raise SystemExit(f"{folder}: its reference cache holds no walks of the law")
             law_seen.add(config.seed)
-            out.append((f"law (3, 1), run seed {config.seed}", folder, rows))
+            out.append((f"law (3, 1), run seed {config.seed}", config.env_config_dict(), rows))
     return out
 
 
@@ -114,8 +115,8 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     from biped_marl.env import BipedWalkEnv
 
     summary, falls = [], []
-    for name, folder, walks in sources(ns.folders, ns.law):
-        env = BipedWalkEnv(env_config_from_dict(load_run(folder)[0].env_config_dict()))
+    for name, env_config, walks in sources(ns.folders, ns.law):
+        env = BipedWalkEnv(env_config_from_dict(env_config))
         try:
             rows, causes, pushes = fall_rows(env, walks, ns.within, ns.lateral)
         finally:

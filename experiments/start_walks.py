@@ -5,12 +5,12 @@ where its search began?
 measures the same question on the 50 held-out seeds. The start pair is the start genome of
 the run's ``--start`` on both agents, decoded as the run's actors are (``--fuzzy-surface``).
 ``--start`` walks another start on the same seeds; ``--agents agent_y`` walks the champion
-with only that agent's genome replaced by the start's (which plane loses the walks?). It writes a folder that
-``experiments/paired_quality.py`` reads beside the run (the run's ``config.json``, the
-start's ``policy.json`` and ``held_out.csv``) and prints the walks of the start, the
-champion and the linear law (3, 1) on the same seeds, with the champion's discordant seeds
-against the start and the exact McNemar p-value. The start depends on the actor and
-``--start`` only, so runs of one run seed share it.
+with only that agent's genome replaced by the start's (which plane loses the walks?). It
+writes a folder that ``experiments/paired_quality.py`` reads beside the run (the run's
+``config.json``, the start's ``policy.json`` and ``held_out.csv``) and prints the walks of
+the start, the champion and the linear law (3, 1) on the same seeds, with the champion's
+discordant seeds against the start and the exact McNemar p-value. The start depends on the
+actor and ``--start`` only, so runs of one run seed share it.
 
     python experiments/start_walks.py results/balance/law-odd-floor-gafrl-b-seed2 \\
         --out results/balance/start-law-odd-seed2
