@@ -24,7 +24,8 @@ from .reward_tables import SWING_LIMIT_DEG
 from .geometry import (DEFAULT_GEOMETRY, GRAVITY_M_S2, JOINTS_PER_LEG, LEG_JOINTS,
                        SIDES)
 from .robot import BipedRobot
-from .zmp import ModelZmp, cop_xy, feet_loaded, foot_centre, support_box
+from .zmp import (ModelZmp, capture_point, cop_xy, feet_loaded, foot_centre, foot_extents,
+                  support_box, support_feet)
 
 AGENTS = ("agent_x", "agent_y")
 """agent_x balances the sagittal plane (x), agent_y the frontal plane (y)."""
@@ -275,12 +276,15 @@ class BipedWalkEnv(ParallelEnv):
             self.zmp_m = (reading.com_m[0], reading.com_m[1])
         self.support = support_box(forces, points)
         self.zmp_model_m = self._model_zmp.update(reading.com_m, reading.com_velocity_m_s)
+        self.capture_point_m = capture_point(reading.com_m, reading.com_velocity_m_s)
         i = self._index
         w = self._weight_left[i]
         planned = self._ankle_xy[i]
         desired = self._zmp_desired[i]
         left_x, left_y = foot_centre(points, 0)
         right_x, right_y = foot_centre(points, 1)
+        self.feet_extent_m = foot_extents(points)
+        self.feet_in_support = support_feet(forces)
         self.zmp_desired_m = (
             desired[0] + w * (left_x - planned[0][0]) + (1 - w) * (right_x - planned[1][0]),
             desired[1] + w * (left_y - planned[0][1]) + (1 - w) * (right_y - planned[1][1]))
@@ -347,6 +351,9 @@ class BipedWalkEnv(ParallelEnv):
                 "zmp_model_m": float(self.zmp_model_m[axis]),
                 "support_m": (None if math.isnan(self.support[2 * axis]) else
                               (float(self.support[2 * axis]), float(self.support[2 * axis + 1]))),
+                "capture_point_m": float(self.capture_point_m[axis]),
+                "feet_extent_m": self.feet_extent_m[axis],
+                "feet_in_support": self.feet_in_support,
                 "zmp_error_m": self._error[agent],
                 "zmp_error_rate_m_s": self._rate[agent],
                 "r_crisp": r_crisp[agent],

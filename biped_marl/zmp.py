@@ -4,6 +4,9 @@
 - **Model ZMP**: from the multibody's CoM motion, ``p = c_xy - c_z (c̈_xy - g_xy) / (c̈_z - g_z)``
   (the cart-table formula with the vertical acceleration kept), low-pass filtered so that one
   heel strike does not make a one-sample spike.
+- **Capture point** (instantaneous, Hof 2005; Pratt 2006): ``ξ = c_xy + ċ_xy / ω`` with
+  ``ω = √(g / c_z)``, where the CoM would come to rest over a point foot; a balance that keeps
+  ξ inside the support needs no step.
 - **Support area S**: the convex hull of the loaded sensor points. ``S_x`` and ``S_y`` are its
   extents; the hull's extents equal the extents of the loaded points.
 
@@ -18,7 +21,7 @@ import math
 
 import numpy as np
 
-from .geometry import SENSORS_PER_FOOT
+from .geometry import GRAVITY_M_S2, SENSORS_PER_FOOT
 
 LOADED_THRESHOLD_N = 10.0
 """A sensor counts as loaded (part of S) above this normal force (N)."""
@@ -54,6 +57,26 @@ def support_box(forces: list, points: list, threshold_n: float = LOADED_THRESHOL
     xs = [p[0] for p in loaded]
     ys = [p[1] for p in loaded]
     return min(xs), max(xs), min(ys), max(ys)
+
+
+def support_feet(forces: list, threshold_n: float = LOADED_THRESHOLD_N) -> tuple[bool, bool]:
+    """Whether each foot (left, right) has a sensor in the support area: a sensor carrying
+    more than ``threshold_n`` (N), as ``support_box`` counts them (plain list of 8 forces)."""
+    return (any(f > threshold_n for f in forces[:SENSORS_PER_FOOT]),
+            any(f > threshold_n for f in forces[SENSORS_PER_FOOT:2 * SENSORS_PER_FOOT]))
+
+
+def foot_extents(points: list) -> tuple:
+    """Per axis (x, then y), each foot's (left, then right) extent (min, max) in m over its 4
+    sensor positions (plain list of 8 (x, y) points)."""
+    out = []
+    for axis in (0, 1):
+        feet = []
+        for foot in (0, 1):
+            values = [points[foot * SENSORS_PER_FOOT + k][axis] for k in range(SENSORS_PER_FOOT)]
+            feet.append((min(values), max(values)))
+        out.append(tuple(feet))
+    return tuple(out)
 
 
 def centre_of_pressure(forces_n: np.ndarray, points_xy_m: np.ndarray) -> np.ndarray:
@@ -135,6 +158,16 @@ class ModelZmp:
             self.value = (self.value[0] + a * (raw_x - self.value[0]),
                           self.value[1] + a * (raw_y - self.value[1]))
         return self.value
+
+
+def capture_point(com_m, com_velocity_m_s) -> tuple[float, float]:
+    """Instantaneous capture point (x, y) in m of a CoM at ``com_m`` (m) moving at
+    ``com_velocity_m_s`` (m/s): ``c + ċ / ω``, ``ω = √(g / c_z)`` (1/s); NaN for a CoM at or
+    below the ground."""
+    if not com_m[2] > 0.0:
+        return math.nan, math.nan
+    omega = math.sqrt(GRAVITY_M_S2 / com_m[2])
+    return (com_m[0] + com_velocity_m_s[0] / omega, com_m[1] + com_velocity_m_s[1] / omega)
 
 
 def foot_centre(points: list, foot: int) -> tuple[float, float]:

@@ -73,6 +73,10 @@ ROWS: dict[str, tuple[str, tuple[str, ...]]] = {
         "law-odd-confirm-gafrl-a-seed{seed}",
         ("--agent", "gafrl-a", "--start", "law", "--fuzzy-surface", "odd",
          "--champion-floor", "start", "--confirmation-seeds", "16")),
+    "law start, odd surface, start floor, margin ranking, gafrl-b": (
+        "law-odd-margin-gafrl-b-seed{seed}",
+        ("--agent", "gafrl-b", "--start", "law", "--fuzzy-surface", "odd",
+         "--champion-floor", "start", "--ranking", "graded-margin")),
     "crisp feedback (gafrl-b)": ("tracking-gafrl-b-seed{seed}", ("--agent", "gafrl-b")),
     "AHC critic, crisp feedback (gafrl-a)": ("tracking-gafrl-a-seed{seed}",
                                              ("--agent", "gafrl-a")),

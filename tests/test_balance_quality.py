@@ -48,9 +48,48 @@ def test_smoothness_is_the_amplitude_weighted_mean_frequency():
         quality.smoothness_hz(t, 0)
 
 
-def _infos(x: float, y: float, desired: float = 0.0) -> dict:
+def _infos(x: float, y: float, desired: float = 0.0, xi_y: float = math.nan,
+           loaded: tuple = (True, True)) -> dict:
+    frontal = {"capture_point_m": xi_y, "feet_extent_m": ((0.03, 0.13), (-0.13, -0.03)),
+               "feet_in_support": loaded}
     return {"agent_x": {"zmp_m": x, "zmp_desired_m": desired},
-            "agent_y": {"zmp_m": y, "zmp_desired_m": desired}}
+            "agent_y": {"zmp_m": y, "zmp_desired_m": desired, **frontal}}
+
+
+def _single(stance: str, xi_y: float) -> dict:
+    """agent_y's infos in single support on the left (+y) or the right foot."""
+    left = stance == "left"
+    return {"capture_point_m": xi_y, "feet_extent_m": ((0.03, 0.13), (-0.13, -0.03)),
+            "feet_in_support": (left, not left)}
+
+
+def test_the_outer_margin_is_measured_from_the_edge_away_from_the_other_foot():
+    # on the left foot the outer edge is its +y edge; the capture point leaving the foot
+    # inward (toward the right foot, where the next step lands) is walking, not a loss
+    assert quality.outer_margin_m(_single("left", 0.10)) == pytest.approx(0.03)
+    assert quality.outer_margin_m(_single("left", 0.15)) == pytest.approx(-0.02)
+    assert quality.outer_margin_m(_single("left", -0.05)) == pytest.approx(0.18)
+    assert quality.outer_margin_m(_single("right", -0.12)) == pytest.approx(0.01)
+    assert quality.outer_margin_m(_single("right", 0.05)) == pytest.approx(0.18)
+    both = {**_single("left", 0.10), "feet_in_support": (True, True)}
+    assert quality.outer_margin_m(both) == pytest.approx(0.03)
+    assert quality.outer_margin_m({**both, "capture_point_m": -0.01}) == pytest.approx(0.12)
+    assert math.isnan(quality.outer_margin_m({**both, "feet_in_support": (False, False)}))
+    assert math.isnan(quality.outer_margin_m({**both, "capture_point_m": math.nan}))
+
+
+def test_the_meter_keeps_the_walks_smallest_and_mean_outer_margin():
+    meter = quality.QualityMeter(_infos(0.0, 0.0))
+    for xi in (0.0, 0.10, math.nan, 0.12):  # margins 0.13, 0.03, none, 0.01
+        meter.step(_infos(0.0, 0.0, xi_y=xi), (0.0, 0.0))
+    figures = meter.figures(60)
+    assert figures["outer_margin_y_min_m"] == pytest.approx(0.01)
+    assert figures["outer_margin_y_mean_m"] == pytest.approx((0.13 + 0.03 + 0.01) / 3)
+    assert set(quality.MARGIN_COLUMNS) <= set(figures)
+    assert not set(quality.MARGIN_COLUMNS) & set(quality.QUALITY_COLUMNS)
+    empty = quality.QualityMeter(_infos(0.0, 0.0))
+    empty.step(_infos(0.0, 0.0), (0.0, 0.0))  # no capture point: no margin
+    assert math.isnan(empty.figures(60)["outer_margin_y_min_m"])
 
 
 def test_the_meter_counts_chatter_and_error_in_each_plane_apart():
@@ -260,6 +299,31 @@ def test_graded_tracking_ranks_tracking_after_smoothness_and_before_the_critic()
     assert k[3] > k[4]  # and survival before both
     assert ranking_key(TrainConfig(ranking="graded"), 3, "agent_x", close, 1.0) \
         < ranking_key(TrainConfig(ranking="graded"), 3, "agent_x", loose, 1.0)  # graded: blind
+
+
+def _margin_window(fell: bool, margin_m: float, chatter_x: float = 0.2, rms_x: float = 0.04,
+                   value: float = 0.0):
+    window = _quality_window(fell, chatter_x, value=value, rms_x=rms_x)
+    window.quality["outer_margin_y_min_m"] = margin_m
+    window.agents["agent_y"] = window.agents["agent_x"]
+    return window
+
+
+def test_graded_margin_ranks_the_capture_point_margin_right_after_survival():
+    wide = [_margin_window(False, 0.032, chatter_x=0.40, rms_x=0.08)] * 3  # rough, loose
+    narrow = [_margin_window(False, 0.022, chatter_x=0.10, rms_x=0.03)] * 3  # smooth, close
+    narrow_alike = [_margin_window(False, 0.024, chatter_x=0.10, rms_x=0.03, value=1.0)] * 3
+    faller = [_margin_window(False, 0.050)] + [_margin_window(True, 0.050)] * 2
+    cfg = TrainConfig(ranking="graded-margin")
+    k = [ranking_key(cfg, 3, "agent_x", w, 1.0) for w in (wide, narrow, narrow_alike, faller)]
+    assert k[0] > k[2] > k[1] > k[3]  # margin before smoothness and tracking; survival first
+    assert k[0][1] == 3 * 9 and k[1][1] == 3 * 7  # levels −1.0 … 3.0 cm and −1.0 … 2.0 cm
+    assert k[1][:4] == k[2][:4]  # within one 0.5 cm step the margin ties: the value decides
+    assert ranking_key(cfg, 3, "agent_y", wide, 1.0)[1] == k[0][1]  # the pair's, both agents
+    assert k[3][1] == len(quality.MARGIN_GRADE_LEVELS_M)  # 5 cm or more scores every level
+    tracking = TrainConfig(ranking="graded-tracking")
+    assert ranking_key(tracking, 3, "agent_x", wide, 1.0) \
+        < ranking_key(tracking, 3, "agent_x", narrow, 1.0)  # graded-tracking: blind to it
 
 
 def test_the_zmp_figure_draws_a_run_and_reads_its_window(tmp_path, experiment):

@@ -417,3 +417,32 @@ def test_the_fall_causes_name_the_push_before_each_held_out_fall(experiment, tmp
     shutil.copy(start / "config.json", bare / "config.json")
     with pytest.raises(SystemExit, match="no-walks: no held_out.csv"):
         causes.main([str(bare)])
+
+
+def test_the_capture_margin_sees_the_champion_depart_from_its_start(experiment, tmp_path, capsys):
+    """On the committed walks of run seed 0 the floor champion of gafrl-b keeps its capture
+    point closer to the feet's outer edges than its start does, on the seeds both walk, and
+    the seeds it loses are those where the start's margin came down furthest; a new walk
+    of the law gives the committed figures again."""
+    margin = experiment("capture_margin")
+    table = pd.read_csv(BALANCE / "margin" / "law-odd-confirm-gafrl-b-seed0.csv")
+    summary = margin.summary(table).set_index("controller")
+    start, champion = "start-law-odd-seed0", "law-odd-confirm-gafrl-b-seed0"
+    assert tuple(summary["walks"]) == (46, 41, 45)  # as their held_out.csv files
+    assert summary.loc[champion, "min_cm"] < summary.loc[start, "min_cm"]
+    high = float(summary.loc[champion, "min_vs_first_cm"].split("[")[1].split(",")[1][:-1])
+    assert high < 0  # the interval of the paired difference lies below 0
+    mixed = margin.marginal_seeds(table)
+    lost = mixed[mixed["walked by"].str.contains(start) & ~mixed["walked by"].str.contains(
+        champion)]
+    assert len(lost) == 5 and (lost[f"{start} min cm"] < summary.loc[start, "min_cm"]).all()
+    law = table[table["controller"] == "linear"].iloc[0]
+    again = margin.walk_table(BALANCE / champion, ["linear"], 1, 1).iloc[0]
+    assert again["seed"] == law["seed"] and bool(again["success"]) == bool(law["success"])
+    assert again["outer_margin_y_min_m"] == pytest.approx(law["outer_margin_y_min_m"], abs=1e-9)
+    with pytest.raises(SystemExit, match="controller 'nothing'"):
+        margin.main([str(BALANCE / champion), "--controllers", "nothing"])
+    taken = tmp_path / "taken.csv"
+    taken.write_text("")
+    with pytest.raises(SystemExit, match="exists"):
+        margin.main([str(BALANCE / champion), "--controllers", "linear", "--out", str(taken)])

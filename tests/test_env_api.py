@@ -11,7 +11,8 @@ from biped_marl.disturbances import NO_DISTURBANCES
 from biped_marl.env import AGENTS
 
 INFO_KEYS = {"walk_time_s", "distance_m", "planned_distance_m", "zmp_m", "zmp_desired_m",
-             "zmp_model_m", "support_m", "r_crisp", "r_fuzzy", "fell", "foot_forces_n"}
+             "zmp_model_m", "support_m", "r_crisp", "r_fuzzy", "fell", "foot_forces_n",
+             "capture_point_m", "feet_extent_m", "feet_in_support"}
 
 
 @pytest.mark.parametrize("obs_mode", ["paper", "full"])
@@ -56,6 +57,10 @@ def test_infos_carry_keys_with_units():
         assert INFO_KEYS <= set(info)
         assert np.isclose(info["walk_time_s"], 0.5)
         assert info["foot_forces_n"].shape == (8,)
+        assert abs(info["capture_point_m"] - info["zmp_m"]) < 0.3  # metres, near the feet
+        assert len(info["feet_extent_m"]) == 2 and any(info["feet_in_support"])
+        for low, high in info["feet_extent_m"]:
+            assert 0 < high - low < 0.3  # a foot's sensors span it, in metres
         assert abs(info["foot_forces_n"].sum() - 12 * 9.81) < 60  # newtons, walking
         lo, hi = info["support_m"]
         assert lo <= hi and hi - lo < 0.5  # metres, not mm
@@ -63,6 +68,8 @@ def test_infos_carry_keys_with_units():
         assert info["r_crisp"] in (0.0, -1.0) and -1 <= info["r_fuzzy"] <= 1
         assert rewards[a] == info["r_crisp"]
     assert abs(infos["agent_x"]["planned_distance_m"]) < 0.05  # still in the start phase
+    (left, right) = infos["agent_y"]["feet_extent_m"]
+    assert left[0] > right[1]  # the left foot lies at +y, wholly beside the right
     env.close()
 
 

@@ -51,8 +51,8 @@ PAPER_FIXED = ("champion", 1, "survival", "validated")
 """partner, validation_top_k, ranking and champion as paper-protocol configs record them (the
 options do not apply to paper)."""
 CHOICES = {"pairing": ("coevolution", "index"),
-           "ranking": ("graded-tracking", "graded-pushes", "graded", "smooth", "smooth-first",
-                       "value", "survival", "tracking", "critic"),
+           "ranking": ("graded-tracking", "graded-pushes", "graded-margin", "graded", "smooth",
+                       "smooth-first", "value", "survival", "tracking", "critic"),
            "champion": ("smooth", "sturdy", "calm", "validated", "argmax"),
            "partner": ("best", "champion"), "fuzzy_surface": tuple(SURFACES), "start": tuple(STARTS),
            "champion_floor": ("none", "start")}
@@ -142,7 +142,10 @@ class TrainConfig:
     of 0.5 cm after the chatter grade), "graded-pushes" (as "graded-tracking", with, right
     after the windows survived, the genome's push grade: single pushes near the
     capture-point bound survived in its plane's weaker direction, four more walks per genome
-    and generation; ``workers.push_grade``), "value" (windows
+    and generation; ``workers.push_grade``), "graded-margin" (as "graded-tracking", with,
+    right after the windows survived, the survived windows' smallest frontal capture-point
+    margin inside the feet's outer edges graded in steps of 0.5 cm; ``ranking.margin_grade``),
+    "value" (windows
     survived, time survived, then the critic's mean value), "survival" (the same, then
     the critic's 1/(mean|r̂| + ε)), "tracking" (the same, then the measured Table 4
     reinforcement: no critic) or "critic" (the paper's per-window 1/|r̂| with the faller

@@ -28,9 +28,10 @@ from .statistics import wilson_interval
 from .generation import make_rollout_task
 
 def evaluate_policy(pool, policy: dict, run_seed: int, count: int, max_time_s: float,
-                    record: bool = False, seeds: list[int] | None = None) -> list[dict]:
+                    record: bool = False, seeds: list[int] | None = None,
+                    figures: tuple[str, ...] = QUALITY_COLUMNS) -> list[dict]:
     """Walk a policy deterministically on ``count`` held-out seeds (or on ``seeds``, when
-    given); one row per seed."""
+    given); one row per seed, with the quality ``figures`` (``workers.quality``) of each."""
     seeds = held_out_seeds(run_seed, count) if seeds is None else list(seeds)
     genomes = {a: np.asarray(policy["agents"][a]["genome"]) for a in AGENTS}
     results = pool.map([make_rollout_task(policy["actor_kind"], genomes, policy["critics"], s,
@@ -41,7 +42,7 @@ def evaluate_policy(pool, policy: dict, run_seed: int, count: int, max_time_s: f
     for s, r in zip(seeds, results):
         rows.append({"seed": s, "walk_time_s": r.walk_time_s, "distance_m": r.distance_m,
                      "planned_distance_m": r.planned_distance_m, "fell": r.fell,
-                     "success": r.success, **{c: r.quality[c] for c in QUALITY_COLUMNS},
+                     "success": r.success, **{c: r.quality[c] for c in figures},
                      "steps": r.steps, "control_hz": control_hz, "trace": r.trace})
     return rows
 

@@ -11,6 +11,16 @@ benchmark and the learning tables read its figures, so all of them mean the same
   frequency of its spectrum, Σ Mᵢ·fᵢ / Σ Mᵢ over the non-zero frequencies of the walk's
   (mean-removed) command, in Hz; the Sm of CAPS (Mysore et al., ICRA 2021) up to its
   normalisation. A constant command scores 0; a smooth law a few tenths of a Hz.
+- **outer capture-point margin** (frontal plane only): how far the capture point
+  ξ = c + ċ/ω lies inside the *outer* edge of the feet in support, the stance foot's edge
+  away from the other foot in single support (the nearer outer edge in double support), m;
+  negative once ξ has left the stance foot outward, where no planned step can catch it (the
+  held-out falls follow a side push toward the downhill side,
+  ``docs/experiments/balance-quality.md``). Inward, ξ leaving the stance foot toward the
+  next step is walking, not a fall. A walk's figures are its smallest margin and its mean
+  margin over the steps with a foot in support (``MARGIN_COLUMNS``; not among the held-out
+  tables' ``QUALITY_COLUMNS``). In the sagittal plane ξ runs ahead of the toe at every
+  step, so no outer edge is defined there.
 """
 
 from __future__ import annotations
@@ -33,6 +43,14 @@ TRACKING_GRADE_RMS_M = tuple(round(0.030 + 0.005 * i, 3) for i in range(15))
 3.0 to 10.0 cm in steps of 0.5 cm. A survived window scores one for each level its RMS error
 in the agent's plane stays at or under, 0 (more than 10 cm) to 15 (at most 3 cm); the steps
 are coarse enough that genomes alike in tracking tie, and the critic decides between them."""
+MARGIN_GRADE_LEVELS_M = tuple(round(-0.010 + 0.005 * i, 3) for i in range(13))
+"""Outer capture-point margin levels of the margin grade of a window (ranking
+"graded-margin"), m: −1.0 to 5.0 cm in steps of 0.5 cm. A survived window scores one for each
+level its smallest frontal margin reaches, 0 (below −1 cm) to 13 (5 cm or more). On run seed
+0's held-out walks the floor champion of gafrl-b keeps a smallest margin 0.19 cm below its
+start's, and falls on five seeds where the start's came down to 2.0–3.1 cm
+(``experiments/capture_margin.py``); the steps are coarse enough that genomes alike in
+margin tie and the smoothness and tracking grades decide between them."""
 PLANES = ("x", "y")
 """The two planes, in the agents' order (agent_x: sagittal x, agent_y: frontal y)."""
 
@@ -58,6 +76,25 @@ def smoothness_hz(commands: list[float] | np.ndarray, control_hz: float) -> floa
     return math.fsum((amplitude * frequency).tolist()) / total
 
 
+def outer_margin_m(info: dict) -> float:
+    """The capture point's distance (m) inside the outer edge of the feet in support, in the
+    plane of an agent's ``info`` (the env's infos): in single support the stance foot's edge
+    away from the other foot, in double support the nearer of the two feet's outer edges
+    (each foot's edge its sensors' extent, loaded or not); NaN while no foot is in support."""
+    xi = info["capture_point_m"]
+    in_support = info["feet_in_support"]
+    if not any(in_support) or not math.isfinite(xi):
+        return math.nan
+    extents = info["feet_extent_m"]
+    margins = []
+    for foot, other in ((0, 1), (1, 0)):
+        if in_support[foot]:
+            low, high = extents[foot]
+            outward = (low + high) > sum(extents[other])  # this foot lies on the high side
+            margins.append(high - xi if outward else xi - low)
+    return min(margins)
+
+
 class QualityMeter:
     """Accumulates one walk's quality figures, one control step at a time.
 
@@ -71,6 +108,9 @@ class QualityMeter:
         self.sq_error_m2 = [0.0, 0.0]
         self.commands: list[list[float]] = [[], []]
         self.steps = 0
+        self.margin_min_m = math.inf
+        self.margin_sum_m = 0.0
+        self.margin_steps = 0
 
     def step(self, infos: dict, commands: tuple[float, float]) -> None:
         """Count one control step."""
@@ -81,6 +121,11 @@ class QualityMeter:
             self._last[p] = zmp
             self.sq_error_m2[p] += (zmp - info["zmp_desired_m"]) ** 2
             self.commands[p].append(float(commands[p]))
+        margin = outer_margin_m(infos["agent_y"])
+        if math.isfinite(margin):
+            self.margin_min_m = min(self.margin_min_m, margin)
+            self.margin_sum_m += margin
+            self.margin_steps += 1
         self.steps += 1
 
     def figures(self, control_hz: float) -> dict:
@@ -91,6 +136,10 @@ class QualityMeter:
             out[f"chatter_{plane}_share"] = self.chatter_steps[p] / n
             out[f"zmp_rms_{plane}_m"] = math.sqrt(self.sq_error_m2[p] / n)
             out[f"smoothness_{plane}_hz"] = smoothness_hz(self.commands[p], control_hz)
+        counted = self.margin_steps > 0
+        out["outer_margin_y_min_m"] = self.margin_min_m if counted else math.nan
+        out["outer_margin_y_mean_m"] = self.margin_sum_m / self.margin_steps if counted \
+            else math.nan
         return out
 
 
@@ -98,6 +147,8 @@ QUALITY_COLUMNS = tuple(f"{name}_{plane}_{unit}" for name, unit in
                         (("chatter", "share"), ("zmp_rms", "m"), ("smoothness", "hz"))
                         for plane in PLANES)
 """The per-walk quality columns of held-out tables, in order."""
+MARGIN_COLUMNS = ("outer_margin_y_min_m", "outer_margin_y_mean_m")
+"""The per-walk outer capture-point margin figures (m): the walk's smallest and its mean."""
 
 
 def pooled(rows: list[dict]) -> dict:

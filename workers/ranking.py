@@ -11,7 +11,8 @@ import numpy as np
 
 from biped_marl import fixed_order
 
-from .quality import PLANES, SMOOTH_CHATTER_SHARE, SMOOTH_GRADE_SHARES, TRACKING_GRADE_RMS_M
+from .quality import (MARGIN_GRADE_LEVELS_M, PLANES, SMOOTH_CHATTER_SHARE, SMOOTH_GRADE_SHARES,
+                      TRACKING_GRADE_RMS_M)
 
 
 def survival_key(windows: list) -> tuple[int, float]:
@@ -49,6 +50,12 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
     - ``graded-pushes``: as ``graded-tracking``, with the genome's ``push_grade`` (single
       pushes near the capture-point bound survived in its plane's weaker direction:
       ``workers.push_grade``) right after the windows survived;
+    - ``graded-margin``: as ``graded-tracking``, with the survived windows' graded outer
+      capture-point margin (``margin_grade``: each window's smallest frontal margin,
+      ``workers.quality.outer_margin_m``, at the levels MARGIN_GRADE_LEVELS_M) right after the
+      windows survived, for both agents (the frontal margin is the pair's: a sagittal
+      agent that shifts the stance changes it too), so the search prefers, among survivors,
+      the laws that keep the capture point farthest inside the feet's outer edges;
     - ``critic``: the paper's per-window 1/|r̂| with the faller cap, averaged.
 
     Before ``critic_warmup_generations`` the critic's third key is 0 (ties).
@@ -62,7 +69,7 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
         third = fixed_order.mean([r.agents[agent].mean_value for r in windows]) \
             if use_critic else 0.0
     elif cfg.ranking in ("smooth", "smooth-first", "graded", "graded-tracking",
-                         "graded-pushes"):
+                         "graded-pushes", "graded-margin"):
         survived, walked = survival_key(windows)
         value = fixed_order.mean([r.agents[agent].mean_value for r in windows]) \
             if use_critic else 0.0
@@ -70,6 +77,9 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
             if push_grade is None:
                 raise ValueError("ranking 'graded-pushes' needs the genome's push grade")
             return (survived, push_grade, smoothness_grade(windows, agent),
+                    tracking_grade(windows, agent), walked, value)
+        if cfg.ranking == "graded-margin":
+            return (survived, margin_grade(windows), smoothness_grade(windows, agent),
                     tracking_grade(windows, agent), walked, value)
         if cfg.ranking == "graded":
             return survived, smoothness_grade(windows, agent), walked, value
@@ -110,6 +120,13 @@ def tracking_grade(windows: list, agent: str) -> int:
     the window's RMS ZMP tracking error in the agent's plane stays at or under: 0 to 15 per
     window."""
     return _levels_met(windows, f"zmp_rms_{_plane(agent)}_m", TRACKING_GRADE_RMS_M)
+
+
+def margin_grade(windows: list) -> int:
+    """Sum over the survived windows of the margin levels (MARGIN_GRADE_LEVELS_M, m) that
+    the window's smallest outer capture-point margin reaches: 0 to len(levels) per window."""
+    return sum(sum(w.quality["outer_margin_y_min_m"] >= level
+                   for level in MARGIN_GRADE_LEVELS_M) for w in windows if not w.fell)
 
 
 def _levels_met(windows: list, figure: str, levels: tuple) -> int:
