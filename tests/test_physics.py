@@ -2,10 +2,12 @@
 
 import numpy as np
 import pybullet as pb
+import pytest
 
 from biped_marl.geometry import DEFAULT_GEOMETRY, LEG_JOINTS
 from biped_marl.robot import BipedRobot, urdf_path
-from biped_marl.zmp import LOADED_THRESHOLD_N, centre_of_pressure, support_extents, support_polygon
+from biped_marl.zmp import (LOADED_THRESHOLD_N, capture_point, centre_of_pressure, foot_extents,
+                            support_extents, support_feet, support_polygon)
 
 
 def _load_fixed(client, base_z=1.0):
@@ -125,3 +127,22 @@ def test_support_area_is_hull_of_loaded_sensors(standing_robot):
     assert np.isclose(hull[:, 0].min(), extents[0]) and np.isclose(hull[:, 1].max(), extents[3])
     unloaded = np.zeros(8)
     assert np.all(np.isnan(support_extents(unloaded, reading.sensor_xy_m)))
+
+
+def test_the_capture_point_of_a_standing_robot_lies_over_its_feet(standing_robot):
+    reading = standing_robot.read()
+    xi = capture_point(reading.com_m, reading.com_velocity_m_s)
+    points = reading.sensor_xy_m.tolist()
+    (x_left, x_right), (y_left, y_right) = foot_extents(points)
+    assert y_right[1] < xi[1] < y_left[0]  # between the feet, the left foot at +y
+    assert min(x_left[0], x_right[0]) < xi[0] < max(x_left[1], x_right[1])
+    assert support_feet(reading.foot_forces_n.tolist()) == (True, True)
+    assert support_feet([LOADED_THRESHOLD_N] * 4 + [LOADED_THRESHOLD_N + 1] + [0.0] * 3) \
+        == (False, True)  # a foot is in support when one of its sensors is loaded
+
+
+def test_the_capture_point_runs_ahead_of_a_moving_com_by_its_velocity_over_omega():
+    omega = np.sqrt(9.81 / 0.5)
+    assert capture_point((0.1, -0.02, 0.5), (0.4, 0.2, 0.0)) == \
+        pytest.approx((0.1 + 0.4 / omega, -0.02 + 0.2 / omega))
+    assert all(np.isnan(capture_point((0.0, 0.0, 0.0), (1.0, 0.0, 0.0))))
