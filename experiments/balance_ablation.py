@@ -77,6 +77,10 @@ ROWS: dict[str, tuple[str, tuple[str, ...]]] = {
         "law-odd-margin-gafrl-b-seed{seed}",
         ("--agent", "gafrl-b", "--start", "law", "--fuzzy-surface", "odd",
          "--champion-floor", "start", "--ranking", "graded-margin")),
+    "law start, odd surface, start floor, capped margin ranking, gafrl-b": (
+        "law-odd-capped-gafrl-b-seed{seed}",
+        ("--agent", "gafrl-b", "--start", "law", "--fuzzy-surface", "odd",
+         "--champion-floor", "start", "--ranking", "graded-margin-capped")),
     "crisp feedback (gafrl-b)": ("tracking-gafrl-b-seed{seed}", ("--agent", "gafrl-b")),
     "AHC critic, crisp feedback (gafrl-a)": ("tracking-gafrl-a-seed{seed}",
                                              ("--agent", "gafrl-a")),

@@ -17,9 +17,10 @@ from biped_marl.agents.agent_types import (expert_linear_gains, get_agent_type, 
 from biped_marl.agents.asn import FuzzyActionNetwork, expert_genome
 from biped_marl.agents.linear_law import local_gains
 from biped_marl.workers import quality
-from biped_marl.workers.config import TrainConfig
+from biped_marl.workers.config import CHOICES, TrainConfig
 from biped_marl.workers.controllers import controller_policy
 from biped_marl.workers.protocols import ranking_key
+from biped_marl.workers.ranking import MARGIN_CAPPED_LEVELS_M
 from biped_marl.workers.seeds import GA, agent_rng
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -324,6 +325,33 @@ def test_graded_margin_ranks_the_capture_point_margin_right_after_survival():
     tracking = TrainConfig(ranking="graded-tracking")
     assert ranking_key(tracking, 3, "agent_x", wide, 1.0) \
         < ranking_key(tracking, 3, "agent_x", narrow, 1.0)  # graded-tracking: blind to it
+
+
+def test_graded_margin_capped_ranks_the_margin_only_near_the_outer_edges():
+    far_rough = [_margin_window(False, 0.048, chatter_x=0.10, rms_x=0.06)] * 3
+    inside_tight = [_margin_window(False, 0.031, chatter_x=0.10, rms_x=0.03)] * 3
+    near_edge = [_margin_window(False, 0.021, chatter_x=0.10, rms_x=0.03)] * 3
+    cfg = TrainConfig(ranking="graded-margin-capped")
+    k = [ranking_key(cfg, 3, "agent_x", w, 1.0) for w in (far_rough, inside_tight, near_edge)]
+    assert k[0][1] == k[1][1] == 3 * 9  # 3.1 and 4.8 cm both score every level to 3 cm
+    assert k[1] > k[0] > k[2]  # above the cap tracking decides; near the edge the margin
+    assert k[2][1] == 3 * 7  # 2.1 cm: the levels −1.0 … 2.0 cm
+    uncapped = TrainConfig(ranking="graded-margin")
+    assert ranking_key(uncapped, 3, "agent_x", far_rough, 1.0) \
+        > ranking_key(uncapped, 3, "agent_x", inside_tight, 1.0)  # uncapped: 4.8 cm wins
+    assert max(MARGIN_CAPPED_LEVELS_M) == quality.MARGIN_CAP_M
+
+
+def test_every_ranking_choice_has_a_key_and_an_unknown_one_is_refused():
+    windows = [_margin_window(False, 0.03)] * 2
+    for name in CHOICES["ranking"]:
+        cfg = TrainConfig(ranking=name)
+        key = ranking_key(cfg, 3, "agent_x", windows, 1.0, push_grade=2)
+        assert isinstance(key, tuple) and all(np.isfinite(key)), name
+    with pytest.raises(ValueError, match="graded-pushes"):
+        ranking_key(TrainConfig(ranking="graded-pushes"), 3, "agent_x", windows, 1.0)
+    with pytest.raises(ValueError, match="ranking"):
+        TrainConfig(ranking="graded-margin-uncapped")
 
 
 def test_the_zmp_figure_draws_a_run_and_reads_its_window(tmp_path, experiment):

@@ -446,3 +446,19 @@ def test_the_capture_margin_sees_the_champion_depart_from_its_start(experiment, 
     taken.write_text("")
     with pytest.raises(SystemExit, match="exists"):
         margin.main([str(BALANCE / champion), "--controllers", "linear", "--out", str(taken)])
+
+
+def test_the_window_margins_walk_a_runs_training_windows(experiment, tmp_path):
+    """The law walked on the scenario windows of a run's first generation: one row per
+    controller, every window counted, the margin percentiles in order and inside the feet."""
+    windows = experiment("window_margins")
+    run = BALANCE / "law-odd-margin-gafrl-b-seed1"
+    table = windows.window_table(run, ["linear"], 1, 1)
+    config = json.loads((run / "config.json").read_text())["config"]
+    row = table.iloc[0]
+    assert row["controller"] == "linear" and row["windows"] == config["scenarios"]
+    assert 0 <= row["fell"] < row["windows"]
+    percentiles = [row[f"p{q}_cm"] for q in windows.PERCENTILES]
+    assert percentiles == sorted(percentiles) and 0 < percentiles[0] < 10
+    with pytest.raises(SystemExit, match="at least 1"):
+        windows.main([str(run), "--controllers", "linear", "--generations", "0"])

@@ -10,6 +10,8 @@ from biped_marl.agents.ga import GAConfig
 from biped_marl.agents.paper import (CROSSOVER_PROBABILITY, MUTATION_PROBABILITY, MUTATION_RANGE,
                                      POPULATION, SUCCESS_WALK_TIME_S)
 
+from .ranking import RANKINGS
+
 PROTOCOL_DEFAULTS = {
     "paper": {"population": POPULATION, "window_s": 6.0, "init_noise": 0.1,
               "mutation_range": MUTATION_RANGE, "mutation_probability": MUTATION_PROBABILITY,
@@ -51,8 +53,7 @@ PAPER_FIXED = ("champion", 1, "survival", "validated")
 """partner, validation_top_k, ranking and champion as paper-protocol configs record them (the
 options do not apply to paper)."""
 CHOICES = {"pairing": ("coevolution", "index"),
-           "ranking": ("graded-tracking", "graded-pushes", "graded-margin", "graded", "smooth",
-                       "smooth-first", "value", "survival", "tracking", "critic"),
+           "ranking": tuple(RANKINGS),
            "champion": ("smooth", "sturdy", "calm", "validated", "argmax"),
            "partner": ("best", "champion"), "fuzzy_surface": tuple(SURFACES), "start": tuple(STARTS),
            "champion_floor": ("none", "start")}
@@ -145,6 +146,8 @@ class TrainConfig:
     and generation; ``workers.push_grade``), "graded-margin" (as "graded-tracking", with,
     right after the windows survived, the survived windows' smallest frontal capture-point
     margin inside the feet's outer edges graded in steps of 0.5 cm; ``ranking.margin_grade``),
+    "graded-margin-capped" (as "graded-margin", the margin graded only up to 3 cm, so it
+    ranks only the windows that come near the outer edges; ``quality.MARGIN_CAP_M``),
     "value" (windows
     survived, time survived, then the critic's mean value), "survival" (the same, then
     the critic's 1/(mean|r̂| + ε)), "tracking" (the same, then the measured Table 4

@@ -51,6 +51,13 @@ level its smallest frontal margin reaches, 0 (below −1 cm) to 13 (5 cm or more
 start's, and falls on five seeds where the start's came down to 2.0–3.1 cm
 (``experiments/capture_margin.py``); the steps are coarse enough that genomes alike in
 margin tie and the smoothness and tracking grades decide between them."""
+MARGIN_CAP_M = 0.030
+"""The margin above which ranking "graded-margin-capped" no longer tells windows apart (m):
+its grade counts only the MARGIN_GRADE_LEVELS_M at or under this, −1.0 to 3.0 cm (9 levels), so
+the margin ranks only the windows whose capture point comes near the outer edges and the
+smoothness and tracking grades rank the rest. On run seed 1's training windows (generations
+0–9, ``experiments/window_margins.py``) 3.0 cm is about the 10th percentile of the start's
+and the law's smallest margins; the median window keeps 4.0 cm."""
 PLANES = ("x", "y")
 """The two planes, in the agents' order (agent_x: sagittal x, agent_y: frontal y)."""
 

@@ -7,12 +7,18 @@ weights by rank).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Callable
+
 import numpy as np
 
 from biped_marl import fixed_order
 
-from .quality import (MARGIN_GRADE_LEVELS_M, PLANES, SMOOTH_CHATTER_SHARE, SMOOTH_GRADE_SHARES,
-                      TRACKING_GRADE_RMS_M)
+from .quality import (MARGIN_CAP_M, MARGIN_GRADE_LEVELS_M, PLANES, SMOOTH_CHATTER_SHARE,
+                      SMOOTH_GRADE_SHARES, TRACKING_GRADE_RMS_M)
+
+MARGIN_CAPPED_LEVELS_M = tuple(level for level in MARGIN_GRADE_LEVELS_M if level <= MARGIN_CAP_M)
+"""The margin levels of ranking "graded-margin-capped" (m): −1.0 to 3.0 cm."""
 
 
 def survival_key(windows: list) -> tuple[int, float]:
@@ -20,6 +26,79 @@ def survival_key(windows: list) -> tuple[int, float]:
     survived = sum(not w.fell for w in windows)
     walked = fixed_order.fsum([w.walk_time_s for w in windows])
     return survived, walked
+
+
+@dataclass(frozen=True)
+class GenomeWindows:
+    """What a ranking sees of one genome in one generation: its K windows and the critic's
+    view of them."""
+
+    windows: list
+    """The genome's K rollout results (``evaluation.RolloutResult``)."""
+    agent: str
+    """The agent whose genome is ranked ("agent_x" or "agent_y")."""
+    critic_on: bool
+    """Whether the critic's keys count (from generation ``critic_warmup_generations``)."""
+    critic_score: float
+    """The critic's 1/(mean|r̂| + ε) over the windows."""
+    push_grade: int | None
+    """The genome's push grade (``workers.push_grade``; ranking "graded-pushes" only)."""
+
+    @property
+    def survived(self) -> int:
+        """Windows survived."""
+        return survival_key(self.windows)[0]
+
+    @property
+    def walked(self) -> float:
+        """Time survived over the windows (s)."""
+        return survival_key(self.windows)[1]
+
+    @property
+    def value(self) -> float:
+        """The critic's mean value v(x) over the states walked; 0 before the warm-up ends."""
+        if not self.critic_on:
+            return 0.0
+        return fixed_order.mean([r.agents[self.agent].mean_value for r in self.windows])
+
+    @property
+    def smoothness(self) -> int:
+        """``smoothness_grade`` in the agent's plane."""
+        return smoothness_grade(self.windows, self.agent)
+
+    @property
+    def tracking(self) -> int:
+        """``tracking_grade`` in the agent's plane."""
+        return tracking_grade(self.windows, self.agent)
+
+
+def _needs_push_grade(g: GenomeWindows) -> int:
+    if g.push_grade is None:
+        raise ValueError("ranking 'graded-pushes' needs the genome's push grade")
+    return g.push_grade
+
+
+RANKINGS: dict[str, Callable[[GenomeWindows], tuple]] = {
+    "graded-tracking": lambda g: (g.survived, g.smoothness, g.tracking, g.walked, g.value),
+    "graded-pushes": lambda g: (g.survived, _needs_push_grade(g), g.smoothness, g.tracking,
+                                g.walked, g.value),
+    "graded-margin": lambda g: (g.survived, margin_grade(g.windows), g.smoothness, g.tracking,
+                                g.walked, g.value),
+    "graded-margin-capped": lambda g: (g.survived,
+                                       margin_grade(g.windows, MARGIN_CAPPED_LEVELS_M),
+                                       g.smoothness, g.tracking, g.walked, g.value),
+    "graded": lambda g: (g.survived, g.smoothness, g.walked, g.value),
+    "smooth": lambda g: (g.survived, smooth_windows(g.windows, g.agent), g.walked, g.value),
+    "smooth-first": lambda g: (smooth_windows(g.windows, g.agent), g.survived, g.walked,
+                               g.value),
+    "value": lambda g: (g.survived, g.walked, g.value),
+    "survival": lambda g: (g.survived, g.walked, g.critic_score if g.critic_on else 0.0),
+    "tracking": lambda g: (g.survived, g.walked, fixed_order.mean(
+        [r.agents[g.agent].mean_tracking_reward for r in g.windows])),
+    "critic": lambda g: (fixed_order.mean([r.agents[g.agent].fitness for r in g.windows]),),
+}
+"""The robust protocol's rankings: name -> the key of a genome (higher is better). The
+first is the robust default; a new ranking is one entry here (``ranking_key`` documents them)."""
 
 
 def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: float,
@@ -56,43 +135,21 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
       windows survived, for both agents (the frontal margin is the pair's: a sagittal
       agent that shifts the stance changes it too), so the search prefers, among survivors,
       the laws that keep the capture point farthest inside the feet's outer edges;
+    - ``graded-margin-capped``: as ``graded-margin``, with the margin graded only up to
+      ``MARGIN_CAP_M`` (3 cm): a window whose capture point stays farther inside scores
+      full, so the margin separates only the genomes that come near the outer edges and
+      smoothness and tracking rank the rest;
     - ``critic``: the paper's per-window 1/|r̂| with the faller cap, averaged.
 
-    Before ``critic_warmup_generations`` the critic's third key is 0 (ties).
+    Before ``critic_warmup_generations`` the critic's keys are 0 (ties).
     """
-    if cfg.ranking == "critic":
-        return (fixed_order.mean([r.agents[agent].fitness for r in windows]),)
-    use_critic = generation >= cfg.critic_warmup_generations
-    if cfg.ranking == "survival":
-        third = critic_score if use_critic else 0.0
-    elif cfg.ranking == "value":
-        third = fixed_order.mean([r.agents[agent].mean_value for r in windows]) \
-            if use_critic else 0.0
-    elif cfg.ranking in ("smooth", "smooth-first", "graded", "graded-tracking",
-                         "graded-pushes", "graded-margin"):
-        survived, walked = survival_key(windows)
-        value = fixed_order.mean([r.agents[agent].mean_value for r in windows]) \
-            if use_critic else 0.0
-        if cfg.ranking == "graded-pushes":
-            if push_grade is None:
-                raise ValueError("ranking 'graded-pushes' needs the genome's push grade")
-            return (survived, push_grade, smoothness_grade(windows, agent),
-                    tracking_grade(windows, agent), walked, value)
-        if cfg.ranking == "graded-margin":
-            return (survived, margin_grade(windows), smoothness_grade(windows, agent),
-                    tracking_grade(windows, agent), walked, value)
-        if cfg.ranking == "graded":
-            return survived, smoothness_grade(windows, agent), walked, value
-        if cfg.ranking == "graded-tracking":
-            return (survived, smoothness_grade(windows, agent),
-                    tracking_grade(windows, agent), walked, value)
-        smooth = smooth_windows(windows, agent)
-        if cfg.ranking == "smooth-first":
-            return smooth, survived, walked, value
-        return survived, smooth, walked, value
-    else:  # tracking
-        third = fixed_order.mean([r.agents[agent].mean_tracking_reward for r in windows])
-    return (*survival_key(windows), third)
+    try:
+        key = RANKINGS[cfg.ranking]
+    except KeyError:
+        raise ValueError(f"ranking must be one of {list(RANKINGS)}, got {cfg.ranking!r}") \
+            from None
+    return key(GenomeWindows(windows, agent, generation >= cfg.critic_warmup_generations,
+                             critic_score, push_grade))
 
 
 def smooth_windows(windows: list, agent: str) -> int:
@@ -122,11 +179,11 @@ def tracking_grade(windows: list, agent: str) -> int:
     return _levels_met(windows, f"zmp_rms_{_plane(agent)}_m", TRACKING_GRADE_RMS_M)
 
 
-def margin_grade(windows: list) -> int:
-    """Sum over the survived windows of the margin levels (MARGIN_GRADE_LEVELS_M, m) that
-    the window's smallest outer capture-point margin reaches: 0 to len(levels) per window."""
-    return sum(sum(w.quality["outer_margin_y_min_m"] >= level
-                   for level in MARGIN_GRADE_LEVELS_M) for w in windows if not w.fell)
+def margin_grade(windows: list, levels: tuple = MARGIN_GRADE_LEVELS_M) -> int:
+    """Sum over the survived windows of the margin ``levels`` (m) that the window's smallest
+    outer capture-point margin reaches: 0 to len(levels) per window."""
+    return sum(sum(w.quality["outer_margin_y_min_m"] >= level for level in levels)
+               for w in windows if not w.fell)
 
 
 def _levels_met(windows: list, figure: str, levels: tuple) -> int:
