@@ -462,3 +462,19 @@ def test_the_window_margins_walk_a_runs_training_windows(experiment, tmp_path):
     assert percentiles == sorted(percentiles) and 0 < percentiles[0] < 10
     with pytest.raises(SystemExit, match="at least 1"):
         windows.main([str(run), "--controllers", "linear", "--generations", "0"])
+
+
+@pytest.mark.parametrize("row", [("law-odd-floor-gafrl-c-seed{}", 129),
+                                 ("law-odd-capped-gafrl-b-seed{}", 129)])
+def test_the_rows_the_readme_calls_met_meet_every_target_from_their_committed_runs(
+        experiment, capsys, row):
+    """The README's rows that meet every target on run seeds 0-2, judged again from the
+    committed run folders and push grids by the instrument the README names."""
+    folder, pooled_walks = row
+    targets = experiment("balance_targets")
+    runs = [str(BALANCE / folder.format(seed)) for seed in (0, 1, 2)]
+    rows, pooled = targets.main([*runs, "--push-root", str(BALANCE / "push"),
+                                 "--law-push", str(BALANCE / "push" / "linear")])
+    assert [r["all_ok"] for r in rows] == [True, True, True]
+    assert pooled == {"walks": pooled_walks, "law_walks": 132, "pooled_ok": True}
+    assert "pooled walks" in capsys.readouterr().out
