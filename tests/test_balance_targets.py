@@ -217,6 +217,8 @@ def test_the_run_index_lists_what_each_folder_was_trained_with(experiment, tmp_p
     for name in ("config.json", "checkpoint.json"):
         shutil.copy(FIXTURE / name, unfinished / name)
     shutil.copytree(BALANCE / "start-law-wide-odd-seed2", root / "replayed")
+    shutil.copytree(FIXTURE, root / "curated")
+    (root / "curated" / "checkpoint.json").unlink()
     table = index.main([str(root), "--out", str(tmp_path / "README.md")])
     assert table.set_index("folder").loc["replayed", "held-out (law)"] == \
         "replay of law-odd-floor-gafrl-b-seed2: the start pair of --start law-wide"
@@ -228,6 +230,9 @@ def test_the_run_index_lists_what_each_folder_was_trained_with(experiment, tmp_p
     assert "--out" not in tiny["options"] and "--workers" not in tiny["options"]
     assert tiny["held-out (law)"] == f"{walks['champion']} ({walks['linear']})"
     assert table.set_index("folder").loc["stopped", "held-out (law)"] == "unfinished"
+    kept = table.set_index("folder")["checkpoint"]
+    assert (kept["tiny"], kept["curated"], kept["stopped"], kept["replayed"]) == \
+        ("kept", "history", "", "")
     page = (tmp_path / "README.md").read_text()
     assert page.startswith("# Run folders") and "| tiny | gafrl-a |" in page
     with pytest.raises(SystemExit, match="holds no run folder"):
