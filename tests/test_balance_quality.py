@@ -20,7 +20,7 @@ from biped_marl.workers import quality
 from biped_marl.workers.config import CHOICES, TrainConfig
 from biped_marl.workers.controllers import controller_policy
 from biped_marl.workers.protocols import ranking_key
-from biped_marl.workers.ranking import MARGIN_CAPPED_LEVELS_M
+from biped_marl.workers.ranking import MARGIN_CAPPED_LEVELS_M, deciding_shares
 from biped_marl.workers.seeds import GA, agent_rng
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -340,6 +340,16 @@ def test_graded_margin_capped_ranks_the_margin_only_near_the_outer_edges():
     assert ranking_key(uncapped, 3, "agent_x", far_rough, 1.0) \
         > ranking_key(uncapped, 3, "agent_x", inside_tight, 1.0)  # uncapped: 4.8 cm wins
     assert max(MARGIN_CAPPED_LEVELS_M) == quality.MARGIN_CAP_M
+
+
+def test_the_deciding_shares_count_where_each_pair_of_keys_first_differs():
+    keys = [(2, 5, 1.0), (2, 5, 0.0), (1, 9, 9.0), (2, 5, 1.0)]
+    shares = deciding_shares(keys, ("survived", "smoothness", "value"))
+    # 6 pairs: 3 decided by survival (the faller), 2 by the value, 1 tie (genomes 0 and 3)
+    assert shares == pytest.approx({"survived": 3 / 6, "smoothness": 0.0, "value": 2 / 6,
+                                    "tie": 1 / 6})
+    assert deciding_shares([(1, 2)], ("survived", "value")) == \
+        {"survived": 0.0, "value": 0.0, "tie": 0.0}
 
 
 def test_every_ranking_choice_has_a_key_and_an_unknown_one_is_refused():

@@ -16,6 +16,7 @@ from biped_marl.workers.evaluation import AGENTS, rollout
 from biped_marl.workers.pool import InProcessPool, WorkerPool
 from biped_marl.workers.validation import (best_record, choice_floor, lookahead, pair_key,
                                            successes_of)
+from biped_marl.workers.ranking import RANKINGS
 from biped_marl.workers.protocols import (GenerationContext, RobustProtocol, ValidationWalk,
                                           ranks, select_champion, smooth_enough, walk_record,
                                survival_key)
@@ -210,7 +211,8 @@ def test_a_survivor_ranks_above_a_faller_whatever_the_critic_says():
                                    ["--partner", "champion"]],
                          ids=["gafrl-b", "cmaes-fuzzy", "partner-champion"])
 def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_path, extra,
-                                                                          shared_ray):
+                                                                          shared_ray,
+                                                                          experiment):
     base = [*TINY, *extra, "--max-generations", "3", "--keep-going"]
     train_main([*base, "--out", str(tmp_path / "w2"), "--workers", "2"])
     train_main([*base, "--out", str(tmp_path / "w1"), "--workers", "1"])
@@ -223,6 +225,17 @@ def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_
     assert (resumed / "generations.csv").read_bytes() == reference
     rows = pd.read_csv(tmp_path / "w2" / "generations.csv")
     assert len(rows) == 3 and (rows["validation_seeds"] == 2).all()
+    for plane in "xy":  # the share of genome pairs each key of the ranking decided
+        decided = rows[[f"decided_by_{f}_{plane}" for f in (*RANKINGS["graded-tracking"],
+                                                            "tie")]]
+        assert np.allclose(decided.sum(axis=1), 1.0) and (decided >= 0).all().all()
+    assert not [c for c in rows.columns if c.startswith("decided_by_margin")]
+    keys = experiment("deciding_keys")
+    table = keys.main([str(tmp_path / "w2"), "--from-generation", "2"])[str(tmp_path / "w2")]
+    survived = table.set_index(["plane", "field"]).loc[("x", "survived"), "share"]
+    assert survived == pytest.approx(rows.loc[1:, "decided_by_survived_x"].mean())
+    with pytest.raises(SystemExit, match="no decided_by_"):
+        keys.main([str(Path(__file__).parent / "fixtures" / "tiny-robust")])
     # a success walks every validation seed (and, under the smooth champion, balances
     # smoothly on them: a record of 2 of 2 may still not be one)
     assert (~rows["success"] | (rows["validation_successes"] == 2)).all()

@@ -8,8 +8,6 @@ weights by rank).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
-
 import numpy as np
 
 from biped_marl import fixed_order
@@ -62,43 +60,73 @@ class GenomeWindows:
         return fixed_order.mean([r.agents[self.agent].mean_value for r in self.windows])
 
     @property
+    def critic(self) -> float:
+        """The critic's 1/(mean|r̂| + ε); 0 before the warm-up ends."""
+        return self.critic_score if self.critic_on else 0.0
+
+    @property
+    def window_fitness(self) -> float:
+        """The paper's per-window 1/|r̂| with the faller cap, averaged over the windows."""
+        return fixed_order.mean([r.agents[self.agent].fitness for r in self.windows])
+
+    @property
+    def tracking_reward(self) -> float:
+        """The measured Table 4 reinforcement of the agent, averaged over the windows."""
+        return fixed_order.mean([r.agents[self.agent].mean_tracking_reward
+                                 for r in self.windows])
+
+    @property
     def smoothness(self) -> int:
         """``smoothness_grade`` in the agent's plane."""
         return smoothness_grade(self.windows, self.agent)
+
+    @property
+    def smooth_windows(self) -> int:
+        """``smooth_windows`` in the agent's plane."""
+        return smooth_windows(self.windows, self.agent)
 
     @property
     def tracking(self) -> int:
         """``tracking_grade`` in the agent's plane."""
         return tracking_grade(self.windows, self.agent)
 
+    @property
+    def margin(self) -> int:
+        """``margin_grade`` at MARGIN_GRADE_LEVELS_M (the frontal margin is the pair's)."""
+        return margin_grade(self.windows)
 
-def _needs_push_grade(g: GenomeWindows) -> int:
-    if g.push_grade is None:
-        raise ValueError("ranking 'graded-pushes' needs the genome's push grade")
-    return g.push_grade
+    @property
+    def margin_capped(self) -> int:
+        """``margin_grade`` at MARGIN_CAPPED_LEVELS_M (up to MARGIN_CAP_M)."""
+        return margin_grade(self.windows, MARGIN_CAPPED_LEVELS_M)
+
+    @property
+    def pushes(self) -> int:
+        """The genome's push grade (``workers.push_grade``); refused when not walked."""
+        if self.push_grade is None:
+            raise ValueError("ranking 'graded-pushes' needs the genome's push grade")
+        return self.push_grade
 
 
-RANKINGS: dict[str, Callable[[GenomeWindows], tuple]] = {
-    "graded-tracking": lambda g: (g.survived, g.smoothness, g.tracking, g.walked, g.value),
-    "graded-pushes": lambda g: (g.survived, _needs_push_grade(g), g.smoothness, g.tracking,
-                                g.walked, g.value),
-    "graded-margin": lambda g: (g.survived, margin_grade(g.windows), g.smoothness, g.tracking,
-                                g.walked, g.value),
-    "graded-margin-capped": lambda g: (g.survived,
-                                       margin_grade(g.windows, MARGIN_CAPPED_LEVELS_M),
-                                       g.smoothness, g.tracking, g.walked, g.value),
-    "graded": lambda g: (g.survived, g.smoothness, g.walked, g.value),
-    "smooth": lambda g: (g.survived, smooth_windows(g.windows, g.agent), g.walked, g.value),
-    "smooth-first": lambda g: (smooth_windows(g.windows, g.agent), g.survived, g.walked,
-                               g.value),
-    "value": lambda g: (g.survived, g.walked, g.value),
-    "survival": lambda g: (g.survived, g.walked, g.critic_score if g.critic_on else 0.0),
-    "tracking": lambda g: (g.survived, g.walked, fixed_order.mean(
-        [r.agents[g.agent].mean_tracking_reward for r in g.windows])),
-    "critic": lambda g: (fixed_order.mean([r.agents[g.agent].fitness for r in g.windows]),),
+RANKINGS: dict[str, tuple[str, ...]] = {
+    "graded-tracking": ("survived", "smoothness", "tracking", "walked", "value"),
+    "graded-pushes": ("survived", "pushes", "smoothness", "tracking", "walked", "value"),
+    "graded-margin": ("survived", "margin", "smoothness", "tracking", "walked", "value"),
+    "graded-margin-capped": ("survived", "margin_capped", "smoothness", "tracking", "walked",
+                             "value"),
+    "graded": ("survived", "smoothness", "walked", "value"),
+    "smooth": ("survived", "smooth_windows", "walked", "value"),
+    "smooth-first": ("smooth_windows", "survived", "walked", "value"),
+    "value": ("survived", "walked", "value"),
+    "survival": ("survived", "walked", "critic"),
+    "tracking": ("survived", "walked", "tracking_reward"),
+    "critic": ("window_fitness",),
 }
-"""The robust protocol's rankings: name -> the key of a genome (higher is better). The
-first is the robust default; a new ranking is one entry here (``ranking_key`` documents them)."""
+"""The robust protocol's rankings: name -> the ``GenomeWindows`` properties that make a
+genome's key, compared in this order (higher is better). The first is the robust default; a
+new ranking is one entry here (``ranking_key`` documents them)."""
+KEY_FIELDS = tuple(dict.fromkeys(f for fields in RANKINGS.values() for f in fields))
+"""Every key field of some ranking, once, in the order the registry first names them."""
 
 
 def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: float,
@@ -144,12 +172,27 @@ def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: f
     Before ``critic_warmup_generations`` the critic's keys are 0 (ties).
     """
     try:
-        key = RANKINGS[cfg.ranking]
+        fields = RANKINGS[cfg.ranking]
     except KeyError:
         raise ValueError(f"ranking must be one of {list(RANKINGS)}, got {cfg.ranking!r}") \
             from None
-    return key(GenomeWindows(windows, agent, generation >= cfg.critic_warmup_generations,
-                             critic_score, push_grade))
+    genome = GenomeWindows(windows, agent, generation >= cfg.critic_warmup_generations,
+                           critic_score, push_grade)
+    return tuple(getattr(genome, f) for f in fields)
+
+
+def deciding_shares(keys: list[tuple], fields: tuple[str, ...]) -> dict[str, float]:
+    """Which key field decides the order of two genomes, over every pair of a population's
+    ``keys``: field (or "tie") -> the share of pairs whose keys first differ there. A binary
+    tournament between two distinct random genomes is decided by field f with probability
+    ``shares[f]``. One genome: no pairs, every share 0."""
+    counts = dict.fromkeys((*fields, "tie"), 0)
+    for i, first in enumerate(keys):
+        for second in keys[i + 1:]:
+            where = next((f for f, a, b in zip(fields, first, second) if a != b), "tie")
+            counts[where] += 1
+    pairs = len(keys) * (len(keys) - 1) // 2
+    return {f: (n / pairs if pairs else 0.0) for f, n in counts.items()}
 
 
 def smooth_windows(windows: list, agent: str) -> int:

@@ -32,7 +32,7 @@ from .generation import GenerationContext, GenerationOutcome, rollout_task
 from .push_grade import grade_tasks, push_grade
 from .push_validation import push_record, push_score, push_tasks
 from .quality import PLANES
-from .ranking import ranking_key, ranks
+from .ranking import KEY_FIELDS, RANKINGS, deciding_shares, ranking_key, ranks
 from .seeds import scenario_seeds, validation_seeds
 from .confirmation import confirm, remember_start
 from .validation import (QUALITY_RULES, ValidationWalk, best_record, choice_floor, pair_key,
@@ -54,6 +54,11 @@ GRADE_COLUMNS = ["mean_push_grade_x", "mean_push_grade_y", "best_push_grade_x",
                  "best_push_grade_y"]
 """generations.csv columns of the ``graded-pushes`` ranking alone: the push grade
 (``workers.push_grade``) averaged over the population and of the top genome, per agent."""
+DECIDED_COLUMNS = [f"decided_by_{field}_{plane}" for field in (*KEY_FIELDS, "tie")
+                   for plane in PLANES]
+"""generations.csv columns of the ranking's key fields (those of the run's ranking are
+written): the share of the agent's genome pairs whose order that field decided, the first
+field in which their keys differ (``ranking.deciding_shares``; "tie": equal keys)."""
 
 
 def start_floor(ctx: GenerationContext, cache: dict) -> int:
@@ -82,6 +87,8 @@ class Scores:
     """agent -> genome indices, best first (ties by index)."""
     push_grades: dict | None = None
     """agent -> push grade per genome (``graded-pushes`` ranking only)."""
+    decided: dict | None = None
+    """agent -> key field (or "tie") -> share of genome pairs it decided."""
 
 
 @dataclass
@@ -109,7 +116,7 @@ class RobustProtocol:
 
     name = "robust"
     columns = ROBUST_COLUMNS
-    optional_columns = PUSH_COLUMNS + GRADE_COLUMNS
+    optional_columns = PUSH_COLUMNS + GRADE_COLUMNS + DECIDED_COLUMNS
     _race = staticmethod(race)
 
     def generation(self, ctx: GenerationContext, pops: dict, critics: dict
@@ -228,7 +235,8 @@ class RobustProtocol:
         fitness = {a: ranks(keys[a]) for a in AGENTS}
         order = {a: sorted(range(population), key=lambda i, a=a: (-fitness[a][i], i))
                  for a in AGENTS}
-        return Scores(fitness, critic_scores, survived, order, push_grades)
+        decided = {a: deciding_shares(keys[a], RANKINGS[ctx.config.ranking]) for a in AGENTS}
+        return Scores(fitness, critic_scores, survived, order, push_grades, decided)
 
     # ------------------------------------------------------------------ 3. candidates
     def _candidates(self, ctx: GenerationContext, pops: dict, partner: dict,
@@ -347,4 +355,6 @@ class RobustProtocol:
                     **{f"mean_push_grade_{p}": fixed_order.mean(scores.push_grades[a])
                        for a, p in zip(AGENTS, PLANES)},
                     **{f"best_push_grade_{p}": scores.push_grades[a][scores.order[a][0]]
-                       for a, p in zip(AGENTS, PLANES)}})}
+                       for a, p in zip(AGENTS, PLANES)}}),
+                **{f"decided_by_{field}_{p}": share for a, p in zip(AGENTS, PLANES)
+                   for field, share in (scores.decided or {}).get(a, {}).items()}}
