@@ -81,6 +81,14 @@ ROWS: dict[str, tuple[str, tuple[str, ...]]] = {
         "law-odd-capped-gafrl-b-seed{seed}",
         ("--agent", "gafrl-b", "--start", "law", "--fuzzy-surface", "odd",
          "--champion-floor", "start", "--ranking", "graded-margin-capped")),
+    "law start, odd surface, start floor, capped margin ranking, gafrl-a": (
+        "law-odd-capped-gafrl-a-seed{seed}",
+        ("--agent", "gafrl-a", "--start", "law", "--fuzzy-surface", "odd",
+         "--champion-floor", "start", "--ranking", "graded-margin-capped")),
+    "law start, odd surface, start floor, capped margin ranking, gafrl-c": (
+        "law-odd-capped-gafrl-c-seed{seed}",
+        ("--start", "law", "--fuzzy-surface", "odd",
+         "--champion-floor", "start", "--ranking", "graded-margin-capped")),
     "crisp feedback (gafrl-b)": ("tracking-gafrl-b-seed{seed}", ("--agent", "gafrl-b")),
     "AHC critic, crisp feedback (gafrl-a)": ("tracking-gafrl-a-seed{seed}",
                                              ("--agent", "gafrl-a")),
