@@ -45,12 +45,16 @@ GRID = [(3.0, 1.0), (1.5, 0.5), (4.5, 1.0), (6.0, 1.0), (9.0, 1.0), (3.0, 3.0), 
 """Linear laws (k1 on Δzmp, k2 on Δżmp; degrees per unit)."""
 
 
-def controllers(runs: list[Path]) -> dict:
-    """name -> (actor kinds by agent, genomes by agent)."""
+def controllers(runs: list[Path], runs_only: bool = False) -> dict:
+    """name -> (actor kinds by agent, genomes by agent); ``runs_only``: the runs' champions
+    and the law (3, 1) alone, without the grid, the expert and the per-plane pairings."""
+    grid = GRID[:1] if runs_only else GRID
     out = {f"linear {k1:g},{k2:g}": (dict.fromkeys(AGENTS, "linear"),
                                      dict.fromkeys(AGENTS, np.array([k1, k2])))
-           for k1, k2 in GRID}
-    out["expert"] = (dict.fromkeys(AGENTS, "fuzzy"), dict.fromkeys(AGENTS, expert_genome()))
+           for k1, k2 in grid}
+    if not runs_only:
+        out["expert"] = (dict.fromkeys(AGENTS, "fuzzy"),
+                         dict.fromkeys(AGENTS, expert_genome()))
     linear = np.array(REFERENCE_GAINS)
     for run in runs:
         policy = json.loads((run / "policy.json").read_text())
@@ -58,6 +62,8 @@ def controllers(runs: list[Path]) -> dict:
         champion = {a: np.asarray(policy["agents"][a]["genome"], dtype=float) for a in AGENTS}
         name = "champion" if len(runs) == 1 else f"champion {run.name}"
         out[name] = (dict.fromkeys(AGENTS, kind), champion)
+        if runs_only:
+            continue
         out[f"{name} x + linear y"] = ({"agent_x": kind, "agent_y": "linear"},
                                        {"agent_x": champion["agent_x"], "agent_y": linear})
         out[f"linear x + {name} y"] = ({"agent_x": "linear", "agent_y": kind},
@@ -76,13 +82,16 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     p.add_argument("--run", type=Path, action="append", default=[],
                    help="a run folder with policy.json (repeatable)")
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--runs-only", action="store_true",
+                   help="walk only the --run champions (run or replay folders) and the law "
+                        "(3, 1)")
     ns = p.parse_args(argv)
     config = TrainConfig(window_push_interval_s=ns.push_interval)
     dense = config.window_disturbances_dict()
     critics = reference_policy("linear", config.env_config_dict())["critics"]
     window_seeds = [derived_seed(PURPOSE, 0, k) for k in range(ns.seeds)]
     walk_seeds = [derived_seed(PURPOSE, 1, k) for k in range(ns.walk_seeds)]
-    table = controllers(ns.run)
+    table = controllers(ns.run, ns.runs_only)
     kinds = [("task", window_seeds, ns.window_s, None),
              ("dense", window_seeds, ns.window_s, dense)]
     for scale in (float(s) for s in ns.push_scales.split(",") if s.strip()):

@@ -483,3 +483,18 @@ def test_the_rows_the_readme_calls_met_meet_every_target_from_their_committed_ru
     assert [r["all_ok"] for r in rows] == [True, True, True]
     assert pooled == {"walks": pooled_walks, "law_walks": 132, "pooled_ok": True}
     assert "pooled walks" in capsys.readouterr().out
+
+
+def test_window_design_walks_only_the_runs_and_the_law_when_asked(experiment, capsys):
+    """--runs-only: a run's champion and a replay folder's pair, each beside the law (3, 1),
+    on the dense windows and the harder ones; nothing of the grid, the expert or the planes."""
+    design = experiment("window_design")
+    frame = design.main(["--seeds", "2", "--window-s", "1", "--push-scales", "2",
+                         "--workers", "1", "--runs-only",
+                         "--run", str(BALANCE / "law-odd-capped-gafrl-b-seed0"),
+                         "--run", str(BALANCE / "start-law-odd-seed0")])
+    assert list(frame["controller"]) == ["linear 3,1", "champion law-odd-capped-gafrl-b-seed0",
+                                         "champion start-law-odd-seed0"]
+    for label in ("task", "dense", "dense×2"):
+        assert frame[f"{label}_survived"].between(0, 2).all()
+        assert (frame[f"{label}_time"] <= 1.0 + 1e-9).all()
