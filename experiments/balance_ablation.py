@@ -89,6 +89,10 @@ ROWS: dict[str, tuple[str, tuple[str, ...]]] = {
         "law-odd-capped-gafrl-c-seed{seed}",
         ("--start", "law", "--fuzzy-surface", "odd",
          "--champion-floor", "start", "--ranking", "graded-margin-capped")),
+    "law start, odd surface, start floor, sufficient champion, gafrl-a": (
+        "law-odd-sufficient-gafrl-a-seed{seed}",
+        ("--agent", "gafrl-a", "--start", "law", "--fuzzy-surface", "odd",
+         "--champion-floor", "start", "--champion", "sufficient")),
     "crisp feedback (gafrl-b)": ("tracking-gafrl-b-seed{seed}", ("--agent", "gafrl-b")),
     "AHC critic, crisp feedback (gafrl-a)": ("tracking-gafrl-a-seed{seed}",
                                              ("--agent", "gafrl-a")),

@@ -15,7 +15,7 @@ from biped_marl.workers.config import TrainConfig
 from biped_marl.workers.evaluation import AGENTS, rollout
 from biped_marl.workers.pool import InProcessPool, WorkerPool
 from biped_marl.workers.validation import (best_record, choice_floor, lookahead, pair_key,
-                                           successes_of)
+                                           successes_of, sufficient_error_m, tracking_bar_m)
 from biped_marl.workers.ranking import RANKINGS
 from biped_marl.workers.protocols import (GenerationContext, RobustProtocol, ValidationWalk,
                                           ranks, select_champion, smooth_enough, walk_record,
@@ -173,6 +173,30 @@ def test_the_start_floor_keeps_every_seed_the_start_walks():
     assert choice_floor([start, sharper], "smooth") == 2  # the rule's slack alone
 
 
+def test_the_sufficient_champion_stops_trading_walks_for_tracking_below_the_bar():
+    def walk(ok, rms_x, rms_y):
+        return ValidationWalk(120.0 if ok else 50.0, ok, 1.0, 1.0, rms_x, rms_y, 0.1,
+                              0.1).to_list()
+
+    start = [walk(True, 0.040, 0.042)] * 3 + [walk(False, 0.040, 0.042)]   # 3 of 4
+    bar = tracking_bar_m(start)
+    assert bar == pytest.approx((0.95 * 0.040, 0.95 * 0.042))
+    settled = [walk(True, 0.036, 0.039)] * 3 + [walk(False, 0.036, 0.039)]  # under both bars
+    sharper = [walk(True, 0.030, 0.035)] * 3 + [walk(False, 0.030, 0.035)]  # sharper still
+    surer = [walk(True, 0.037, 0.0395)] * 4                                 # 4 of 4, under
+    lopsided = [walk(True, 0.020, 0.041)] * 3 + [walk(False, 0.020, 0.041)]  # over in y
+    rule = dict(start_floor=3, tracking_bar=bar)
+    assert select_champion([settled, sharper], "smooth", start_floor=3)[0] == 1
+    assert select_champion([settled, sharper], "sufficient", **rule)[0] == 0  # the incumbent
+    assert select_champion([settled, sharper, surer], "sufficient", **rule)[0] == 2  # walks
+    assert select_champion([lopsided, settled], "sufficient", **rule)[0] == 1  # both planes
+    assert select_champion([start, lopsided], "sufficient", **rule)[0] == 1  # still better
+    assert sufficient_error_m([ValidationWalk.from_list(w) for w in sharper], bar) == \
+        pytest.approx(sum(bar))
+    with pytest.raises(ValueError, match="tracking bar"):
+        select_champion([settled], "sufficient", start_floor=3)
+
+
 def test_the_calm_champion_counts_only_smooth_walks():
     def walk(ok, chatter_x, chatter_y=0.1, rms=0.04):
         return ValidationWalk(120.0 if ok else 50.0, ok, 1.0, 1.0, rms, rms, chatter_x,
@@ -269,14 +293,17 @@ def test_partner_best_evolves_as_argmax_but_keeps_the_validated_champion(tmp_pat
     assert set(pairs["champion_source"]) <= {"incumbent", "both"}
 
 
+@pytest.mark.parametrize("champion", [[], ["--champion", "sufficient"]],
+                         ids=["smooth", "sufficient"])
 def test_the_start_floor_remembers_the_start_and_never_goes_below_its_record(tmp_path,
-                                                                          shared_ray):
+                                                                          shared_ray,
+                                                                          champion):
     """--champion-floor start: the run's memory keeps the start pair's key (the law on both
     agents), its validation record is cached, and no champion walks fewer seeds than it."""
     out = tmp_path / "floor"
     train_main([*TINY, "--start", "law", "--champion-floor", "start", "--max-generations",
                 "3", "--keep-going", "--validation-seeds", "4", "--max-walk-time-s", "3",
-                "--out", str(out), "--workers", "2"])
+                "--out", str(out), "--workers", "2", *champion])
     memory = json.loads((out / "checkpoint.json").read_text())["state"]["memory"]
     law = get_agent_type("gafrl-b")  # the TINY agent
     start = {a: start_genome(law.actor, "law") for a in AGENTS}
@@ -284,7 +311,9 @@ def test_the_start_floor_remembers_the_start_and_never_goes_below_its_record(tmp
     floor = successes_of(memory["validation"][memory["start_pair"]])
     rows = pd.read_csv(out / "generations.csv")
     assert (rows["validation_successes"] >= floor).all()
-    assert json.loads((out / "config.json").read_text())["config"]["champion_floor"] == "start"
+    config = json.loads((out / "config.json").read_text())["config"]
+    assert config["champion_floor"] == "start"
+    assert config["champion"] == (champion[1] if champion else "smooth")
 
 
 def test_the_start_floor_is_an_option_of_the_quality_champion_rules(capsys):
@@ -294,6 +323,11 @@ def test_the_start_floor_is_an_option_of_the_quality_champion_rules(capsys):
         assert "champion_floor 'start' applies to" in capsys.readouterr().err
     assert parse_train_args(["--champion-floor", "start"])[0].champion_floor == "start"
     assert TrainConfig().champion_floor == "none"  # the default keeps every recorded run
+    with pytest.raises(SystemExit):
+        parse_train_args(["--champion", "sufficient"])
+    assert "needs --champion-floor start" in capsys.readouterr().err
+    assert parse_train_args(["--champion", "sufficient", "--champion-floor",
+                             "start"])[0].champion == "sufficient"
 
 
 def test_partner_and_top_k_are_robust_options(capsys):

@@ -54,7 +54,7 @@ PAPER_FIXED = ("champion", 1, "survival", "validated")
 options do not apply to paper)."""
 CHOICES = {"pairing": ("coevolution", "index"),
            "ranking": tuple(RANKINGS),
-           "champion": ("smooth", "sturdy", "calm", "validated", "argmax"),
+           "champion": ("smooth", "sturdy", "calm", "sufficient", "validated", "argmax"),
            "partner": ("best", "champion"), "fuzzy_surface": tuple(SURFACES), "start": tuple(STARTS),
            "champion_floor": ("none", "start")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
@@ -161,12 +161,14 @@ class TrainConfig:
     among the candidates that also take pushes near the capture-point bound about as well
     as the best: ``workers.push_validation``), "calm" (as "smooth", with
     a seed counted only when its walk is also smooth: chatter at most 0.25 in each plane),
-    "validated" (most seeds
+    "sufficient" (as "smooth", with each plane's RMS error counted only down to 95 % of the
+    start pair's, so a champion that tracks that well is replaced only by one that walks
+    more validation seeds or longer; needs ``champion_floor`` "start"), "validated" (most seeds
     walked, then the longest walk; success is all M seeds) or "argmax" (the top genome of
     each agent, validated only for the success test); None: the protocol's (robust
     "smooth"; paper keeps "validated")."""
     champion_floor: str = "none"
-    """robust, champion rules "smooth", "sturdy" and "calm": "none" (a candidate may trail
+    """robust, champion rules "smooth", "sturdy", "calm" and "sufficient": "none" (a candidate may trail
     the best record by the rule's slack of one validation seed) or "start" (it must also walk
     at least as many validation seeds as the start pair, the run's first incumbent: the
     search never trades a walked seed of its start for tracking; ``validation.select_champion``)."""
@@ -301,6 +303,10 @@ class TrainConfig:
                              f"protocol's champion rules {', '.join(QUALITY_RULES)}; "
                              f"champion {self.champion!r} under --protocol {self.protocol} "
                              f"keeps 'none'")
+        if self.champion == "sufficient" and self.champion_floor != "start":
+            raise ValueError(f"champion 'sufficient' sets its tracking bar from the start "
+                             f"pair's validation record and needs --champion-floor start, "
+                             f"got {self.champion_floor!r}")
         if not isinstance(self.confirmation_seeds, int) or self.confirmation_seeds < 0:
             raise ValueError(f"confirmation_seeds must be an integer >= 0, got "
                              f"{self.confirmation_seeds!r}")

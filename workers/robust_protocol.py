@@ -36,7 +36,8 @@ from .ranking import KEY_FIELDS, RANKINGS, deciding_shares, ranking_key, ranks
 from .seeds import scenario_seeds, validation_seeds
 from .confirmation import confirm, remember_start
 from .validation import (QUALITY_RULES, ValidationWalk, best_record, choice_floor, pair_key,
-                         race, select_champion, smooth_enough, successes_of, total_walk_s)
+                         race, select_champion, smooth_enough, successes_of, total_walk_s,
+                         tracking_bar_m)
 
 ROBUST_COLUMNS = [
     "mean_survived_x", "mean_survived_y", "best_survived_x", "best_survived_y",
@@ -59,6 +60,15 @@ DECIDED_COLUMNS = [f"decided_by_{field}_{plane}" for field in (*KEY_FIELDS, "tie
 """generations.csv columns of the ranking's key fields (those of the run's ranking are
 written): the share of the agent's genome pairs whose order that field decided, the first
 field in which their keys differ (``ranking.deciding_shares``; "tie": equal keys)."""
+
+
+def start_bar(ctx: GenerationContext, cache: dict) -> tuple | None:
+    """The tracking bar of champion rule "sufficient" (``validation.tracking_bar_m`` of the
+    start pair's validation record, which ``champion_floor`` "start" keeps); None under the
+    other rules."""
+    if ctx.config.champion != "sufficient":
+        return None
+    return tracking_bar_m(cache[ctx.memory["start_pair"]])
 
 
 def start_floor(ctx: GenerationContext, cache: dict) -> int:
@@ -279,7 +289,8 @@ class RobustProtocol:
         best_ever = best_record(cache, cfg.champion) if smooth else 0
         index, successes, walked = select_champion([cache[k] for _, _, k in unique],
                                                    cfg.champion, best_ever, scores, best_push,
-                                                   start_floor(ctx, cache))
+                                                   start_floor(ctx, cache),
+                                                   start_bar(ctx, cache))
         if cfg.confirmation_seeds and index != 0:  # a challenger to the incumbent (first)
             confirmed, more = confirm(ctx, unique[index][1], unique[index][2], cache, frozen)
             walks = walks + more
@@ -327,7 +338,8 @@ class RobustProtocol:
         cfg, record = ctx.config, chosen.record
         seeds = cfg.validation_seeds
         walks = [ValidationWalk.from_list(w) for w in record]
-        success = chosen.successes == seeds and (cfg.champion not in ("smooth", "sturdy")
+        success = chosen.successes == seeds and (cfg.champion not in ("smooth", "sturdy",
+                                                                      "sufficient")
                                                  or smooth_enough(record))
         x, y = AGENTS
         return {"best_fitness_x": scores.critic_scores[x][scores.order[x][0]],

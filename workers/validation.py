@@ -69,10 +69,14 @@ class ValidationWalk:
                 self.zmp_rms_x_m, self.zmp_rms_y_m, self.chatter_x_share, self.chatter_y_share]
 
 
-QUALITY_RULES = ("smooth", "calm", "sturdy")
+QUALITY_RULES = ("smooth", "calm", "sturdy", "sufficient")
 """Champion rules whose records keep the walks' quality figures and choose by tracking
 within SMOOTH_SLACK_SEEDS of the best record (``sturdy`` also within PUSH_SLACK of the best
-push score)."""
+push score; ``sufficient`` counting tracking only down to a bar set by the start pair)."""
+SUFFICIENT_RMS_SHARE = 0.95
+"""champion "sufficient": each plane's mean RMS ZMP error on the validation seeds counts
+only down to this share of the start pair's (below it the candidates track alike), so the
+champion stops trading walks for tracking once it tracks 5 % better than its start."""
 
 
 def successes_of(record: list, rule: str = "validated") -> int:
@@ -92,6 +96,32 @@ def tracking_error_m(walks: list[ValidationWalk]) -> float:
     if not values or any(math.isnan(v) for v in values):
         return math.inf
     return fixed_order.mean(values)
+
+
+def plane_errors_m(walks: list[ValidationWalk]) -> tuple[float, float]:
+    """Mean over the walks of each plane's RMS ZMP error (m): (sagittal, frontal); +inf for
+    a record without quality figures."""
+    if not walks:
+        return math.inf, math.inf
+    means = []
+    for plane in ("x", "y"):
+        values = [getattr(w, f"zmp_rms_{plane}_m") for w in walks]
+        means.append(math.inf if any(math.isnan(v) for v in values)
+                     else fixed_order.mean(values))
+    return means[0], means[1]
+
+
+def tracking_bar_m(start_record: list) -> tuple[float, float]:
+    """champion "sufficient": per plane, SUFFICIENT_RMS_SHARE of the start pair's mean RMS
+    error over the validation walks it has (m)."""
+    errors = plane_errors_m([ValidationWalk.from_list(w) for w in start_record])
+    return tuple(SUFFICIENT_RMS_SHARE * e for e in errors)
+
+
+def sufficient_error_m(walks: list[ValidationWalk], bar: tuple[float, float]) -> float:
+    """The tracking error the ``sufficient`` rule compares: the sum over both planes of the
+    mean RMS error, each counted no lower than its ``bar`` (m)."""
+    return fixed_order.fsum([max(e, b) for e, b in zip(plane_errors_m(walks), bar)])
 
 
 SMOOTH_SLACK_SEEDS = 1
@@ -122,7 +152,8 @@ def choice_floor(records: list[list], rule: str, best_ever: int = 0,
 
 def select_champion(records: list[list], rule: str = "validated", best_ever: int = 0,
                     push_scores: list | None = None, best_push: int = 0,
-                    start_floor: int = 0) -> tuple[int, int, float]:
+                    start_floor: int = 0, tracking_bar: tuple | None = None
+                    ) -> tuple[int, int, float]:
     """The best candidate on validation; ``records[c]`` holds one walk list per validation
     seed (``ValidationWalk``'s list form).
 
@@ -137,7 +168,11 @@ def select_champion(records: list[list], rule: str = "validated", best_ever: int
     - ``sturdy``: as ``smooth``, among the candidates whose push score (``push_scores[c]``,
       ``workers.push_validation``; None for one not push-walked) is within PUSH_SLACK of
       the bar (``sturdy_candidates``): ``best_push``, the best of the run, or, when no
-      candidate here that walks as well comes within PUSH_SLACK of that, the best of them.
+      candidate here that walks as well comes within PUSH_SLACK of that, the best of them;
+    - ``sufficient``: as ``smooth``, with each plane's tracking error counted no lower than
+      ``tracking_bar`` (``tracking_bar_m`` of the start pair's record), so candidates that
+      track better than the bar in both planes tie on tracking and the most seeds, then
+      the longest walk, then the incumbent decide.
 
     Under the quality rules, ``start_floor`` (the start pair's successes, ``champion_floor``
     "start") raises the floor to at least that, as far as some candidate here reaches it.
@@ -145,6 +180,8 @@ def select_champion(records: list[list], rule: str = "validated", best_ever: int
     Returns (index, successes, total walk time in s)."""
     if not records:
         raise ValueError("select_champion needs at least one candidate")
+    if rule == "sufficient" and tracking_bar is None:
+        raise ValueError("the sufficient champion rule needs the tracking bar of its start")
     floor = choice_floor(records, rule, best_ever, start_floor)
     eligible = [n for n, r in enumerate(records)
                 if rule not in QUALITY_RULES or successes_of(r, rule) >= floor]
@@ -154,7 +191,10 @@ def select_champion(records: list[list], rule: str = "validated", best_ever: int
     for n in eligible:
         walks = [ValidationWalk.from_list(w) for w in records[n]]
         walked = total_walk_s(records[n])
-        if rule in QUALITY_RULES:
+        if rule == "sufficient":
+            keys.append((-sufficient_error_m(walks, tracking_bar),
+                         successes_of(records[n], rule), walked, -n))
+        elif rule in QUALITY_RULES:
             keys.append((-tracking_error_m(walks), successes_of(records[n], rule), walked, -n))
         else:
             keys.append((successes_of(records[n], rule), walked, -n))
