@@ -498,3 +498,34 @@ def test_window_design_walks_only_the_runs_and_the_law_when_asked(experiment, ca
     for label in ("task", "dense", "dense×2"):
         assert frame[f"{label}_survived"].between(0, 2).all()
         assert (frame[f"{label}_time"] <= 1.0 + 1e-9).all()
+
+
+def test_same_search_tells_equal_actors_from_different_ones(experiment, tmp_path, capsys):
+    """The committed capped gafrl-b and gafrl-c champions of run seed 0 have the same actors
+    bit for bit and different critics; a copy with one actor parameter moved is told apart,
+    and so is a generation log that departs at a given generation. A folder without a
+    policy is refused by name."""
+    same = experiment("same_search")
+    first = BALANCE / "law-odd-capped-gafrl-b-seed0"
+    second = BALANCE / "law-odd-capped-gafrl-c-seed0"
+    same.main([str(first), str(second)])
+    out = capsys.readouterr().out
+    assert "agent_x actor: equal" in out and "agent_y actor: equal" in out
+    assert "agent_x critic: differ" in out
+    moved = tmp_path / "moved"
+    moved.mkdir()
+    policy = json.loads((second / "policy.json").read_text())
+    policy["agents"]["agent_y"]["genome"][3] += 0.5
+    (moved / "policy.json").write_text(json.dumps(policy))
+    log = pd.read_csv(second / "generations.csv")
+    log.loc[log["generation"] >= 4, "mean_survived_x"] += 1.0
+    log.to_csv(moved / "generations.csv", index=False)
+    same.main([str(second), str(moved)])
+    out = capsys.readouterr().out
+    assert "agent_x actor: equal" in out
+    assert "agent_y actor: differ, largest |difference| 0.5" in out
+    assert "agent_y critic: equal" in out and "other policy fields that differ: none" in out
+    assert "mean_survived_x: differs from generation 4" in out
+    assert "sim_seconds_total" not in out
+    with pytest.raises(SystemExit, match="empty: no policy.json"):
+        same.main([str(tmp_path / "empty"), str(second)])
