@@ -258,8 +258,10 @@ def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_
     table = keys.main([str(tmp_path / "w2"), "--from-generation", "2"])[str(tmp_path / "w2")]
     survived = table.set_index(["plane", "field"]).loc[("x", "survived"), "share"]
     assert survived == pytest.approx(rows.loc[1:, "decided_by_survived_x"].mean())
+    before_the_columns = (Path(__file__).parents[1] / "results" / "balance"
+                          / "law-odd-floor-gafrl-c-seed0")  # trained before ea5baa8
     with pytest.raises(SystemExit, match="no decided_by_"):
-        keys.main([str(Path(__file__).parent / "fixtures" / "tiny-robust")])
+        keys.main([str(before_the_columns)])
     # a success walks every validation seed (and, under the smooth champion, balances
     # smoothly on them: a record of 2 of 2 may still not be one)
     assert (~rows["success"] | (rows["validation_successes"] == 2)).all()
