@@ -84,6 +84,9 @@ def main(argv: list[str] | None = None) -> None:
                    if key not in ("agents", "critics")
                    and policies[0].get(key) != policies[1].get(key))
     print(f"  other policy fields that differ: {', '.join(other) or 'none'}")
+    for run in (args.first, args.second):
+        if not (run / "generations.csv").is_file():
+            raise SystemExit(f"{run}: no generations.csv; expected a finished run folder")
     logs = [pd.read_csv(run / "generations.csv") for run in (args.first, args.second)]
     differing = first_differing_generation(*logs)
     print(f"  generations.csv: {min(len(logs[0]), len(logs[1]))} generations in common")
