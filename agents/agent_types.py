@@ -140,6 +140,21 @@ def start_genome(actor: str, start: str = "table3") -> np.ndarray:
     return STARTS[start][actor]()
 
 
+def shrunk_toward_start(kind: str, champion, start, fraction: float) -> np.ndarray:
+    """An actor of ``kind`` between its search's ``start`` genome (``fraction`` 0) and the
+    ``champion`` (1): each genome decoded (an ASN's centres sorted, and mirrored under the
+    odd surface; a linear law's two gains), then (1 − f)·start + f·champion, exact at both
+    ends. Sorted groups stay sorted and mirrored ones mirrored, so it decodes as written.
+    ValueError for a fraction outside [0, 1]."""
+    if isinstance(fraction, bool) or not (isinstance(fraction, (int, float))
+                                          and np.isfinite(fraction) and 0 <= fraction <= 1):
+        raise ValueError(f"fraction must be a number in [0, 1] (0: the start, 1: the "
+                         f"champion), got {fraction!r}")
+    c = actor_from_genome(kind, champion).genome()
+    s = actor_from_genome(kind, start).genome()
+    return (1.0 - fraction) * s + fraction * c
+
+
 def initial_actor(agent_type: AgentType, rng: np.random.Generator):
     """The starting policy: Table 3 for fuzzy actors, its local gains for linear laws,
     random weights for NN actors."""

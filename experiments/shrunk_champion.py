@@ -5,7 +5,8 @@ runs, ``start_walks.py --table``), seeds that a downhill side push decides at th
 a departure from the start in either plane loses them. Their tracking gain over the law has
 slack (RMS error 0.2–0.5 cm under it). Does half the departure keep the walks and enough of
 the tracking? This is a champion rule applied after the search, so its result is what a run
-with the rule would return, bit for bit: the search does not see it.
+with the rule (``gafrl-train --champion-shrink F``) returns, bit for bit: the search does not
+see it.
 
 Each agent's actor is decoded (the ASN's centres sorted, and mirrored under the odd surface;
 a linear law's two gains), and its parameters become (1 − f)·s + f·c, with c the champion's and
@@ -27,13 +28,12 @@ law rows on the same seeds, from its reference cache), and prints the walks.
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from biped_marl.agents.agent_types import actor_from_genome, get_agent_type, start_genome
+from biped_marl.agents.agent_types import get_agent_type, shrunk_toward_start, start_genome
 from biped_marl.env import AGENTS
 from biped_marl.workers import artifacts
 from biped_marl.workers.balance_targets import law_rows
@@ -43,23 +43,11 @@ from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.run_folder import load_run
 
 
-def shrunk_genome(kind: str, champion, start, fraction: float) -> np.ndarray:
-    """The decoded parameters (1 − f)·s + f·c of an actor of ``kind`` between the decoded
-    ``start`` (f = 0) and ``champion`` (f = 1) genomes. ValueError for a fraction outside
-    [0, 1]."""
-    if not (isinstance(fraction, (int, float)) and math.isfinite(fraction)
-            and 0.0 <= fraction <= 1.0):
-        raise ValueError(f"fraction must be a number in [0, 1] (0: the start, 1: the "
-                         f"champion), got {fraction!r}")
-    c = actor_from_genome(kind, champion).genome()
-    s = actor_from_genome(kind, start).genome()
-    return (1.0 - fraction) * s + fraction * c  # exact at both ends
-
-
 def shrunk_policy(run: Path, fraction: float) -> dict:
     """The run's champion policy with each agent's actor shrunk toward the run's start by
-    ``fraction`` (:func:`shrunk_genome`). ValueError for a run whose actors have no start
-    (NN actors start at random) or that is not of the robust protocol."""
+    ``fraction`` (``agent_types.shrunk_toward_start``, as ``--champion-shrink`` returns it).
+    ValueError for a run whose actors have no start (NN actors start at random) or that is
+    not of the robust protocol."""
     config, _ = load_run(run)
     actor = get_agent_type(config.agent_type).actor
     if config.protocol != "robust" or actor not in ("fuzzy", "linear"):
@@ -68,9 +56,9 @@ def shrunk_policy(run: Path, fraction: float) -> dict:
                          f"{config.protocol}")
     policy = load_policy(run / "policy.json")
     start = start_genome(actor, config.start)
-    agents = {a: {**policy["agents"][a],
-                  "genome": shrunk_genome(policy["actor_kind"], policy["agents"][a]["genome"],
-                                          start, fraction)} for a in AGENTS}
+    kind = policy["actor_kind"]
+    agents = {a: {**policy["agents"][a], "genome": shrunk_toward_start(
+        kind, policy["agents"][a]["genome"], start, fraction)} for a in AGENTS}
     return {**policy, "agents": agents}
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from biped_marl.agents.agent_types import actor_from_genome, start_genome
+from biped_marl.agents.agent_types import actor_from_genome, shrunk_toward_start, start_genome
 from biped_marl.agents.linear_law import local_gains
 from biped_marl.workers import artifacts
 
@@ -38,16 +38,16 @@ def test_the_ends_are_the_start_and_the_champion_and_the_middle_lies_between(exp
             assert np.all(np.diff(group) > 0)  # still sorted
         low, high = sorted([local_gains(actor_from_genome("fuzzy-odd", genome))[0], 3.0])
         assert low < local_gains(actor)[0] < high
-    law = shrunk.shrunk_genome("linear", [1.0, 0.0], [3.0, 1.0], 0.25)
+    law = shrunk_toward_start("linear", [1.0, 0.0], [3.0, 1.0], 0.25)
     assert np.allclose(law, [2.5, 0.75])
 
 
 def test_a_fraction_outside_the_unit_interval_and_a_run_without_a_start_are_refused(
         experiment):
     shrunk = experiment("shrunk_champion")
-    for bad in (-0.1, 1.5, float("nan"), "half"):
+    for bad in (-0.1, 1.5, float("nan"), "half", True):
         with pytest.raises(ValueError, match="fraction must be a number in"):
-            shrunk.shrunk_genome("linear", [1.0, 0.0], [3.0, 1.0], bad)
+            shrunk_toward_start("linear", [1.0, 0.0], [3.0, 1.0], bad)
     with pytest.raises(ValueError, match="tracking-garl-seed0: shrinking toward the start"):
         shrunk.shrunk_policy(BALANCE / "tracking-garl-seed0", 0.5)
 
@@ -80,3 +80,37 @@ def test_the_walks_of_the_ends_are_the_champions_and_the_starts(experiment, tmp_
         assert list(summary["seeds"]) == [1, 1, 1]
     with pytest.raises(SystemExit, match="exists; choose a new folder"):
         shrunk.main([str(RUN), "--out", str(out)])
+
+
+def test_champion_shrink_is_a_robust_option_of_searched_fuzzy_and_linear_actors():
+    from biped_marl.workers.config import TrainConfig
+
+    assert TrainConfig(agent_type="ga-linear", champion_shrink=0.25).champion_shrink == 0.25
+    for bad in (0.0, 1.5, float("inf"), True):
+        with pytest.raises(ValueError, match="champion_shrink must be a number in"):
+            TrainConfig(agent_type="gafrl-c", champion_shrink=bad)
+    for agent, protocol in (("garl", "robust"), ("gafrl-c", "paper"), ("frl-c", "paper")):
+        with pytest.raises(ValueError, match="champion_shrink 0.5 shrinks a champion"):
+            TrainConfig(agent_type=agent, protocol=protocol, champion_shrink=0.5)
+
+
+def test_a_run_under_champion_shrink_searches_as_without_and_returns_the_shrunk_pair(
+        experiment, tmp_path):
+    """The committed tiny run's command with --champion-shrink 0.5: the same generations,
+    byte for byte, and the policy that experiments/shrunk_champion.py makes of the committed
+    champion."""
+    import shlex
+
+    from biped_marl.workers.cli import train_main
+
+    committed = Path(__file__).resolve().parent / "fixtures" / "tiny-robust"
+    argv = shlex.split(json.loads((committed / "config.json").read_text())["command"])
+    argv[argv.index("--out") + 1] = str(tmp_path / "shrunk")
+    train_main([*argv[1:], "--quiet", "--workers", "2", "--champion-shrink", "0.5"])
+    out = tmp_path / "shrunk"
+    assert (out / "generations.csv").read_bytes() == (committed / "generations.csv").read_bytes()
+    returned = json.loads((out / "policy.json").read_text())["agents"]
+    expected = experiment("shrunk_champion").shrunk_policy(committed, 0.5)["agents"]
+    for agent in ("agent_x", "agent_y"):
+        assert np.array_equal(returned[agent]["genome"], expected[agent]["genome"])
+    assert json.loads((out / "config.json").read_text())["config"]["champion_shrink"] == 0.5

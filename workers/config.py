@@ -40,7 +40,7 @@ RENAMED_FIELDS = {"agent": "agent_type", "fuzzy_start": "start"}
 """Older names of TrainConfig fields, as config.json and checkpoints written before the
 rename hold them (``current_fields`` reads them under the current names)."""
 ADDED_FIELDS = {"fuzzy_surface": "free", "start": "table3", "champion_floor": "none",
-                "confirmation_seeds": 0}
+                "confirmation_seeds": 0, "champion_shrink": 1.0}
 """TrainConfig fields added after runs were recorded, with the value that every run recorded
 before them computed with (``current_fields`` reads a missing one as that value)."""
 FLAG_NAMES = {"stop_on_success": "--keep-going", "common_seeds": "--no-common-seeds",
@@ -177,6 +177,11 @@ class TrainConfig:
     stream) that a candidate chosen over the incumbent, and the start pair once, also walk;
     it takes over only if it walks at least as many of the M + C seeds as the start (0: no
     confirmation; ``workers.confirmation``)."""
+    champion_shrink: float = 1.0
+    """robust, population-searched fuzzy and linear actors: the share f of the champion's
+    departure from its search's start that the run returns: each agent's decoded actor is
+    (1 − f)·start + f·champion (1: the champion itself; ``agent_types.shrunk_toward_start``).
+    The search never sees it: it shapes the policy written and walked on the held-out seeds."""
     partner: str | None = None
     """robust, coevolution: whom each genome walks with: "champion" (the other agent's
     validated champion) or "best" (the other agent's top genome of the previous generation,
@@ -314,6 +319,7 @@ class TrainConfig:
             raise ValueError(f"confirmation_seeds {self.confirmation_seeds} confirms a "
                              f"challenger against the start pair and needs "
                              f"--champion-floor start, got {self.champion_floor!r}")
+        self._check_champion_shrink(agent_type)
         if not isinstance(self.stop_on_success, bool):
             raise ValueError(f"stop_on_success must be true or false, got "
                              f"{self.stop_on_success!r}")
@@ -348,6 +354,20 @@ class TrainConfig:
                              f"{self.disturbances!r}")
         self.ga_config()  # population and probabilities
         env_config_from_dict(self.env_config_dict())  # the env the workers will build
+
+    def _check_champion_shrink(self, agent_type) -> None:
+        """champion_shrink: a number in (0, 1]; below 1 only where a search has a start."""
+        f = self.champion_shrink
+        if isinstance(f, bool) or not (isinstance(f, (int, float)) and math.isfinite(f)
+                                       and 0 < f <= 1):
+            raise ValueError(f"champion_shrink must be a number in (0, 1] (1: the champion "
+                             f"itself), got {f!r}")
+        if f != 1 and (self.protocol != "robust" or agent_type.learning != "ga"
+                       or agent_type.actor not in ("fuzzy", "linear")):
+            raise ValueError(f"champion_shrink {f!r} shrinks a champion toward its search's "
+                             f"start: a robust-protocol option of the population-searched "
+                             f"fuzzy and linear actors; agent type {self.agent_type!r} under "
+                             f"--protocol {self.protocol} keeps 1")
 
     @property
     def agent_spec(self):

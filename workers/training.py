@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from biped_marl.agents.agent_types import (actor_from_genome, initial_actor, initial_critic,
-                                           initial_search, search_from_dict)
+                                           initial_search, search_from_dict,
+                                           shrunk_toward_start, start_genome)
 from biped_marl.agents.critics import critic_from_dict
 
 from . import artifacts
@@ -242,6 +243,16 @@ class Trainer:
                               artifacts.GENERATION_COLUMNS + self.protocol.columns + extra)
         artifacts.write_table(self.out / "timings.csv", state.timings)
 
+    def _returned(self, state: RunState) -> dict:
+        """The genomes the run returns: the champion's, or under ``champion_shrink`` f < 1
+        the actors (1 − f)·start + f·champion (``agent_types.shrunk_toward_start``)."""
+        f = self.config.champion_shrink
+        if f == 1:
+            return {a: np.asarray(state.champion[a]) for a in AGENTS}
+        start = start_genome(self.config.agent_spec.actor, self.config.start)
+        return {a: shrunk_toward_start(self.actor_kind, state.champion[a], start, f)
+                for a in AGENTS}
+
     def _finish(self, state: RunState) -> dict:
         cfg = self.config
         for logger in self.loggers:
@@ -251,7 +262,7 @@ class Trainer:
             first.unlink()  # the first success was the last walk: keep no byte copy
         artifacts.write_exports(self.out / "export_final.npz", self._exports(state))
         policy = {"agent": cfg.agent_type, "actor_kind": self.actor_kind,
-                  "agents": {a: {"genome": np.asarray(state.champion[a])} for a in AGENTS},
+                  "agents": {a: {"genome": g} for a, g in self._returned(state).items()},
                   "critics": state.critics, "env": cfg.env_config_dict()}
         artifacts.write_policy(self.out / "policy.json", policy)
         held_out = evaluate_policy(self.pool, policy, cfg.seed, cfg.held_out_seeds,
