@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from biped_marl.agents.agent_types import get_agent_type, shrunk_toward_start, start_genome
