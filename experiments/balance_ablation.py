@@ -1,7 +1,8 @@
-"""The balance ablation: what each choice of the robust default does to how the champion
-balances, run seed by run seed, against the default and the linear law (3, 1).
+"""The balance ablation: what each choice of the robust protocol does to how the champion
+balances, run seed by run seed, against the first row and the linear law (3, 1).
 
-Each row is the robust default (gafrl-c, ``--max-sim-seconds 56000``) with the gafrl-train
+Each row is the first row (``DEFAULT``: gafrl-c under the robust default until 2026-12-22,
+``--max-sim-seconds 56000``) with the gafrl-train
 options of ``ROWS`` changed, on each run seed of ``--seeds``; its run folder is
 ``<root>/<folder>`` with the seed filled in. A folder trained under other options than its row
 states is refused by name (the table cannot mislabel a run), and a missing one is listed as
@@ -11,7 +12,7 @@ Per run it prints the held-out walks against the law's (McNemar), the balance-qu
 figures (chatter, RMS ZMP error, Sm per plane, as ``held_out_summary.csv`` pools them), J50
 per direction from the run's push grid (``<push-root>/<folder>``, else ``-``), the targets
 met (``workers.balance_targets``), the training's simulated seconds and generations, and
-then, for every row but the default, the paired difference from the default's champion on
+then, for every row but the first, the paired difference from the first row's champion on
 the same 50 seeds (the per-walk figures, mean with a bootstrap 95 % interval; ``*`` where
 it excludes 0), and per row the pooled walks and the runs that met each target. The per-run
 table goes to ``--out`` as CSV.
@@ -34,10 +35,14 @@ import pandas as pd
 from biped_marl.workers.balance_targets import PUSH_DIRECTIONS, read_j50, score_run
 from biped_marl.workers.statistics import bootstrap_mean_interval
 
-DEFAULT = ("--agent", "gafrl-c", "--max-sim-seconds", "56000")
-"""The default row's gafrl-train options (besides seed, out and where it runs)."""
+DEFAULT = ("--agent", "gafrl-c", "--max-sim-seconds", "56000", "--ranking", "graded-tracking",
+           "--start", "table3", "--fuzzy-surface", "free", "--champion-floor", "none",
+           "--champion-shrink", "1")
+"""The first row's gafrl-train options (besides seed, out and where it runs): the robust
+protocol's default for gafrl-c until 2026-12-22, which every row changes (today's default
+for the GAFRL types is ``config.SEARCHED_FUZZY_DEFAULTS``)."""
 ROWS: dict[str, tuple[str, tuple[str, ...]]] = {
-    "default (graded-tracking)": ("tracking-gafrl-c-seed{seed}", ()),
+    "earlier default (graded-tracking, Table 3 start)": ("tracking-gafrl-c-seed{seed}", ()),
     "no critic (its key held at 0)": ("nocritic-gafrl-c-seed{seed}",
                                       ("--critic-warmup-generations", "100")),
     "odd fuzzy surface (no offset)": ("odd-gafrl-c-seed{seed}", ("--fuzzy-surface", "odd")),

@@ -69,8 +69,12 @@ def test_the_fuzzy_surface_option_is_checked_and_old_runs_read_as_free():
     from biped_marl.workers.config import TrainConfig
     from biped_marl.workers.run_folder import RunFolder
 
-    assert TrainConfig(fuzzy_surface="odd").actor_kind == "fuzzy-odd"
-    assert TrainConfig(agent_type="gafrl-a").actor_kind == "fuzzy"
+    from biped_marl.workers.config import current_fields
+
+    assert TrainConfig(fuzzy_surface="odd", agent_type="cmaes-fuzzy").actor_kind == "fuzzy-odd"
+    assert TrainConfig(agent_type="gafrl-a", fuzzy_surface="free").actor_kind == "fuzzy"
+    assert TrainConfig(agent_type="gafrl-a").actor_kind == "fuzzy-odd"  # the GAFRL default
+    assert TrainConfig(agent_type="cmaes-fuzzy").actor_kind == "fuzzy"
     with pytest.raises(ValueError, match="fuzzy_surface 'odd' is a robust-protocol option"):
         TrainConfig(agent_type="garl", fuzzy_surface="odd")
     with pytest.raises(ValueError, match="fuzzy_surface 'odd' is a robust-protocol option"):
@@ -81,6 +85,7 @@ def test_the_fuzzy_surface_option_is_checked_and_old_runs_read_as_free():
     run = ROOT / "results" / "balance" / "tracking-gafrl-c-seed0"
     saved = json.loads((run / "config.json").read_text())["config"]
     assert "fuzzy_surface" not in saved
+    saved = current_fields(saved)
     config = TrainConfig(**{k: v for k, v in saved.items() if k != "out"})
     assert RunFolder(run).finished_config_differs(config.result_affecting()) == []
     odd = TrainConfig(**{**{k: v for k, v in saved.items() if k != "out"},
@@ -108,6 +113,7 @@ def test_the_start_option_is_checked_and_old_runs_read_as_table3():
     saved = {k: v for k, v in json.loads((run / "config.json").read_text())["config"].items()
              if k != "out"}
     assert "start" not in saved
+    saved = current_fields(saved)
     assert RunFolder(run).finished_config_differs(TrainConfig(**saved).result_affecting()) == []
     law = TrainConfig(**{**saved, "start": "law"})
     assert RunFolder(run).finished_config_differs(law.result_affecting()) == ["start"]

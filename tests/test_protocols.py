@@ -11,7 +11,7 @@ from biped_marl.agents.agent_types import get_agent_type, initial_critic, start_
 from biped_marl.agents.asn import expert_genome
 from biped_marl.env import BipedWalkEnv
 from biped_marl.workers.cli import parse_train_args, train_main
-from biped_marl.workers.config import TrainConfig
+from biped_marl.workers.config import TrainConfig, current_fields
 from biped_marl.workers.evaluation import AGENTS, rollout
 from biped_marl.workers.pool import InProcessPool, WorkerPool
 from biped_marl.workers.validation import (best_record, choice_floor, lookahead, pair_key,
@@ -324,9 +324,11 @@ def test_the_start_floor_is_an_option_of_the_quality_champion_rules(capsys):
             parse_train_args(["--champion-floor", "start", *bad])
         assert "champion_floor 'start' applies to" in capsys.readouterr().err
     assert parse_train_args(["--champion-floor", "start"])[0].champion_floor == "start"
-    assert TrainConfig().champion_floor == "none"  # the default keeps every recorded run
+    assert TrainConfig().champion_floor == "start"  # the GAFRL types' default
+    assert TrainConfig(agent_type="garl").champion_floor == "none"
+    assert current_fields({})["champion_floor"] == "none"  # what every earlier run used
     with pytest.raises(SystemExit):
-        parse_train_args(["--champion", "sufficient"])
+        parse_train_args(["--champion", "sufficient", "--champion-floor", "none"])
     assert "needs --champion-floor start" in capsys.readouterr().err
     assert parse_train_args(["--champion", "sufficient", "--champion-floor",
                              "start"])[0].champion == "sufficient"
@@ -666,7 +668,7 @@ def test_confirmation_walks_the_challenger_and_the_start_and_counts_the_walks(tm
 
 def test_confirmation_needs_the_start_floor_and_a_count(capsys):
     with pytest.raises(SystemExit):
-        parse_train_args(["--confirmation-seeds", "16"])
+        parse_train_args(["--confirmation-seeds", "16", "--champion-floor", "none"])
     assert "needs --champion-floor start" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         parse_train_args(["--champion-floor", "start", "--confirmation-seeds", "-1"])

@@ -77,7 +77,7 @@ def test_the_push_grade_ranks_right_after_the_windows_survived():
     # window still ranks below both; among equal grades smoothness decides
     assert fitness[1] > fitness[0] > fitness[2]
     assert fitness[3] > fitness[1]
-    plain = TrainConfig()
+    plain = TrainConfig(ranking="graded-tracking")
     assert ranking_key(plain, 5, "agent_x", rough, 1.0) < ranking_key(plain, 5, "agent_x",
                                                                      smooth, 1.0)
     with pytest.raises(ValueError, match="needs the genome's push grade"):

@@ -15,7 +15,7 @@ from biped_marl.feedback import FEEDBACKS
 from biped_marl.tasks import PRESETS
 
 from .config import CHOICES as ROBUST_CHOICES
-from .config import PROTOCOL_DEFAULTS
+from .config import BASE_DEFAULTS, PROTOCOL_DEFAULTS, SEARCHED_FUZZY_DEFAULTS
 from .config import FLAG_NAMES  # noqa: F401  (re-exported: the CLI's boolean flags)
 from .config import OPTION_ALIASES, OPTION_NAMES, STOP_FLAG, TrainConfig, option_name
 
@@ -282,6 +282,15 @@ def eval_cli() -> int:
     return 0
 
 
+def _none_default(field_name: str) -> str:
+    """Whose default a field left as None takes (``config.type_defaults``, then
+    ``config.PROTOCOL_DEFAULTS``)."""
+    by_type = field_name in BASE_DEFAULTS or field_name in SEARCHED_FUZZY_DEFAULTS
+    by_protocol = any(field_name in d for d in PROTOCOL_DEFAULTS.values())
+    return {(True, True): "the type's and protocol's", (True, False): "the type's"}.get(
+        (by_type, by_protocol), "the protocol's")
+
+
 def options_markdown() -> str:
     """Every ``gafrl-train`` option as a Markdown table (docs/training.md embeds it, and a
     test checks that the page carries the current one)."""
@@ -291,7 +300,7 @@ def options_markdown() -> str:
     rows = ["| option | default | meaning |", "|---|---|---|"]
     for f in dataclasses.fields(TrainConfig):
         flag = FLAG_NAMES.get(f.name, option_name(f.name))
-        default = "the protocol's" if f.default is None else (
+        default = _none_default(f.name) if f.default is None else (
             "on" if f.name in FLAG_NAMES else f"`{f.default}`")
         text = docs[f.name].replace("|", "\\|")
         if f.name in CHOICES:

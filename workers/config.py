@@ -28,6 +28,18 @@ mutation probability 0.1 at one site, U(−1, 1) gene-scale steps) with the near
 of the first build; ``robust`` gives the search the reach to move the expert's gains
 (about 6.6°/unit) to gains like (3, 1) within the budget, with longer windows than paper
 (docs/experiments/learning.md)."""
+SEARCHED_FUZZY_DEFAULTS = {"ranking": "graded-margin-capped", "start": "law",
+                           "fuzzy_surface": "odd", "champion_floor": "start",
+                           "champion_shrink": 0.25}
+"""The robust protocol's defaults for the GA-searched fuzzy actors (gafrl-a, gafrl-b and
+gafrl-c), which take precedence over ``PROTOCOL_DEFAULTS``: start at the law (3, 1) on a
+mirrored surface, rank by the capped frontal margin, keep no champion that walks fewer
+validation seeds than the start, and return a quarter of the champion's departure from it.
+Chosen on run seeds 0-2 and checked on run seed 3 (docs/experiments/balance-quality.md,
+"A champion shrunk toward its start")."""
+BASE_DEFAULTS = {"start": "table3", "fuzzy_surface": "free", "champion_floor": "none",
+                 "champion_shrink": 1.0}
+"""The values of these fields for every other agent type and protocol."""
 NON_RESULT_FIELDS = frozenset({"workers", "address", "out", "max_generations",
                                "max_sim_seconds", "reference_cache", "trace_digits"})
 """TrainConfig fields that say where and how long a run executes, not what it computes."""
@@ -58,6 +70,16 @@ CHOICES = {"pairing": ("coevolution", "index"),
            "partner": ("best", "champion"), "fuzzy_surface": tuple(SURFACES), "start": tuple(STARTS),
            "champion_floor": ("none", "start")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
+
+
+def type_defaults(protocol: str, agent_type) -> dict:
+    """The defaults that depend on the agent type as well as the protocol (before
+    ``PROTOCOL_DEFAULTS``): ``SEARCHED_FUZZY_DEFAULTS`` for the robust protocol's GA-searched
+    fuzzy actors, else ``BASE_DEFAULTS``."""
+    if (protocol == "robust" and agent_type.actor == "fuzzy" and agent_type.learning == "ga"
+            and agent_type.search == "ga"):
+        return SEARCHED_FUZZY_DEFAULTS
+    return BASE_DEFAULTS
 
 
 def current_fields(record: dict) -> dict:
@@ -152,8 +174,10 @@ class TrainConfig:
     survived, time survived, then the critic's mean value), "survival" (the same, then
     the critic's 1/(mean|r̂| + ε)), "tracking" (the same, then the measured Table 4
     reinforcement: no critic) or "critic" (the paper's per-window 1/|r̂| with the faller
-    cap, averaged over the K windows); ``ranking.ranking_key``. None: the protocol's
-    (robust "graded-tracking"; paper has no ranking and keeps "survival")."""
+    cap, averaged over the K windows); ``ranking.ranking_key``. None: the type's and the
+    protocol's (robust: "graded-margin-capped" for gafrl-a, gafrl-b and gafrl-c,
+    ``SEARCHED_FUZZY_DEFAULTS``, else "graded-tracking"; paper has no ranking and keeps
+    "survival")."""
     champion: str | None = None
     """robust: "smooth" (the best of the candidates on the M validation seeds: most seeds
     walked, then the smallest RMS ZMP tracking error of its walks, then the longest walk;
@@ -167,21 +191,25 @@ class TrainConfig:
     walked, then the longest walk; success is all M seeds) or "argmax" (the top genome of
     each agent, validated only for the success test); None: the protocol's (robust
     "smooth"; paper keeps "validated")."""
-    champion_floor: str = "none"
-    """robust, champion rules "smooth", "sturdy", "calm" and "sufficient": "none" (a candidate may trail
-    the best record by the rule's slack of one validation seed) or "start" (it must also walk
-    at least as many validation seeds as the start pair, the run's first incumbent: the
-    search never trades a walked seed of its start for tracking; ``validation.select_champion``)."""
+    champion_floor: str | None = None
+    """robust, champion rules "smooth", "sturdy", "calm" and "sufficient": "none" (a candidate
+    may trail the best record by the rule's slack of one validation seed) or "start" (it must
+    also walk at least as many validation seeds as the start pair, the run's first incumbent:
+    the search never trades a walked seed of its start for tracking;
+    ``validation.select_champion``). None: "start" for the robust gafrl-a, gafrl-b and
+    gafrl-c (``SEARCHED_FUZZY_DEFAULTS``), else "none"."""
     confirmation_seeds: int = 0
     """robust, ``champion_floor`` "start": the C seeds after the M validation seeds (the same
     stream) that a candidate chosen over the incumbent, and the start pair once, also walk;
     it takes over only if it walks at least as many of the M + C seeds as the start (0: no
     confirmation; ``workers.confirmation``)."""
-    champion_shrink: float = 1.0
+    champion_shrink: float | None = None
     """robust, population-searched fuzzy and linear actors: the share f of the champion's
     departure from its search's start that the run returns: each agent's decoded actor is
     (1 − f)·start + f·champion (1: the champion itself; ``agent_types.shrunk_toward_start``).
-    The search never sees it: it shapes the policy written and walked on the held-out seeds."""
+    The search never sees it: it shapes the policy written and walked on the held-out seeds.
+    None: 0.25 for the robust gafrl-a, gafrl-b and gafrl-c (``SEARCHED_FUZZY_DEFAULTS``),
+    else 1."""
     partner: str | None = None
     """robust, coevolution: whom each genome walks with: "champion" (the other agent's
     validated champion) or "best" (the other agent's top genome of the previous generation,
@@ -189,16 +217,19 @@ class TrainConfig:
     (robust "best"; paper has no partner)."""
     critic_warmup_generations: int = 0
     """robust: generations in which the critic's score does not enter the ranking."""
-    fuzzy_surface: str = "free"
+    fuzzy_surface: str | None = None
     """robust, fuzzy actors: "free" (the paper's ASN: each group of MF centres evolves
     freely) or "odd" (the centres mirrored about zero: θ(−Δzmp, −Δżmp) = −θ(Δzmp, Δżmp)
-    and no command at zero error, as for a linear law; ``agents.asn``)."""
-    start: str = "table3"
+    and no command at zero error, as for a linear law; ``agents.asn``). None: "odd" for the
+    robust gafrl-a, gafrl-b and gafrl-c (``SEARCHED_FUZZY_DEFAULTS``), else "free"."""
+    start: str | None = None
     """robust, fuzzy and linear actors: where the search starts: "table3" (the paper's §5.1:
     Table 3's MFs, or their local gains for a linear law), "law" (the reference linear law
     (3, 1): Table 3's rules with the input MFs stretched so that the surface is that law on
     its inner cells, or the two gains) or "law-wide" (that law out to the ±10° swing limit
-    along each input, where "law"'s surface stops at 6.6°; ``agent_types.STARTS``)."""
+    along each input, where "law"'s surface stops at 6.6°; ``agent_types.STARTS``). None:
+    "law" for the robust gafrl-a, gafrl-b and gafrl-c (``SEARCHED_FUZZY_DEFAULTS``), else
+    "table3"."""
     max_sim_seconds: float = 60000.0
     """Training budget (simulated s: windows, validation and champion walks, not the final
     held-out walks); a run stops before a generation once it has spent it."""
@@ -244,7 +275,8 @@ class TrainConfig:
             raise ValueError(f"agent type {self.agent_type!r} is the robust protocol's CMA-ES "
                              f"baseline and accepts only --protocol robust, got "
                              f"{self.protocol!r}")
-        for name, value in PROTOCOL_DEFAULTS[self.protocol].items():
+        for name, value in [*type_defaults(self.protocol, agent_type).items(),
+                            *PROTOCOL_DEFAULTS[self.protocol].items()]:
             if getattr(self, name) is None:
                 object.__setattr__(self, name, value)
         for name, allowed in CHOICES.items():
