@@ -250,8 +250,9 @@ def test_preset_walks_compares_controllers_seed_by_seed(tmp_path, shared_ray):
 def test_the_quick_job_says_plainly_where_the_champion_stands():
     from biped_marl.workers.quick import verdict
 
-    def row(k, low, high):
-        return {"successes": k, "wilson_low": low, "wilson_high": high}
+    def row(k, low, high, rms_x=0.04, rms_y=0.04):
+        return {"successes": k, "wilson_low": low, "wilson_high": high,
+                "zmp_rms_x_m": rms_x, "zmp_rms_y_m": rms_y}
 
     ahead = verdict({"champion": row(15, 0.53, 0.89), "expert": row(4, 0.08, 0.42),
                      "linear": row(19, 0.76, 0.99)})
@@ -262,6 +263,15 @@ def test_the_quick_job_says_plainly_where_the_champion_stands():
     assert "did not learn" in verdict({"champion": row(2, 0.03, 0.3), "expert": row(4, 0.08,
                                                                                     0.42),
                                        "linear": row(2, 0.03, 0.3)})[0]
+    from_law = verdict({"champion": row(16, 0.58, 0.92, rms_x=0.036), "expert": row(2, 0.03, 0.3),
+                        "linear": row(16, 0.58, 0.92, rms_x=0.037)}, start="law")
+    assert "started at the hand-tuned linear law" in from_law[0] and "walks 2" in from_law[0]
+    assert "as many seeds" in from_law[1]
+    assert from_law[2] == ("It tracks the desired ZMP more closely than the law in the "
+                           "sagittal plane.")
+    assert "no more closely" in verdict({"champion": row(16, 0.58, 0.92, rms_x=0.04),
+                                         "expert": row(2, 0.03, 0.3),
+                                         "linear": row(16, 0.58, 0.92, rms_x=0.037)}, "law")[2]
 
 
 def test_graded_ranking_sees_less_chatter_where_no_window_is_smooth():

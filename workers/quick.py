@@ -25,30 +25,44 @@ QUICK = {"agent_type": "gafrl-c", "seed": 0, "max_sim_seconds": QUICK_BUDGET_S,
 """The quick job's TrainConfig fields; everything else is the default."""
 
 
-def verdict(rows: dict) -> list[str]:
+def verdict(rows: dict, start: str = "table3") -> list[str]:
     """Plain sentences on the champion against the expert and the linear law, from their
-    held-out summaries (by controller name)."""
+    held-out summaries (by controller name); ``start`` is where the search started
+    (``TrainConfig.start``)."""
     champion, expert, law = rows["champion"], rows["expert"], rows["linear"]
-    lines = []
-    if champion["wilson_low"] > expert["wilson_high"]:
-        lines.append("The champion walks clearly more held-out seeds than the untrained expert "
-                     "it started from (the Wilson intervals are apart).")
-    elif champion["successes"] > expert["successes"]:
-        lines.append("The champion walks more held-out seeds than the expert, but the "
-                     "intervals overlap: this short run does not show learning beyond doubt.")
+    if start == "table3":
+        lines = [_against_expert(champion, expert)]
     else:
-        lines.append("The champion walks no more held-out seeds than the expert: this short "
-                     "run did not learn.")
+        lines = [f"The search started at the hand-tuned linear law (3, 1) as a fuzzy surface "
+                 f"(--start {start}), not at the untrained expert, which walks "
+                 f"{expert['successes']} of these seeds."]
     if champion["wilson_high"] < law["wilson_low"]:
         lines.append("It is still clearly behind the hand-tuned linear law (3, 1); full runs "
-                     "(60,000 simulated s) reach the law's rate: see the README's Results.")
+                     "(56,000 simulated s) reach the law's rate: see the README.")
     elif champion["successes"] < law["successes"]:
         lines.append(f"It walks fewer seeds than the hand-tuned linear law (3, 1) "
                      f"({champion['successes']} against {law['successes']}), within the "
                      f"intervals.")
     else:
         lines.append("It walks as many seeds as the hand-tuned linear law (3, 1) or more.")
+    closer = [name for plane, name in (("x", "sagittal"), ("y", "frontal"))
+              if champion[f"zmp_rms_{plane}_m"] < law[f"zmp_rms_{plane}_m"]]
+    lines.append(f"It tracks the desired ZMP more closely than the law in the "
+                 f"{' and '.join(closer)} plane{'s' if len(closer) > 1 else ''}."
+                 if closer else "It tracks the desired ZMP no more closely than the law.")
     return lines
+
+
+def _against_expert(champion: dict, expert: dict) -> str:
+    """The sentence on a champion whose search started at the untrained expert."""
+    if champion["wilson_low"] > expert["wilson_high"]:
+        return ("The champion walks clearly more held-out seeds than the untrained expert "
+                "it started from (the Wilson intervals are apart).")
+    if champion["successes"] > expert["successes"]:
+        return ("The champion walks more held-out seeds than the expert, but the intervals "
+                "overlap: this short run does not show learning beyond doubt.")
+    return ("The champion walks no more held-out seeds than the expert: this short run did "
+            "not learn.")
 
 
 def run_quick(out: Path, workers: int) -> dict:
@@ -68,8 +82,8 @@ def run_quick(out: Path, workers: int) -> dict:
         resume = (out / "checkpoint.json").exists()
         saved = folder.open(config.result_affecting(), resume=resume, overwrite=not resume)
         print(f"{'resuming' if resume else 'training'} robust gafrl-c (population "
-              f"{config.population}, budget {config.max_sim_seconds:.0f} simulated s) -> {out}",
-              flush=True)
+              f"{config.population}, from --start {config.start}, budget "
+              f"{config.max_sim_seconds:.0f} simulated s) -> {out}", flush=True)
         with WorkerPool(config.env_config_dict(), workers=workers) as pool:
             summary = Trainer(config, pool).run(folder=folder, saved=saved)
     rows = {row["controller"]: row for row in summary["held_out"]}
@@ -82,7 +96,7 @@ def run_quick(out: Path, workers: int) -> dict:
               f"{r['wilson_high']:.2f}]  chatter {r['chatter_x_share']:.2f} / "
               f"{r['chatter_y_share']:.2f}  RMS {100 * r['zmp_rms_x_m']:.1f} / "
               f"{100 * r['zmp_rms_y_m']:.1f} cm")
-    for line in verdict(rows):
+    for line in verdict(rows, config.start):
         print(line)
     curve = plot_learning_curve(out, out / "learning_curve.png")
     tracking = plot_zmp_tracking(out / "zmp_last.csv", out / "zmp_tracking.png",
