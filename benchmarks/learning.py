@@ -154,7 +154,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     p.add_argument("--seeds", default=",".join(map(str, RUN_SEEDS)))
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--max-sim-seconds", type=float, default=None,
-                   help="override the training budget (default: the protocol's 60,000)")
+                   help="override the training budget (default: gafrl-train's 56,000)")
     p.add_argument("--held-out-seeds", type=int, default=None,
                    help="override the held-out seed count (default: 50); for smoke tests")
     p.add_argument("--train-args", default="",

@@ -53,6 +53,7 @@ def test_the_quarter_rows_are_what_the_default_returns(agent, seed):
     quarter = BALANCE / f"quarter-law-odd-capped-{agent}-seed{seed}"
     default = TrainConfig(agent_type=agent, seed=seed)
     assert _differs(default, _saved(searched)) == {"champion_shrink": (1.0, 0.25)}
+    assert default.max_sim_seconds == _saved(searched)["max_sim_seconds"]  # and its budget
     replay = json.loads((quarter / "replay.json").read_text())
     assert replay["run"] == searched.name
     assert "'law' by the fraction 0.25" in replay["replayed"]
@@ -60,7 +61,9 @@ def test_the_quarter_rows_are_what_the_default_returns(agent, seed):
 
 def test_the_run_trained_on_run_seed_3_is_the_default():
     run = BALANCE / "law-odd-capped-shrunk-gafrl-b-seed3"
-    assert _differs(TrainConfig(agent_type="gafrl-b", seed=3), _saved(run)) == {}
+    default = TrainConfig(agent_type="gafrl-b", seed=3)
+    assert _differs(default, _saved(run)) == {}
+    assert default.max_sim_seconds == _saved(run)["max_sim_seconds"]
 
 
 def test_a_run_recorded_before_the_options_reads_as_it_computed():

@@ -230,9 +230,11 @@ class TrainConfig:
     along each input, where "law"'s surface stops at 6.6°; ``agent_types.STARTS``). None:
     "law" for the robust gafrl-a, gafrl-b and gafrl-c (``SEARCHED_FUZZY_DEFAULTS``), else
     "table3"."""
-    max_sim_seconds: float = 60000.0
+    max_sim_seconds: float = 56000.0
     """Training budget (simulated s: windows, validation and champion walks, not the final
-    held-out walks); a run stops before a generation once it has spent it."""
+    held-out walks); a run stops before a generation once it has spent it, so the last
+    generation may overshoot it (by up to about 4,200 s under robust): 56,000 keeps a run
+    within 60,000."""
     reference_cache: str | None = None
     """Folder caching the references' held-out walks; None: the run folder."""
     trace_digits: int = 6

@@ -53,8 +53,8 @@ class ReproduceArgs:
     """Iteration limit of a paper-protocol or FRL run (20, with 10 held-out seeds for these
     runs, keeps the worst case of the whole reproduction under 12 h at 36 simulated s per
     wall s, the robust runs' measured rate; they mostly stop within a few iterations)."""
-    max_sim_seconds: float = 60000.0
-    """Training budget of a robust or CMA-ES run (simulated s)."""
+    max_sim_seconds: float = TrainConfig.max_sim_seconds
+    """Training budget of a robust or CMA-ES run (simulated s; the gafrl-train default)."""
     population: int = 100
     """GA population of the paper protocol (paper: 100)."""
     paper_held_out_seeds: int = 10
