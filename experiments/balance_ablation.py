@@ -106,6 +106,11 @@ ROWS: dict[str, tuple[str, tuple[str, ...]]] = {
                                             ("--agent", "ga-linear")),
     "ga-linear started at the law (3, 1)": ("law-ga-linear-seed{seed}",
                                             ("--agent", "ga-linear", "--start", "law")),
+    "today's default without the critic (its key held at 0)": (
+        "default-nocritic-gafrl-c-seed{seed}",
+        ("--start", "law", "--fuzzy-surface", "odd", "--champion-floor", "start", "--ranking",
+         "graded-margin-capped", "--champion-shrink", "0.25", "--critic-warmup-generations",
+         "100")),
     "sturdy champion": ("sturdy-gafrl-c-seed{seed}", ("--champion", "sturdy")),
     "push grade in the ranking": ("pushes-gafrl-c-seed{seed}",
                                   ("--ranking", "graded-pushes", "--max-sim-seconds", "54500")),

@@ -37,7 +37,8 @@ the run (`config.json`). Held-out: the champion's walks of the run's 50 held-out
 the linear law (3, 1)'s on the same seeds. Checkpoint: a finished run keeps its
 `checkpoint.json` only where an instrument that reads the final GA state (`critic_influence`,
 `floor_convergence`, `champion_validation`, `quality_keys`) is run on it in the docs or tests;
-the others are in the history (`git log -- <folder>/checkpoint.json`). Folders without a
+the others are not kept (one committed once is in the history: `git log --
+<folder>/checkpoint.json`). Folders without a
 `config.json` (push grids, preset walks, reference caches) are not listed.
 
 """
@@ -61,7 +62,7 @@ def entry(folder: Path) -> dict:
     row = trained(folder)
     finished = (folder / "summary.json").exists() and not (folder / "replay.json").exists()
     kept = (folder / "checkpoint.json").exists()
-    return {**row, "checkpoint": ("kept" if kept else "history") if finished else ""}
+    return {**row, "checkpoint": ("kept" if kept else "not kept") if finished else ""}
 
 
 def trained(folder: Path) -> dict:

@@ -232,7 +232,7 @@ def test_the_run_index_lists_what_each_folder_was_trained_with(experiment, tmp_p
     assert table.set_index("folder").loc["stopped", "held-out (law)"] == "unfinished"
     kept = table.set_index("folder")["checkpoint"]
     assert (kept["tiny"], kept["curated"], kept["stopped"], kept["replayed"]) == \
-        ("kept", "history", "", "")
+        ("kept", "not kept", "", "")
     page = (tmp_path / "README.md").read_text()
     assert page.startswith("# Run folders") and "| tiny | gafrl-a |" in page
     with pytest.raises(SystemExit, match="holds no run folder"):
