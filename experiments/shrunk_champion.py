@@ -45,14 +45,18 @@ from biped_marl.workers.run_folder import load_run
 def shrunk_policy(run: Path, fraction: float) -> dict:
     """The run's champion policy with each agent's actor shrunk toward the run's start by
     ``fraction`` (``agent_types.shrunk_toward_start``, as ``--champion-shrink`` returns it).
-    ValueError for a run whose actors have no start (NN actors start at random) or that is
-    not of the robust protocol."""
+    ValueError for a run whose actors have no start (NN actors start at random), that is
+    not of the robust protocol, or whose policy is already shrunk (``champion_shrink``)."""
     config, _ = load_run(run)
     actor = get_agent_type(config.agent_type).actor
     if config.protocol != "robust" or actor not in ("fuzzy", "linear"):
         raise ValueError(f"{run}: shrinking toward the start needs a robust run of a fuzzy or "
                          f"linear actor, got {config.agent_type!r} under --protocol "
                          f"{config.protocol}")
+    if config.champion_shrink != 1:
+        raise ValueError(f"{run}: its policy.json is already its champion shrunk by "
+                         f"{config.champion_shrink} (champion_shrink); shrink a run trained "
+                         f"with --champion-shrink 1")
     policy = load_policy(run / "policy.json")
     start = start_genome(actor, config.start)
     kind = policy["actor_kind"]
