@@ -40,7 +40,7 @@ DEFAULT = ("--agent", "gafrl-c", "--max-sim-seconds", "56000", "--ranking", "gra
            "--champion-shrink", "1")
 """The first row's gafrl-train options (besides seed, out and where it runs): the robust
 protocol's default for gafrl-c until 2026-12-22, which every row changes (today's default
-for the GAFRL types is ``config.SEARCHED_FUZZY_DEFAULTS``)."""
+for the GAFRL types is ``defaults.SEARCHED_FUZZY_DEFAULTS``)."""
 ROWS: dict[str, tuple[str, tuple[str, ...]]] = {
     "earlier default (graded-tracking, Table 3 start)": ("tracking-gafrl-c-seed{seed}", ()),
     "no critic (its key held at 0)": ("nocritic-gafrl-c-seed{seed}",

@@ -69,7 +69,7 @@ def test_the_fuzzy_surface_option_is_checked_and_old_runs_read_as_free():
     from biped_marl.workers.config import TrainConfig
     from biped_marl.workers.run_folder import RunFolder
 
-    from biped_marl.workers.config import current_fields
+    from biped_marl.workers.defaults import current_fields
 
     assert TrainConfig(fuzzy_surface="odd", agent_type="cmaes-fuzzy").actor_kind == "fuzzy-odd"
     assert TrainConfig(agent_type="gafrl-a", fuzzy_surface="free").actor_kind == "fuzzy"
@@ -94,7 +94,8 @@ def test_the_fuzzy_surface_option_is_checked_and_old_runs_read_as_free():
 
 
 def test_the_start_option_is_checked_and_old_runs_read_as_table3():
-    from biped_marl.workers.config import TrainConfig, current_fields
+    from biped_marl.workers.config import TrainConfig
+    from biped_marl.workers.defaults import current_fields
     from biped_marl.workers.run_folder import RunFolder
 
     assert TrainConfig(start="law", fuzzy_surface="odd").start == "law"

@@ -11,7 +11,8 @@ from biped_marl.agents.agent_types import get_agent_type, initial_critic, start_
 from biped_marl.agents.asn import expert_genome
 from biped_marl.env import BipedWalkEnv
 from biped_marl.workers.cli import parse_train_args, train_main
-from biped_marl.workers.config import TrainConfig, current_fields
+from biped_marl.workers.config import TrainConfig
+from biped_marl.workers.defaults import current_fields
 from biped_marl.workers.evaluation import AGENTS, rollout
 from biped_marl.workers.pool import InProcessPool, WorkerPool
 from biped_marl.workers.validation import (best_record, choice_floor, lookahead, pair_key,

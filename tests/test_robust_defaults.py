@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from biped_marl.workers.config import (ADDED_FIELDS, SEARCHED_FUZZY_DEFAULTS, TrainConfig,
-                                       current_fields)
+from biped_marl.workers.config import TrainConfig
+from biped_marl.workers.defaults import ADDED_FIELDS, SEARCHED_FUZZY_DEFAULTS, current_fields
 
 BALANCE = Path(__file__).resolve().parent.parent / "results" / "balance"
 GAFRL = ("gafrl-a", "gafrl-b", "gafrl-c")
@@ -79,3 +79,13 @@ def test_a_run_recorded_before_the_options_reads_as_it_computed():
     assert _differs(earlier, saved) == {}
     assert set(_differs(TrainConfig(agent_type="gafrl-c", seed=0), saved)) == \
         set(SEARCHED_FUZZY_DEFAULTS)
+
+
+@pytest.mark.parametrize("seed", (0, 1, 2))
+def test_the_same_search_linear_law_rows_are_ga_linears_default(seed):
+    """The ga-linear rows the default's champions are compared with (the README) are what
+    ``gafrl-train --agent ga-linear --seed S`` trains: its defaults did not change."""
+    run = BALANCE / f"tracking-ga-linear-seed{seed}"
+    default = TrainConfig(agent_type="ga-linear", seed=seed)
+    assert _differs(default, _saved(run)) == {}
+    assert default.max_sim_seconds == _saved(run)["max_sim_seconds"]

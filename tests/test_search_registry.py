@@ -9,7 +9,7 @@ import pytest
 from biped_marl.agents import agent_types, search
 from biped_marl.workers.cli import train_main
 from biped_marl.workers.protocols import PROTOCOLS, get_protocol
-from biped_marl.workers.config import PROTOCOL_DEFAULTS
+from biped_marl.workers.defaults import PROTOCOL_DEFAULTS
 
 
 class RandomSearch:

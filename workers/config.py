@@ -7,39 +7,11 @@ from dataclasses import asdict, dataclass, fields
 
 from biped_marl.agents.agent_types import STARTS, SURFACES, actor_kind, get_agent_type
 from biped_marl.agents.ga import GAConfig
-from biped_marl.agents.paper import (CROSSOVER_PROBABILITY, MUTATION_PROBABILITY, MUTATION_RANGE,
-                                     POPULATION, SUCCESS_WALK_TIME_S)
+from biped_marl.agents.paper import CROSSOVER_PROBABILITY, SUCCESS_WALK_TIME_S
 
+from .defaults import PROTOCOL_DEFAULTS, type_defaults
 from .ranking import RANKINGS
 
-PROTOCOL_DEFAULTS = {
-    "paper": {"population": POPULATION, "window_s": 6.0, "init_noise": 0.1,
-              "mutation_range": MUTATION_RANGE, "mutation_probability": MUTATION_PROBABILITY,
-              "window_push_interval_s": 0.0, "window_push_scale": 1.0,
-              "validation_top_k": 1, "partner": "champion", "ranking": "survival",
-              "champion": "validated", "stop_on_success": True},
-    "robust": {"population": 20, "window_s": 8.0, "init_noise": 3.0, "mutation_range": 3.0,
-               "mutation_probability": 0.8, "window_push_interval_s": 2.0,
-               "window_push_scale": 1.0, "validation_top_k": 0, "partner": "best",
-               "ranking": "graded-tracking", "champion": "smooth", "stop_on_success": False},
-}
-"""Per-protocol defaults of the options left as None. ``paper`` is §5.1 (population 100,
-mutation probability 0.1 at one site, U(−1, 1) gene-scale steps) with the near-clone start
-of the first build; ``robust`` gives the search the reach to move the expert's gains
-(about 6.6°/unit) to gains like (3, 1) within the budget, with longer windows than paper
-(docs/experiments/learning.md)."""
-SEARCHED_FUZZY_DEFAULTS = {"ranking": "graded-margin-capped", "start": "law",
-                           "fuzzy_surface": "odd", "champion_floor": "start",
-                           "champion_shrink": 0.25}
-"""The robust protocol's defaults for the GA-searched fuzzy actors (gafrl-a, gafrl-b and
-gafrl-c), which take precedence over ``PROTOCOL_DEFAULTS``: start at the law (3, 1) on a
-mirrored surface, rank by the capped frontal margin, keep no champion that walks fewer
-validation seeds than the start, and return a quarter of the champion's departure from it.
-Chosen on run seeds 0-2 and checked on run seed 3 (docs/experiments/balance-quality.md,
-"A champion shrunk toward its start")."""
-BASE_DEFAULTS = {"start": "table3", "fuzzy_surface": "free", "champion_floor": "none",
-                 "champion_shrink": 1.0}
-"""The values of these fields for every other agent type and protocol."""
 NON_RESULT_FIELDS = frozenset({"workers", "address", "out", "max_generations",
                                "max_sim_seconds", "reference_cache", "trace_digits"})
 """TrainConfig fields that say where and how long a run executes, not what it computes."""
@@ -48,13 +20,6 @@ OPTION_NAMES = {"agent_type": "--agent"}
 OPTION_ALIASES = {"start": ("--fuzzy-start",)}
 """Older options of renamed fields (``RENAMED_FIELDS``), still parsed, so that the commands
 recorded in run folders before a rename run as written."""
-RENAMED_FIELDS = {"agent": "agent_type", "fuzzy_start": "start"}
-"""Older names of TrainConfig fields, as config.json and checkpoints written before the
-rename hold them (``current_fields`` reads them under the current names)."""
-ADDED_FIELDS = {"fuzzy_surface": "free", "start": "table3", "champion_floor": "none",
-                "confirmation_seeds": 0, "champion_shrink": 1.0}
-"""TrainConfig fields added after runs were recorded, with the value that every run recorded
-before them computed with (``current_fields`` reads a missing one as that value)."""
 FLAG_NAMES = {"stop_on_success": "--keep-going", "common_seeds": "--no-common-seeds",
               "critics_learn_from_champion": "--no-critics-learn-from-champion"}
 """Boolean fields whose command-line option switches them off (the field defaults to True, or
@@ -70,22 +35,6 @@ CHOICES = {"pairing": ("coevolution", "index"),
            "partner": ("best", "champion"), "fuzzy_surface": tuple(SURFACES), "start": tuple(STARTS),
            "champion_floor": ("none", "start")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
-
-
-def type_defaults(protocol: str, agent_type) -> dict:
-    """The defaults that depend on the agent type as well as the protocol (before
-    ``PROTOCOL_DEFAULTS``): ``SEARCHED_FUZZY_DEFAULTS`` for the robust protocol's GA-searched
-    fuzzy actors, else ``BASE_DEFAULTS``."""
-    if (protocol == "robust" and agent_type.actor == "fuzzy" and agent_type.learning == "ga"
-            and agent_type.search == "ga"):
-        return SEARCHED_FUZZY_DEFAULTS
-    return BASE_DEFAULTS
-
-
-def current_fields(record: dict) -> dict:
-    """A saved config's fields under their current names (``RENAMED_FIELDS``), with the
-    fields added since it was recorded at the values it computed with (``ADDED_FIELDS``)."""
-    return {**ADDED_FIELDS, **{RENAMED_FIELDS.get(k, k): v for k, v in record.items()}}
 
 
 def option_name(field_name: str) -> str:

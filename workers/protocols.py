@@ -45,7 +45,7 @@ __all__ = ["FitnessProtocol", "GenerationContext", "GenerationOutcome", "PROTOCO
 PROTOCOLS = {"robust": RobustProtocol, "paper": PaperProtocol}
 """The fitness protocols by ``--protocol`` name. A new protocol is one module with a class
 (``name``, ``columns``, ``generation(ctx, pops, critics) -> GenerationOutcome``) plus an entry
-here and its defaults in ``config.PROTOCOL_DEFAULTS``."""
+here and its defaults in ``defaults.PROTOCOL_DEFAULTS``."""
 
 
 def get_protocol(name: str) -> FitnessProtocol:

@@ -42,7 +42,7 @@ timings.csv); information, not a result."""
 def changed_fields(saved: dict, result_affecting: dict) -> list[str]:
     """Sorted names of the fields in which a saved config differs from ``result_affecting``
     (a field one of them lacks counts as a difference)."""
-    from .config import current_fields
+    from .defaults import current_fields
 
     saved = current_fields(saved)
     wanted = json.loads(json.dumps(result_affecting))
@@ -250,7 +250,8 @@ def load_run(path: str | Path, need_state: bool = False) -> tuple:
     names fields this version does not know."""
     from dataclasses import fields
 
-    from .config import TrainConfig, current_fields
+    from .config import TrainConfig
+    from .defaults import current_fields
 
     folder = Path(path)
     try:

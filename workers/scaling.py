@@ -27,7 +27,7 @@ BASE_WORKERS = 8
 WINDOWS_PER_WORKER = 36
 """Beyond BASE_WORKERS: window rollouts per worker and generation that the sizing keeps."""
 BASE_POPULATION = 20
-"""The robust protocol's population (``config.PROTOCOL_DEFAULTS``)."""
+"""The robust protocol's population (``defaults.PROTOCOL_DEFAULTS``)."""
 BASE_SCENARIOS = 6
 """The robust protocol's scenarios K (``TrainConfig.scenarios``)."""
 
