@@ -263,15 +263,19 @@ def test_the_quick_job_says_plainly_where_the_champion_stands():
     assert "did not learn" in verdict({"champion": row(2, 0.03, 0.3), "expert": row(4, 0.08,
                                                                                     0.42),
                                        "linear": row(2, 0.03, 0.3)})[0]
-    from_law = verdict({"champion": row(16, 0.58, 0.92, rms_x=0.036), "expert": row(2, 0.03, 0.3),
-                        "linear": row(16, 0.58, 0.92, rms_x=0.037)}, start="law")
+    def tracking(rms_x, rms_y):
+        return verdict({"champion": row(16, 0.58, 0.92, rms_x, rms_y), "expert": row(2, 0.03, 0.3),
+                        "linear": row(16, 0.58, 0.92, 0.037, 0.045)}, start="law")
+
+    from_law = tracking(0.036, 0.045)
     assert "started at the hand-tuned linear law" in from_law[0] and "walks 2" in from_law[0]
     assert "as many seeds" in from_law[1]
     assert from_law[2] == ("It tracks the desired ZMP more closely than the law in the "
                            "sagittal plane.")
-    assert "no more closely" in verdict({"champion": row(16, 0.58, 0.92, rms_x=0.04),
-                                         "expert": row(2, 0.03, 0.3),
-                                         "linear": row(16, 0.58, 0.92, rms_x=0.037)}, "law")[2]
+    assert "as closely as the law" in tracking(0.0368, 0.0452)[2]  # under the printed 0.1 cm
+    assert tracking(0.036, 0.047)[2] == ("It tracks the desired ZMP more closely than the law "
+                                         "in the sagittal plane, and less closely in the "
+                                         "frontal plane.")
 
 
 def test_graded_ranking_sees_less_chatter_where_no_window_is_smooth():

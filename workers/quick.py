@@ -20,6 +20,9 @@ QUICK_BUDGET_S = 8000.0
 """Training budget of the quick job (simulated s): three or four generations of the default."""
 QUICK_HELD_OUT = 20
 """Held-out seeds of the quick job (120 s each)."""
+TRACKING_RESOLUTION_M = 0.0005
+"""The RMS ZMP error difference (m) below which the quick job calls the champion's tracking
+the law's: half the printed 0.1 cm."""
 QUICK = {"agent_type": "gafrl-c", "seed": 0, "max_sim_seconds": QUICK_BUDGET_S,
          "held_out_seeds": QUICK_HELD_OUT}
 """The quick job's TrainConfig fields; everything else is the default."""
@@ -45,12 +48,22 @@ def verdict(rows: dict, start: str = "table3") -> list[str]:
                      f"intervals.")
     else:
         lines.append("It walks as many seeds as the hand-tuned linear law (3, 1) or more.")
-    closer = [name for plane, name in (("x", "sagittal"), ("y", "frontal"))
-              if champion[f"zmp_rms_{plane}_m"] < law[f"zmp_rms_{plane}_m"]]
-    lines.append(f"It tracks the desired ZMP more closely than the law in the "
-                 f"{' and '.join(closer)} plane{'s' if len(closer) > 1 else ''}."
-                 if closer else "It tracks the desired ZMP no more closely than the law.")
+    lines.append(_tracking(champion, law))
     return lines
+
+
+def _tracking(champion: dict, law: dict) -> str:
+    """The sentence on the champion's RMS ZMP error against the law's, per plane, read at
+    the printed resolution (``TRACKING_RESOLUTION_M``)."""
+    gaps = {name: law[f"zmp_rms_{plane}_m"] - champion[f"zmp_rms_{plane}_m"]
+            for plane, name in (("x", "sagittal"), ("y", "frontal"))}
+    closer = [name for name, gap in gaps.items() if gap >= TRACKING_RESOLUTION_M]
+    looser = [name for name, gap in gaps.items() if gap <= -TRACKING_RESOLUTION_M]
+    if not closer and not looser:
+        return "It tracks the desired ZMP as closely as the law (within 0.05 cm per plane)."
+    parts = [f"more closely than the law in the {' and '.join(closer)} plane"] if closer else []
+    parts += [f"less closely in the {' and '.join(looser)} plane"] if looser else []
+    return f"It tracks the desired ZMP {', and '.join(parts)}."
 
 
 def _against_expert(champion: dict, expert: dict) -> str:
