@@ -33,11 +33,10 @@ import numpy as np
 import pandas as pd
 
 from biped_marl.workers.balance_targets import PUSH_DIRECTIONS, read_j50, score_run
+from biped_marl.workers.config import earlier_gafrl_options
 from biped_marl.workers.statistics import bootstrap_mean_interval
 
-DEFAULT = ("--agent", "gafrl-c", "--max-sim-seconds", "56000", "--ranking", "graded-tracking",
-           "--start", "table3", "--fuzzy-surface", "free", "--champion-floor", "none",
-           "--champion-shrink", "1")
+DEFAULT = ("--agent", "gafrl-c", "--max-sim-seconds", "56000", *earlier_gafrl_options())
 """The first row's gafrl-train options (besides seed, out and where it runs): the robust
 protocol's default for gafrl-c until 2026-12-22, which every row changes (today's default
 for the GAFRL types is ``defaults.SEARCHED_FUZZY_DEFAULTS``)."""

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from biped_marl.workers.cli import parse_train_args, train_main
+from biped_marl.workers.config import earlier_gafrl_options
 from biped_marl.workers.evaluation import rollout
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.training import Trainer
@@ -29,7 +30,8 @@ def _csv(path: Path) -> bytes:
 
 def _train(tmp: Path, name: str, *extra: str) -> Path:
     out = tmp / name
-    train_main(["--agent", "gafrl-a", "--seed", "3", "--out", str(out), *SMALL, *extra])
+    earlier = [] if "paper" in extra else earlier_gafrl_options()  # robust: as before 2026-12-22
+    train_main(["--agent", "gafrl-a", "--seed", "3", "--out", str(out), *SMALL, *earlier, *extra])
     return out
 
 

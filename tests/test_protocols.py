@@ -11,7 +11,7 @@ from biped_marl.agents.agent_types import get_agent_type, initial_critic, start_
 from biped_marl.agents.asn import expert_genome
 from biped_marl.env import BipedWalkEnv
 from biped_marl.workers.cli import parse_train_args, train_main
-from biped_marl.workers.config import TrainConfig
+from biped_marl.workers.config import TrainConfig, earlier_gafrl_options
 from biped_marl.workers.defaults import current_fields
 from biped_marl.workers.evaluation import AGENTS, rollout
 from biped_marl.workers.pool import InProcessPool, WorkerPool
@@ -30,7 +30,12 @@ PAPER_GOLDEN = ["--protocol", "paper", "--seed", "7", "--population", "8", "--wi
                 "--keep-going", "--quiet", "--workers", "2"]
 TINY = ["--agent", "gafrl-b", "--seed", "4", "--population", "3", "--scenarios", "2",
         "--window-s", "0.4", "--validation-seeds", "2", "--validation-top-k", "1",
-        "--max-walk-time-s", "1.5", "--held-out-seeds", "1", "--quiet"]
+        "--max-walk-time-s", "1.5", "--held-out-seeds", "1", "--quiet",
+        *earlier_gafrl_options()]
+"""A tiny robust run under the GAFRL default of before 2026-12-22, which these tests were
+written against (a later option overrides one of it; today's default: TODAY)."""
+TODAY = TINY[:TINY.index("--quiet") + 1]
+"""The same tiny run under today's GAFRL default."""
 
 
 @pytest.mark.parametrize("agent", ["gafrl-b", "garl"])
@@ -232,17 +237,18 @@ def test_a_survivor_ranks_above_a_faller_whatever_the_critic_says():
     assert fitness[0] > fitness[1]
 
 
-@pytest.mark.parametrize("extra", [[], ["--agent", "cmaes-fuzzy", "--population", "4"],
-                                   ["--partner", "champion"]],
-                         ids=["gafrl-b", "cmaes-fuzzy", "partner-champion"])
-def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_path, extra,
-                                                                          shared_ray,
+@pytest.mark.parametrize("tiny, extra", [(TINY, []),
+                                         (TINY, ["--agent", "cmaes-fuzzy", "--population", "4"]),
+                                         (TINY, ["--partner", "champion"]), (TODAY, [])],
+                         ids=["gafrl-b", "cmaes-fuzzy", "partner-champion", "today"])
+def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_path, tiny,
+                                                                          extra, shared_ray,
                                                                           experiment):
-    base = [*TINY, *extra, "--max-generations", "3", "--keep-going"]
+    base = [*tiny, *extra, "--max-generations", "3", "--keep-going"]
     train_main([*base, "--out", str(tmp_path / "w2"), "--workers", "2"])
     train_main([*base, "--out", str(tmp_path / "w1"), "--workers", "1"])
     resumed = tmp_path / "resumed"
-    stopped = [*TINY, *extra, "--keep-going", "--out", str(resumed), "--workers", "2"]
+    stopped = [*tiny, *extra, "--keep-going", "--out", str(resumed), "--workers", "2"]
     train_main([*stopped, "--max-generations", "1"])
     train_main([*stopped, "--max-generations", "3", "--resume"])
     reference = (tmp_path / "w2" / "generations.csv").read_bytes()
@@ -250,11 +256,13 @@ def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_
     assert (resumed / "generations.csv").read_bytes() == reference
     rows = pd.read_csv(tmp_path / "w2" / "generations.csv")
     assert len(rows) == 3 and (rows["validation_seeds"] == 2).all()
+    ranking = json.loads((tmp_path / "w2" / "config.json").read_text())["config"]["ranking"]
+    assert ranking == ("graded-margin-capped" if tiny is TODAY else "graded-tracking")
     for plane in "xy":  # the share of genome pairs each key of the ranking decided
-        decided = rows[[f"decided_by_{f}_{plane}" for f in (*RANKINGS["graded-tracking"],
-                                                            "tie")]]
+        decided = rows[[f"decided_by_{f}_{plane}" for f in (*RANKINGS[ranking], "tie")]]
         assert np.allclose(decided.sum(axis=1), 1.0) and (decided >= 0).all().all()
-    assert not [c for c in rows.columns if c.startswith("decided_by_margin")]
+    assert bool([c for c in rows.columns if c.startswith("decided_by_margin")]) == \
+        (tiny is TODAY)
     keys = experiment("deciding_keys")
     table = keys.main([str(tmp_path / "w2"), "--from-generation", "2"])[str(tmp_path / "w2")]
     survived = table.set_index(["plane", "field"]).loc[("x", "survived"), "share"]

@@ -128,7 +128,8 @@ def test_under_the_start_floor_no_candidate_below_the_start_takes_pushes(tmp_pat
     train_main(["--agent", "gafrl-b", "--seed", "4", "--population", "3", "--scenarios", "1",
                 "--window-s", "0.4", "--validation-seeds", "3", "--max-walk-time-s", "9.5",
                 "--held-out-seeds", "1", "--champion", "sturdy", "--champion-floor", "start",
-                "--start", "law", "--keep-going", "--quiet", "--workers", "2",
+                "--start", "law", "--fuzzy-surface", "free", "--ranking", "graded-tracking",
+                "--champion-shrink", "1", "--keep-going", "--quiet", "--workers", "2",
                 "--max-generations", "3", "--out", str(out)])
     memory = json.loads((out / "checkpoint.json").read_text())["state"]["memory"]
     cache, pushed = memory["validation"], memory["push_validation"]

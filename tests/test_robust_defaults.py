@@ -89,3 +89,21 @@ def test_the_same_search_linear_law_rows_are_ga_linears_default(seed):
     default = TrainConfig(agent_type="ga-linear", seed=seed)
     assert _differs(default, _saved(run)) == {}
     assert default.max_sim_seconds == _saved(run)["max_sim_seconds"]
+
+
+def test_the_floor_of_the_default_follows_the_champion_rule():
+    """The GAFRL default's floor applies to the quality rules; another rule keeps none, and
+    only an explicit floor with such a rule is refused."""
+    assert TrainConfig(agent_type="gafrl-b", champion="validated").champion_floor == "none"
+    assert TrainConfig(agent_type="gafrl-b", champion="sturdy").champion_floor == "start"
+    with pytest.raises(ValueError, match="champion_floor 'start' applies to"):
+        TrainConfig(agent_type="gafrl-b", champion="argmax", champion_floor="start")
+
+
+def test_the_earlier_default_is_one_option_list():
+    from biped_marl.workers.cli import parse_train_args
+    from biped_marl.workers.config import earlier_gafrl_options
+
+    earlier = parse_train_args(["--agent", "gafrl-c", *earlier_gafrl_options()])[0]
+    run = BALANCE / "tracking-gafrl-c-seed0"
+    assert _differs(earlier, _saved(run)) == {}

@@ -9,7 +9,7 @@ from biped_marl.agents.agent_types import STARTS, SURFACES, actor_kind, get_agen
 from biped_marl.agents.ga import GAConfig
 from biped_marl.agents.paper import CROSSOVER_PROBABILITY, SUCCESS_WALK_TIME_S
 
-from .defaults import PROTOCOL_DEFAULTS, type_defaults
+from .defaults import BASE_DEFAULTS, PROTOCOL_DEFAULTS, type_defaults
 from .ranking import RANKINGS
 
 NON_RESULT_FIELDS = frozenset({"workers", "address", "out", "max_generations",
@@ -35,6 +35,13 @@ CHOICES = {"pairing": ("coevolution", "index"),
            "partner": ("best", "champion"), "fuzzy_surface": tuple(SURFACES), "start": tuple(STARTS),
            "champion_floor": ("none", "start")}
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
+
+
+def earlier_gafrl_options() -> list[str]:
+    """The gafrl-train options that give gafrl-a, gafrl-b and gafrl-c the robust default of
+    before 2026-12-22 (``BASE_DEFAULTS`` and the protocol's ranking)."""
+    earlier = {**BASE_DEFAULTS, "ranking": PROTOCOL_DEFAULTS["robust"]["ranking"]}
+    return [item for name, value in earlier.items() for item in (option_name(name), str(value))]
 
 
 def option_name(field_name: str) -> str:
@@ -146,7 +153,7 @@ class TrainConfig:
     also walk at least as many validation seeds as the start pair, the run's first incumbent:
     the search never trades a walked seed of its start for tracking;
     ``validation.select_champion``). None: "start" for the robust gafrl-a, gafrl-b and
-    gafrl-c (``SEARCHED_FUZZY_DEFAULTS``), else "none"."""
+    gafrl-c under those rules (``SEARCHED_FUZZY_DEFAULTS``), else "none"."""
     confirmation_seeds: int = 0
     """robust, ``champion_floor`` "start": the C seeds after the M validation seeds (the same
     stream) that a candidate chosen over the incumbent, and the start pair once, also walk;
@@ -226,6 +233,7 @@ class TrainConfig:
             raise ValueError(f"agent type {self.agent_type!r} is the robust protocol's CMA-ES "
                              f"baseline and accepts only --protocol robust, got "
                              f"{self.protocol!r}")
+        floor_given = self.champion_floor is not None
         for name, value in [*type_defaults(self.protocol, agent_type).items(),
                             *PROTOCOL_DEFAULTS[self.protocol].items()]:
             if getattr(self, name) is None:
@@ -285,6 +293,8 @@ class TrainConfig:
                              f"{self.agent_type!r} under --protocol {self.protocol} keeps "
                              f"'table3'")
         from .validation import QUALITY_RULES
+        if not floor_given and self.champion not in QUALITY_RULES:
+            object.__setattr__(self, "champion_floor", "none")  # the type's floor needs one
         if self.champion_floor != "none" and (self.protocol != "robust"
                                               or self.champion not in QUALITY_RULES):
             raise ValueError(f"champion_floor {self.champion_floor!r} applies to the robust "
