@@ -71,7 +71,7 @@ def test_resume_matches_an_uninterrupted_run(two_worker_run, tmp_path):
     base = ["--agent", "gafrl-a", "--seed", "3", "--out", str(out), "--workers", "2",
             "--population", "6", "--window-s", "0.5", "--max-walk-time-s", "3",
             "--held-out-seeds", "2", "--scenarios", "2", "--validation-seeds", "2",
-            "--keep-going", "--quiet"]
+            "--keep-going", "--quiet", *earlier_gafrl_options()]  # as _train's
     train_main(base + ["--max-generations", "1"])  # a run stopped after one generation
     train_main(base + ["--max-generations", "2", "--resume"])
     assert _csv(out) == _csv(two_worker_run)
@@ -89,7 +89,8 @@ def test_resume_with_a_changed_config_is_refused(two_worker_run, tmp_path):
 
 def test_killing_a_worker_mid_run_gives_identical_results(two_worker_run, tmp_path):
     config, _, _ = parse_train_args(["--agent", "gafrl-a", "--seed", "3", "--workers", "2",
-                                     "--out", str(tmp_path / "killed"), *SMALL])
+                                     "--out", str(tmp_path / "killed"), *SMALL,
+                                     *earlier_gafrl_options()])  # as _train's
     with WorkerPool(config.env_config_dict(), workers=2) as pool:
         victim = pool.pids()[0]
 

@@ -376,7 +376,7 @@ def test_resume_refuses_a_changed_protocol(tmp_path, shared_ray):
     out = tmp_path / "p"
     train_main([*TINY, "--max-generations", "1", "--keep-going", "--out", str(out),
                 "--workers", "1"])
-    config, _, _ = parse_train_args([*TINY, "--protocol", "paper", "--out", str(out)])
+    config, _, _ = parse_train_args([*TODAY, "--protocol", "paper", "--out", str(out)])
     with WorkerPool(config.env_config_dict(), workers=1) as pool:
         with pytest.raises(ValueError, match="protocol"):
             Trainer(config, pool, progress=False).run(resume=True)
