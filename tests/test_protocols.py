@@ -28,14 +28,13 @@ GOLDEN = Path(__file__).resolve().parent / "golden"
 PAPER_GOLDEN = ["--protocol", "paper", "--seed", "7", "--population", "8", "--window-s", "1.5",
                 "--max-generations", "3", "--max-walk-time-s", "4", "--held-out-seeds", "3",
                 "--keep-going", "--quiet", "--workers", "2"]
-TINY = ["--agent", "gafrl-b", "--seed", "4", "--population", "3", "--scenarios", "2",
-        "--window-s", "0.4", "--validation-seeds", "2", "--validation-top-k", "1",
-        "--max-walk-time-s", "1.5", "--held-out-seeds", "1", "--quiet",
-        *earlier_gafrl_options()]
-"""A tiny robust run under the GAFRL default of before 2026-12-22, which these tests were
-written against (a later option overrides one of it; today's default: TODAY)."""
-TODAY = TINY[:TINY.index("--quiet") + 1]
-"""The same tiny run under today's GAFRL default."""
+TODAY = ["--agent", "gafrl-b", "--seed", "4", "--population", "3", "--scenarios", "2",
+         "--window-s", "0.4", "--validation-seeds", "2", "--validation-top-k", "1",
+         "--max-walk-time-s", "1.5", "--held-out-seeds", "1", "--quiet"]
+"""A tiny robust run under today's GAFRL default."""
+TINY = [*TODAY, *earlier_gafrl_options()]
+"""The same run under the GAFRL default of before 2026-12-22, which most tests here were
+written against (an option given after it overrides one of it)."""
 
 
 @pytest.mark.parametrize("agent", ["gafrl-b", "garl"])

@@ -40,8 +40,9 @@ def verdict(rows: dict, start: str = "table3") -> list[str]:
                  f"(--start {start}), not at the untrained expert, which walks "
                  f"{expert['successes']} of these seeds."]
     if champion["wilson_high"] < law["wilson_low"]:
-        lines.append("It is still clearly behind the hand-tuned linear law (3, 1); full runs "
-                     "(56,000 simulated s) reach the law's rate: see the README.")
+        lines.append(f"It is still clearly behind the hand-tuned linear law (3, 1); full runs "
+                     f"({TrainConfig.max_sim_seconds:,.0f} simulated s) reach the law's rate: "
+                     f"see the README.")
     elif champion["successes"] < law["successes"]:
         lines.append(f"It walks fewer seeds than the hand-tuned linear law (3, 1) "
                      f"({champion['successes']} against {law['successes']}), within the "
