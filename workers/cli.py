@@ -17,7 +17,7 @@ from biped_marl.tasks import PRESETS
 from .config import CHOICES as ROBUST_CHOICES
 from .config import FLAG_NAMES  # noqa: F401  (re-exported: the CLI's boolean flags)
 from .config import OPTION_ALIASES, OPTION_NAMES, STOP_FLAG, TrainConfig, option_name
-from .defaults import BASE_DEFAULTS, PROTOCOL_DEFAULTS, SEARCHED_FUZZY_DEFAULTS
+from .defaults import BASE_DEFAULTS, PROTOCOL_DEFAULTS
 
 
 CHOICES = {"protocol": tuple(PROTOCOL_DEFAULTS), "feedback": FEEDBACKS, **ROBUST_CHOICES,
@@ -285,7 +285,7 @@ def eval_cli() -> int:
 def _none_default(field_name: str) -> str:
     """Whose default a field left as None takes (``defaults.type_defaults``, then
     ``defaults.PROTOCOL_DEFAULTS``)."""
-    by_type = field_name in BASE_DEFAULTS or field_name in SEARCHED_FUZZY_DEFAULTS
+    by_type = field_name in BASE_DEFAULTS
     by_protocol = any(field_name in d for d in PROTOCOL_DEFAULTS.values())
     return {(True, True): "the type's and protocol's", (True, False): "the type's"}.get(
         (by_type, by_protocol), "the protocol's")

@@ -130,10 +130,8 @@ class TrainConfig:
     survived, time survived, then the critic's mean value), "survival" (the same, then
     the critic's 1/(mean|r̂| + ε)), "tracking" (the same, then the measured Table 4
     reinforcement: no critic) or "critic" (the paper's per-window 1/|r̂| with the faller
-    cap, averaged over the K windows); ``ranking.ranking_key``. None: the type's and the
-    protocol's (robust: "graded-margin-capped" for gafrl-a, gafrl-b and gafrl-c,
-    ``SEARCHED_FUZZY_DEFAULTS``, else "graded-tracking"; paper has no ranking and keeps
-    "survival")."""
+    cap, averaged over the K windows); ``ranking.ranking_key``. None: the protocol's
+    (robust "graded-tracking"; paper has no ranking and keeps "survival")."""
     champion: str | None = None
     """robust: "smooth" (the best of the candidates on the M validation seeds: most seeds
     walked, then the smallest RMS ZMP tracking error of its walks, then the longest walk;
@@ -152,8 +150,7 @@ class TrainConfig:
     may trail the best record by the rule's slack of one validation seed) or "start" (it must
     also walk at least as many validation seeds as the start pair, the run's first incumbent:
     the search never trades a walked seed of its start for tracking;
-    ``validation.select_champion``). None: "start" for the robust gafrl-a, gafrl-b and
-    gafrl-c under those rules (``SEARCHED_FUZZY_DEFAULTS``), else "none"."""
+    ``validation.select_champion``). None: "none"."""
     confirmation_seeds: int = 0
     """robust, ``champion_floor`` "start": the C seeds after the M validation seeds (the same
     stream) that a candidate chosen over the incumbent, and the start pair once, also walk;
@@ -164,8 +161,7 @@ class TrainConfig:
     departure from its search's start that the run returns: each agent's decoded actor is
     (1 − f)·start + f·champion (1: the champion itself; ``agent_types.shrunk_toward_start``).
     The search never sees it: it shapes the policy written and walked on the held-out seeds.
-    None: 0.25 for the robust gafrl-a, gafrl-b and gafrl-c (``SEARCHED_FUZZY_DEFAULTS``),
-    else 1."""
+    None: 1."""
     partner: str | None = None
     """robust, coevolution: whom each genome walks with: "champion" (the other agent's
     validated champion) or "best" (the other agent's top genome of the previous generation,
@@ -176,16 +172,15 @@ class TrainConfig:
     fuzzy_surface: str | None = None
     """robust, fuzzy actors: "free" (the paper's ASN: each group of MF centres evolves
     freely) or "odd" (the centres mirrored about zero: θ(−Δzmp, −Δżmp) = −θ(Δzmp, Δżmp)
-    and no command at zero error, as for a linear law; ``agents.asn``). None: "odd" for the
-    robust gafrl-a, gafrl-b and gafrl-c (``SEARCHED_FUZZY_DEFAULTS``), else "free"."""
+    and no command at zero error, as for a linear law; ``agents.asn``). None: "free"."""
     start: str | None = None
     """robust, fuzzy and linear actors: where the search starts: "table3" (the paper's §5.1:
     Table 3's MFs, or their local gains for a linear law), "law" (the reference linear law
     (3, 1): Table 3's rules with the input MFs stretched so that the surface is that law on
     its inner cells, or the two gains) or "law-wide" (that law out to the ±10° swing limit
     along each input, where "law"'s surface stops at 6.6°; ``agent_types.STARTS``). None:
-    "law" for the robust gafrl-a, gafrl-b and gafrl-c (``SEARCHED_FUZZY_DEFAULTS``), else
-    "table3"."""
+    "table3", where the paper starts (``defaults.LAW_START_OPTIONS`` is the "started at
+    the answer" baseline)."""
     max_sim_seconds: float = 56000.0
     """Training budget (simulated s: windows, validation and champion walks, not the final
     held-out walks); a run stops before a generation once it has spent it, so the last

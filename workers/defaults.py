@@ -22,18 +22,20 @@ mutation probability 0.1 at one site, U(−1, 1) gene-scale steps) with the near
 of the first build; ``robust`` gives the search the reach to move the expert's gains
 (about 6.6°/unit) to gains like (3, 1) within the budget, with longer windows than paper
 (docs/experiments/learning.md)."""
-SEARCHED_FUZZY_DEFAULTS = {"ranking": "graded-margin-capped", "start": "law",
-                           "fuzzy_surface": "odd", "champion_floor": "start",
-                           "champion_shrink": 0.25}
-"""The robust protocol's defaults for the GA-searched fuzzy actors (gafrl-a, gafrl-b and
-gafrl-c), which take precedence over ``PROTOCOL_DEFAULTS``: start at the law (3, 1) on a
-mirrored surface, rank by the capped frontal margin, keep no champion that walks fewer
-validation seeds than the start, and return a quarter of the champion's departure from it.
-Chosen on run seeds 0-2 and checked on run seed 3 (docs/experiments/balance-quality.md,
-"A champion shrunk toward its start")."""
+LAW_START_OPTIONS = {"ranking": "graded-margin-capped", "start": "law",
+                     "fuzzy_surface": "odd", "champion_floor": "start",
+                     "champion_shrink": 0.25}
+"""The option set of the "started at the answer" baseline (``law_start_options()``): the
+search starts at the law (3, 1) on a mirrored surface, ranks by the capped frontal margin,
+keeps no champion that walks fewer validation seeds than that start, and returns a quarter
+of the champion's departure from it. It was the robust default of gafrl-a, gafrl-b and
+gafrl-c from a8d98bf to the commit that made the paper's expert start the default again
+(CHANGELOG.md); a run recorded under it records every one of these fields."""
 BASE_DEFAULTS = {"start": "table3", "fuzzy_surface": "free", "champion_floor": "none",
                  "champion_shrink": 1.0}
-"""The values of these fields for every other agent type and protocol."""
+"""The values of these fields for every agent type and protocol: the search starts where the
+paper starts (Table 3's rules, or random weights for garl), on the paper's free surface, and
+returns its champion as found."""
 RENAMED_FIELDS = {"agent": "agent_type", "fuzzy_start": "start"}
 """Older names of TrainConfig fields, as config.json and checkpoints written before the
 rename hold them (``current_fields`` reads them under the current names)."""
@@ -45,12 +47,16 @@ before them computed with (``current_fields`` reads a missing one as that value)
 
 def type_defaults(protocol: str, agent_type) -> dict:
     """The defaults that depend on the agent type as well as the protocol (before
-    ``PROTOCOL_DEFAULTS``): ``SEARCHED_FUZZY_DEFAULTS`` for the robust protocol's GA-searched
-    fuzzy actors, else ``BASE_DEFAULTS``."""
-    if (protocol == "robust" and agent_type.actor == "fuzzy" and agent_type.learning == "ga"
-            and agent_type.search == "ga"):
-        return SEARCHED_FUZZY_DEFAULTS
+    ``PROTOCOL_DEFAULTS``): ``BASE_DEFAULTS`` for every type and protocol."""
+    del protocol, agent_type
     return BASE_DEFAULTS
+
+
+def law_start_options() -> list[str]:
+    """The gafrl-train options of the "started at the answer" baseline
+    (``LAW_START_OPTIONS``)."""
+    return [item for name, value in LAW_START_OPTIONS.items()
+            for item in ("--" + name.replace("_", "-"), str(value))]
 
 
 def current_fields(record: dict) -> dict:

@@ -9,8 +9,10 @@ Without ``--quick`` it runs, into ``--out`` (``results/paper``), one folder per 
 
 - garl and gafrl-a/b/c under the ``paper`` protocol and the FRL baselines, on ``--run-seeds``
   (0–4: they stop at their first 120 s walk, so they are cheap);
-- garl and gafrl-a/b/c under ``robust`` and the CMA-ES baseline, on ``--robust-run-seeds``
-  (0–2), each capped by ``--max-sim-seconds``.
+- gafrl-a/b/c under ``robust`` on ``--robust-run-seeds`` (0–4), then garl and the CMA-ES and
+  linear-law baselines on ``--baseline-run-seeds`` (0–2), each capped by
+  ``--max-sim-seconds``; each of these runs also writes its learning curve
+  (``workers/curve.py``).
 
 A finished run is skipped and named, a checkpointed one resumed, an absent one started; one
 line per run reports it with an ETA from the throughput measured so far. Then it writes
@@ -32,6 +34,8 @@ from .config import TrainConfig
 from .reproduce_report import ASSUMED_SIM_S_PER_WALL_S, held_out_sim_seconds
 
 CMAES_TYPE = "cmaes-fuzzy"
+GAFRL_TYPES = ("gafrl-a", "gafrl-b", "gafrl-c")
+"""The paper's GAFRL types, cases II–IV of Table 5: the robust half's main runs."""
 
 
 @dataclass(frozen=True)
@@ -42,8 +46,10 @@ class ReproduceArgs:
     """Directory for the runs (``<protocol>/<agent>-seed<k>``), tables and figures."""
     run_seeds: str = "0-4"
     """Run seeds of the paper-protocol and FRL runs ("0-4" or "0,2,5")."""
-    robust_run_seeds: str = "0-2"
-    """Run seeds of the robust-protocol and CMA-ES runs."""
+    robust_run_seeds: str = "0-4"
+    """Run seeds of the robust-protocol gafrl-a, gafrl-b and gafrl-c runs."""
+    baseline_run_seeds: str = "0-2"
+    """Run seeds of the robust-protocol garl, CMA-ES and ga-linear runs."""
     protocols: str = "paper,robust"
     """Which halves of the plan to run: "paper" (the paper-protocol and FRL runs), "robust"
     (the robust and CMA-ES runs), or both."""
@@ -64,7 +70,7 @@ class ReproduceArgs:
     frl: bool = True
     """Also run the four FRL baselines (Fig. 12)."""
     cmaes: bool = True
-    """Also run the CMA-ES baseline."""
+    """Also run the CMA-ES and ga-linear baselines of the robust protocol."""
     success_trials: int = 1
     """Champion trials that must all succeed for a paper iteration to count (paper: 1)."""
     report_only: bool = False
@@ -94,7 +100,7 @@ def plan(args: ReproduceArgs) -> list[TrainConfig]:
     out = Path(args.out)
     runs = []
     paper_types = GA_TYPES + (FRL_TYPES if args.frl else ())
-    robust_types = GA_TYPES + ((CMAES_TYPE,) if args.cmaes else ())
+    baselines = ("garl",) + ((CMAES_TYPE, "ga-linear") if args.cmaes else ())
     halves = [h.strip() for h in str(args.protocols).split(",")]
     if not halves or any(h not in ("paper", "robust") for h in halves):
         raise ValueError(f"protocols must be 'paper', 'robust' or 'paper,robust', got "
@@ -107,14 +113,17 @@ def plan(args: ReproduceArgs) -> list[TrainConfig]:
                 success_trials=args.success_trials, held_out_seeds=args.paper_held_out_seeds,
                 out=str(out / "paper" / f"{agent}-seed{seed}"),
                 reference_cache=str(out / "references")))
-    for seed in parse_seeds(args.robust_run_seeds) if "robust" in halves else []:
-        for agent in robust_types:
-            runs.append(TrainConfig(
-                agent_type=agent, protocol="robust", seed=seed, workers=args.workers,
-                max_sim_seconds=args.max_sim_seconds, max_generations=1000,
-                held_out_seeds=args.robust_held_out_seeds,
-                out=str(out / "robust" / f"{agent}-seed{seed}"),
-                reference_cache=str(out / "references")))
+    robust = [(seed, agent) for seed in parse_seeds(args.robust_run_seeds)
+              for agent in GAFRL_TYPES]
+    robust += [(seed, agent) for seed in parse_seeds(args.baseline_run_seeds)
+               for agent in baselines]
+    for seed, agent in robust if "robust" in halves else []:
+        runs.append(TrainConfig(
+            agent_type=agent, protocol="robust", seed=seed, workers=args.workers,
+            max_sim_seconds=args.max_sim_seconds, max_generations=1000,
+            held_out_seeds=args.robust_held_out_seeds,
+            out=str(out / "robust" / f"{agent}-seed{seed}"),
+            reference_cache=str(out / "references")))
     return runs
 
 

@@ -28,7 +28,7 @@ LOCK = ".lock"
 RUN_FILES = ("config.json", CHECKPOINT, "checkpoint.pkl", "generations.csv", "timings.csv",
              "zmp_last.csv", "zmp_first_success.csv", "export_initial.npz",
              "export_final.npz", "policy.json", "held_out.csv", "held_out_summary.csv",
-             "summary.json", "held_out_timing.json")
+             "summary.json", "held_out_timing.json", "curve.csv")
 """Files a run writes; ``overwrite`` removes exactly these (and cached reference walks)."""
 HELD_OUT_TIMING = "held_out_timing.json"
 """Wall seconds of a run's final held-out and reference walks (the generations' are in

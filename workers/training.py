@@ -27,7 +27,7 @@ from biped_marl.agents.agent_types import (actor_from_genome, initial_actor, ini
                                            shrunk_toward_start, start_genome)
 from biped_marl.agents.critics import critic_from_dict
 
-from . import artifacts
+from . import artifacts, curve
 from .config import TrainConfig
 from biped_marl.env import AGENTS
 from .held_out import REFERENCES, evaluate_policy, reference_rows, summarise
@@ -56,6 +56,9 @@ class RunState:
     memory: dict = field(default_factory=dict)
     """The protocol's own state (the robust protocol's validation cache)."""
     sim_seconds_to_success: float | None = None
+    curve: list | None = field(default_factory=list)
+    """The learning curve's champion snapshots (``workers.curve``); None for a run whose
+    checkpoint predates them (it gets no curve) and for the paper protocol."""
 
 
 class Trainer:
@@ -93,6 +96,8 @@ class Trainer:
                 state.learners[agent] = {"actor": actor.to_dict(), "critic": critic.to_dict(),
                                          "learning_rate": cfg.frl_learning_rate}
                 state.champion[agent] = actor.genome()
+        if cfg.protocol != "robust":
+            state.curve = None
         return state
 
     def _exports(self, state: RunState) -> dict:
@@ -128,9 +133,10 @@ class Trainer:
     def _run(self, folder: RunFolder, saved: dict | None) -> dict:
         cfg = self.config
         if saved is not None:
-            state = RunState(**saved)
+            state = RunState(**{"curve": None, **saved})
         else:
             state = self._initial_state()
+            self._snapshot(state)
             artifacts.write_config(self.out, cfg.to_dict(), self.pool.worker_platforms(),
                                    cfg.command())
             artifacts.write_exports(self.out / "export_initial.npz", self._exports(state))
@@ -147,6 +153,7 @@ class Trainer:
             split["generations_s"] += timing["total_s"]
             state.timings.append({"generation": state.generation, **timing})
             state.generation += 1
+            self._snapshot(state)
             t0 = time.perf_counter()
             folder.save_checkpoint(cfg.result_affecting(), vars(state))
             self._write_tables(state)
@@ -160,6 +167,13 @@ class Trainer:
         atomic_write(self.out / HELD_OUT_TIMING, json.dumps(  # wall time: not a result
             {"held_out_wall_s": split["held_out_s"]}))
         return summary
+
+    def _snapshot(self, state: RunState) -> None:
+        """Add the learning curve's points that the run has reached (``workers.curve``)."""
+        if state.curve is not None:
+            state.curve = curve.snapshot_due(state.curve, state.sim_seconds, state.generation,
+                                             self._returned(state.champion),
+                                             self.config.max_sim_seconds)
 
     def _ga_iteration(self, state: RunState) -> dict:
         cfg = self.config
@@ -243,14 +257,15 @@ class Trainer:
                               artifacts.GENERATION_COLUMNS + self.protocol.columns + extra)
         artifacts.write_table(self.out / "timings.csv", state.timings)
 
-    def _returned(self, state: RunState) -> dict:
-        """The genomes the run returns: the champion's, or under ``champion_shrink`` f < 1
-        the actors (1 − f)·start + f·champion (``agent_types.shrunk_toward_start``)."""
+    def _returned(self, champion: dict) -> dict:
+        """The genomes the run returns for a champion pair: the champion's, or under
+        ``champion_shrink`` f < 1 the actors (1 − f)·start + f·champion
+        (``agent_types.shrunk_toward_start``)."""
         f = self.config.champion_shrink
         if f == 1:
-            return {a: np.asarray(state.champion[a]) for a in AGENTS}
+            return {a: np.asarray(champion[a]) for a in AGENTS}
         start = start_genome(self.config.agent_spec.actor, self.config.start)
-        return {a: shrunk_toward_start(self.actor_kind, state.champion[a], start, f)
+        return {a: shrunk_toward_start(self.actor_kind, champion[a], start, f)
                 for a in AGENTS}
 
     def _finish(self, state: RunState) -> dict:
@@ -262,7 +277,7 @@ class Trainer:
             first.unlink()  # the first success was the last walk: keep no byte copy
         artifacts.write_exports(self.out / "export_final.npz", self._exports(state))
         policy = {"agent": cfg.agent_type, "actor_kind": self.actor_kind,
-                  "agents": {a: {"genome": g} for a, g in self._returned(state).items()},
+                  "agents": {a: {"genome": g} for a, g in self._returned(state.champion).items()},
                   "critics": state.critics, "env": cfg.env_config_dict()}
         artifacts.write_policy(self.out / "policy.json", policy)
         held_out = evaluate_policy(self.pool, policy, cfg.seed, cfg.held_out_seeds,
@@ -276,6 +291,8 @@ class Trainer:
                                   cfg.held_out_seeds, cfg.max_walk_time_s, cache)
             controllers.append(summarise(name, rows, _reference(name, cfg)))
         artifacts.write_table(self.out / "held_out_summary.csv", controllers)
+        if state.curve is not None:
+            self._write_curve(state, policy, held_out)
         champion = controllers[0]
         summary = {"agent": cfg.agent_type, "protocol": cfg.protocol, "seed": cfg.seed,
                    "iterations": state.generation,
@@ -289,6 +306,21 @@ class Trainer:
                    "held_out": controllers}
         atomic_write(self.out / "summary.json", json.dumps(summary, indent=2))
         return summary
+
+
+    def _write_curve(self, state: RunState, policy: dict, held_out: list[dict]) -> None:
+        """curve.csv: every snapshot walked on the curve's held-out seeds, then the end."""
+        cfg = self.config
+        count = curve.curve_seed_count(cfg.held_out_seeds)
+
+        def walk(genomes: dict) -> list[dict]:
+            snap = {**policy, "agents": {a: {"genome": g} for a, g in genomes.items()}}
+            return evaluate_policy(self.pool, snap, cfg.seed, count, cfg.max_walk_time_s)
+
+        final = {"point_s": cfg.max_sim_seconds, "generation": state.generation,
+                 "sim_seconds": state.sim_seconds}
+        rows = curve.curve_rows(state.curve, walk, final, held_out, count)
+        artifacts.write_table(self.out / curve.CURVE_FILE, rows, curve.CURVE_COLUMNS)
 
 
 def _reference(name: str, cfg: TrainConfig) -> dict:
