@@ -33,15 +33,13 @@ import numpy as np
 import pandas as pd
 
 from biped_marl.workers.balance_targets import PUSH_DIRECTIONS, read_j50, score_run
-from biped_marl.workers.config import earlier_gafrl_options
 from biped_marl.workers.statistics import bootstrap_mean_interval
 
-DEFAULT = ("--agent", "gafrl-c", "--max-sim-seconds", "56000", *earlier_gafrl_options())
+DEFAULT = ("--agent", "gafrl-c", "--max-sim-seconds", "56000")
 """The first row's gafrl-train options (besides seed, out and where it runs): the robust
-protocol's default for gafrl-c until 2026-12-22, which every row changes (today's default
-for the GAFRL types is ``defaults.SEARCHED_FUZZY_DEFAULTS``)."""
+protocol's default for gafrl-c, which every other row changes."""
 ROWS: dict[str, tuple[str, tuple[str, ...]]] = {
-    "earlier default (graded-tracking, Table 3 start)": ("tracking-gafrl-c-seed{seed}", ()),
+    "the default (graded-tracking, Table 3 start)": ("tracking-gafrl-c-seed{seed}", ()),
     "no critic (its key held at 0)": ("nocritic-gafrl-c-seed{seed}",
                                       ("--critic-warmup-generations", "100")),
     "odd fuzzy surface (no offset)": ("odd-gafrl-c-seed{seed}", ("--fuzzy-surface", "odd")),

@@ -11,13 +11,12 @@ from pathlib import Path
 import pytest
 
 from biped_marl.workers.cli import train_main
-from biped_marl.workers.config import earlier_gafrl_options
 from conftest import free_port, ray_head
 
 RUN = ["--agent", "gafrl-b", "--seed", "3", "--population", "4", "--scenarios", "2",
        "--window-s", "1.0", "--validation-seeds", "2", "--max-walk-time-s", "6",
        "--held-out-seeds", "1", "--max-generations", "3", "--keep-going", "--workers", "2",
-       "--quiet", *earlier_gafrl_options()]
+       "--quiet"]
 """A short robust run that keeps both workers busy for a few seconds per generation (the
 GAFRL default of before 2026-12-22, whose walks from Table 3 fall early)."""
 

@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 
 from biped_marl.workers.cli import parse_train_args, train_main
-from biped_marl.workers.config import earlier_gafrl_options
 from biped_marl.workers.evaluation import rollout
 from biped_marl.workers.pool import WorkerPool
 from biped_marl.workers.training import Trainer
@@ -30,8 +29,7 @@ def _csv(path: Path) -> bytes:
 
 def _train(tmp: Path, name: str, *extra: str) -> Path:
     out = tmp / name
-    earlier = [] if "paper" in extra else earlier_gafrl_options()  # robust: as before 2026-12-22
-    train_main(["--agent", "gafrl-a", "--seed", "3", "--out", str(out), *SMALL, *earlier, *extra])
+    train_main(["--agent", "gafrl-a", "--seed", "3", "--out", str(out), *SMALL, *extra])
     return out
 
 
@@ -71,7 +69,7 @@ def test_resume_matches_an_uninterrupted_run(two_worker_run, tmp_path):
     base = ["--agent", "gafrl-a", "--seed", "3", "--out", str(out), "--workers", "2",
             "--population", "6", "--window-s", "0.5", "--max-walk-time-s", "3",
             "--held-out-seeds", "2", "--scenarios", "2", "--validation-seeds", "2",
-            "--keep-going", "--quiet", *earlier_gafrl_options()]  # as _train's
+            "--keep-going", "--quiet"]  # as _train's
     train_main(base + ["--max-generations", "1"])  # a run stopped after one generation
     train_main(base + ["--max-generations", "2", "--resume"])
     assert _csv(out) == _csv(two_worker_run)
@@ -89,8 +87,7 @@ def test_resume_with_a_changed_config_is_refused(two_worker_run, tmp_path):
 
 def test_killing_a_worker_mid_run_gives_identical_results(two_worker_run, tmp_path):
     config, _, _ = parse_train_args(["--agent", "gafrl-a", "--seed", "3", "--workers", "2",
-                                     "--out", str(tmp_path / "killed"), *SMALL,
-                                     *earlier_gafrl_options()])  # as _train's
+                                     "--out", str(tmp_path / "killed"), *SMALL])
     with WorkerPool(config.env_config_dict(), workers=2) as pool:
         victim = pool.pids()[0]
 

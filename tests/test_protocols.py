@@ -11,7 +11,8 @@ from biped_marl.agents.agent_types import get_agent_type, initial_critic, start_
 from biped_marl.agents.asn import expert_genome
 from biped_marl.env import BipedWalkEnv
 from biped_marl.workers.cli import parse_train_args, train_main
-from biped_marl.workers.config import TrainConfig, earlier_gafrl_options
+from biped_marl.workers.config import TrainConfig
+from biped_marl.workers.defaults import law_start_options
 from biped_marl.workers.defaults import current_fields
 from biped_marl.workers.evaluation import AGENTS, rollout
 from biped_marl.workers.pool import InProcessPool, WorkerPool
@@ -28,13 +29,12 @@ GOLDEN = Path(__file__).resolve().parent / "golden"
 PAPER_GOLDEN = ["--protocol", "paper", "--seed", "7", "--population", "8", "--window-s", "1.5",
                 "--max-generations", "3", "--max-walk-time-s", "4", "--held-out-seeds", "3",
                 "--keep-going", "--quiet", "--workers", "2"]
-TODAY = ["--agent", "gafrl-b", "--seed", "4", "--population", "3", "--scenarios", "2",
-         "--window-s", "0.4", "--validation-seeds", "2", "--validation-top-k", "1",
-         "--max-walk-time-s", "1.5", "--held-out-seeds", "1", "--quiet"]
-"""A tiny robust run under today's GAFRL default."""
-TINY = [*TODAY, *earlier_gafrl_options()]
-"""The same run under the GAFRL default of before 2026-12-22, which most tests here were
-written against (an option given after it overrides one of it)."""
+TINY = ["--agent", "gafrl-b", "--seed", "4", "--population", "3", "--scenarios", "2",
+        "--window-s", "0.4", "--validation-seeds", "2", "--validation-top-k", "1",
+        "--max-walk-time-s", "1.5", "--held-out-seeds", "1", "--quiet"]
+"""A tiny robust run under the default."""
+LAW_START = [*TINY, *law_start_options()]
+"""The same run as the "started at the answer" baseline (``defaults.LAW_START_OPTIONS``)."""
 
 
 @pytest.mark.parametrize("agent", ["gafrl-b", "garl"])
@@ -238,8 +238,8 @@ def test_a_survivor_ranks_above_a_faller_whatever_the_critic_says():
 
 @pytest.mark.parametrize("tiny, extra", [(TINY, []),
                                          (TINY, ["--agent", "cmaes-fuzzy", "--population", "4"]),
-                                         (TINY, ["--partner", "champion"]), (TODAY, [])],
-                         ids=["gafrl-b", "cmaes-fuzzy", "partner-champion", "today"])
+                                         (TINY, ["--partner", "champion"]), (LAW_START, [])],
+                         ids=["gafrl-b", "cmaes-fuzzy", "partner-champion", "law-start"])
 def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_path, tiny,
                                                                           extra, shared_ray,
                                                                           experiment):
@@ -253,15 +253,18 @@ def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_
     reference = (tmp_path / "w2" / "generations.csv").read_bytes()
     assert (tmp_path / "w1" / "generations.csv").read_bytes() == reference
     assert (resumed / "generations.csv").read_bytes() == reference
+    curve = (tmp_path / "w2" / "curve.csv").read_bytes()  # the learning curve too
+    assert (tmp_path / "w1" / "curve.csv").read_bytes() == curve
+    assert (resumed / "curve.csv").read_bytes() == curve
     rows = pd.read_csv(tmp_path / "w2" / "generations.csv")
     assert len(rows) == 3 and (rows["validation_seeds"] == 2).all()
     ranking = json.loads((tmp_path / "w2" / "config.json").read_text())["config"]["ranking"]
-    assert ranking == ("graded-margin-capped" if tiny is TODAY else "graded-tracking")
+    assert ranking == ("graded-margin-capped" if tiny is LAW_START else "graded-tracking")
     for plane in "xy":  # the share of genome pairs each key of the ranking decided
         decided = rows[[f"decided_by_{f}_{plane}" for f in (*RANKINGS[ranking], "tie")]]
         assert np.allclose(decided.sum(axis=1), 1.0) and (decided >= 0).all().all()
     assert bool([c for c in rows.columns if c.startswith("decided_by_margin")]) == \
-        (tiny is TODAY)
+        (tiny is LAW_START)
     keys = experiment("deciding_keys")
     table = keys.main([str(tmp_path / "w2"), "--from-generation", "2"])[str(tmp_path / "w2")]
     survived = table.set_index(["plane", "field"]).loc[("x", "survived"), "share"]
@@ -375,7 +378,7 @@ def test_resume_refuses_a_changed_protocol(tmp_path, shared_ray):
     out = tmp_path / "p"
     train_main([*TINY, "--max-generations", "1", "--keep-going", "--out", str(out),
                 "--workers", "1"])
-    config, _, _ = parse_train_args([*TODAY, "--protocol", "paper", "--out", str(out)])
+    config, _, _ = parse_train_args([*TINY, "--protocol", "paper", "--out", str(out)])
     with WorkerPool(config.env_config_dict(), workers=1) as pool:
         with pytest.raises(ValueError, match="protocol"):
             Trainer(config, pool, progress=False).run(resume=True)

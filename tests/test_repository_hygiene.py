@@ -72,8 +72,31 @@ def test_the_patterns_catch_what_they_are_for():
     assert not ABSOLUTE_PATH.search("f\"{base}/api/version\"")  # an f-string continuation
 
 
+def tracked_results() -> list[Path]:
+    """The committed record: every file under results/ that git tracks. What a user's run
+    writes there (``results/quick/``, ``results/run/``: git ignores them) is not part of it."""
+    try:
+        names = subprocess.run(["git", "ls-files", "-z", "results"], cwd=ROOT,
+                               capture_output=True, check=True).stdout.decode().split("\0")
+    except (OSError, subprocess.CalledProcessError):
+        pytest.skip("not a git checkout: nothing is tracked")
+    return [ROOT / name for name in filter(None, names) if (ROOT / name).is_file()]
+
+
 def test_results_stay_curated():
-    results = ROOT / "results"
-    size = sum(p.stat().st_size for p in results.rglob("*") if p.is_file())
-    assert size <= RESULTS_LIMIT_BYTES, f"results/ holds {size / 2**20:.1f} MB (at most 10)"
-    assert not list(results.rglob("*.pkl")), "a run folder never holds a pickle"
+    size = sum(p.stat().st_size for p in tracked_results())
+    assert size <= RESULTS_LIMIT_BYTES, \
+        f"results/ tracks {size / 2**20:.1f} MB (at most {RESULTS_LIMIT_BYTES / 2**20:g})"
+    pickles = [p for p in (ROOT / "results").rglob("*.pkl")]
+    assert not pickles, f"a run folder never holds a pickle: {pickles[:3]}"
+
+
+def test_a_users_run_outside_the_record_does_not_count(tmp_path):
+    """The main job writes results/quick/, which git ignores: the curated size is what git
+    tracks, so a user's run cannot push the suite red."""
+    ignored = subprocess.run(["git", "check-ignore", "-q", "results/quick/summary.json"],
+                             cwd=ROOT)
+    if ignored.returncode == 128:
+        pytest.skip("not a git checkout")
+    assert ignored.returncode == 0, "results/quick/ must be ignored by git"
+    assert all("results/quick/" not in str(p.relative_to(ROOT)) for p in tracked_results())

@@ -37,13 +37,6 @@ CHOICES = {"pairing": ("coevolution", "index"),
 """Allowed values of the robust protocol's switches (the ablation's alternatives second)."""
 
 
-def earlier_gafrl_options() -> list[str]:
-    """The gafrl-train options that give gafrl-a, gafrl-b and gafrl-c the robust default of
-    before 2026-12-22 (``BASE_DEFAULTS`` and the protocol's ranking)."""
-    earlier = {**BASE_DEFAULTS, "ranking": PROTOCOL_DEFAULTS["robust"]["ranking"]}
-    return [item for name, value in earlier.items() for item in (option_name(name), str(value))]
-
-
 def option_name(field_name: str) -> str:
     """The ``gafrl-train`` option of a TrainConfig field."""
     return OPTION_NAMES.get(field_name, "--" + field_name.replace("_", "-"))

@@ -33,14 +33,15 @@ and the pooled chatter share and RMS ZMP error (m) per plane (``workers.quality.
 
 
 def snapshot_due(snapshots: list, sim_seconds: float, generation: int,
-                 genomes: dict, budget_s: float) -> list:
-    """The snapshots with the points that ``sim_seconds`` has reached since the last one
-    added: each new point (below the budget) records ``generation``, ``sim_seconds`` and
-    the genomes per agent (plain lists)."""
+                 genomes: dict, budget_s: float,
+                 points_s: tuple[float, ...] = CURVE_POINTS_S) -> list:
+    """The snapshots with the points of ``points_s`` (below the budget) that
+    ``sim_seconds`` has reached and no snapshot has yet: each records ``generation``,
+    ``sim_seconds`` and the genomes per agent (plain lists)."""
     taken = {s["point_s"] for s in snapshots}
     new = [{"point_s": p, "generation": generation, "sim_seconds": sim_seconds,
             "genomes": {a: np.asarray(g, dtype=float).tolist() for a, g in genomes.items()}}
-           for p in CURVE_POINTS_S if p < budget_s and p not in taken and sim_seconds >= p]
+           for p in points_s if p < budget_s and p not in taken and sim_seconds >= p]
     return list(snapshots) + new
 
 
@@ -57,19 +58,26 @@ def curve_row(point_s: float, generation: int, sim_seconds: float, rows: list[di
             **{c: figures[c] for c in CURVE_COLUMNS[5:]}}
 
 
-def curve_rows(snapshots: list, walk, final: dict, held_out_rows: list[dict],
+def genome_key(actor_kind: str, genomes: dict) -> str:
+    """A key equal for two policies that decode to the same actors."""
+    return repr((actor_kind, sorted((a, np.asarray(g, dtype=float).tolist())
+                                    for a, g in genomes.items())))
+
+
+def curve_rows(snapshots: list, actor_kind: str, walk, known: dict, final: dict,
                count: int) -> list[dict]:
-    """curve.csv's rows: each snapshot walked by ``walk(genomes) -> rows`` on the first
-    ``count`` held-out seeds (an identical genome pair walks once), then the final point
-    (``final``: point_s, generation, sim_seconds) read off ``held_out_rows``."""
-    walked: dict = {}
+    """curve.csv's rows: each snapshot's walks of the first ``count`` held-out seeds, then
+    the final point (``final``: point_s, generation, sim_seconds, rows). A snapshot whose
+    genomes ``known`` holds (``genome_key`` -> held-out rows: the final champion, the
+    expert) is read off those rows; any other is walked once by ``walk(genomes) -> rows``."""
+    walked = {key: rows[:count] for key, rows in known.items()}
     out = []
     for snap in snapshots:
-        key = repr(sorted(snap["genomes"].items()))
+        key = genome_key(actor_kind, snap["genomes"])
         if key not in walked:
             walked[key] = walk(snap["genomes"])
         out.append(curve_row(snap["point_s"], snap["generation"], snap["sim_seconds"],
                              walked[key]))
     out.append(curve_row(final["point_s"], final["generation"], final["sim_seconds"],
-                         held_out_rows[:count]))
+                         final["rows"][:count]))
     return out

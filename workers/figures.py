@@ -170,27 +170,59 @@ def plot_zmp_tracking(trace_csv: Path, path: Path, title: str,
 
 
 def plot_learning_curve(run_folder: Path, path: Path) -> Path:
-    """One run's learning curve: its champion's validation seeds walked 120 s (robust) or
-    its champion's walk (paper), per simulated second."""
+    """One run's learning curve. With a curve.csv (``workers.curve``): the share of the
+    curve's held-out seeds its champion walks 120 s at each point, with Wilson 95 %
+    intervals, and the expert and the law (3, 1) on the same seeds as flat lines. Without
+    one: its champion's validation seeds walked 120 s (robust) or its champion's walk
+    (paper), per simulated second."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    rows = pd.read_csv(Path(run_folder) / "generations.csv")
+    from .curve import CURVE_FILE
+
+    run_folder = Path(run_folder)
     fig, ax = plt.subplots(figsize=(7, 3.5))
-    if "validation_successes" in rows:
-        ax.step(rows["sim_seconds_total"], rows["validation_successes"], where="post",
-                marker="o", label="champion")
-        ax.set(ylabel="validation seeds walked 120 s", ylim=(0, rows["validation_seeds"].max()
-                                                              + 0.5))
+    if (run_folder / CURVE_FILE).exists():
+        _held_out_curve(ax, run_folder, pd.read_csv(run_folder / CURVE_FILE))
     else:
-        ax.plot(rows["sim_seconds_total"], rows["champion_walk_time_s"], marker="o",
-                label="champion")
-        ax.set(ylabel="champion walk (s)")
-    ax.set(xlabel="simulated seconds of training", title=f"Learning curve ({Path(run_folder).name})")
+        rows = pd.read_csv(run_folder / "generations.csv")
+        if "validation_successes" in rows:
+            ax.step(rows["sim_seconds_total"], rows["validation_successes"], where="post",
+                    marker="o", label="champion")
+            ax.set(ylabel="validation seeds walked 120 s",
+                   ylim=(0, rows["validation_seeds"].max() + 0.5))
+        else:
+            ax.plot(rows["sim_seconds_total"], rows["champion_walk_time_s"], marker="o",
+                    label="champion")
+            ax.set(ylabel="champion walk (s)")
+    ax.set(xlabel="simulated seconds of training", title=f"Learning curve ({run_folder.name})")
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+def _held_out_curve(ax, run_folder: Path, curve) -> None:
+    """The champion's held-out walk rate at each curve point, and the references' rates on
+    the same seeds (read from the run's held-out summary when it walked exactly those)."""
+    import json
+
+    from .statistics import wilson_interval
+
+    rate = curve["successes"] / curve["seeds"]
+    bounds = [wilson_interval(int(k), int(n)) for k, n in zip(curve["successes"],
+                                                               curve["seeds"])]
+    ax.fill_between(curve["sim_seconds"], [b[0] for b in bounds], [b[1] for b in bounds],
+                    alpha=0.2, step="post")
+    ax.step(curve["sim_seconds"], rate, where="post", marker="o", label="champion")
+    summary = run_folder / "summary.json"
+    if summary.exists():
+        for row in json.loads(summary.read_text())["held_out"]:
+            if row["controller"] != "champion" and row["seeds"] == int(curve["seeds"].iloc[-1]):
+                ax.axhline(row["successes"] / row["seeds"], ls="--", lw=1,
+                           color="grey" if row["controller"] == "expert" else "black",
+                           label=f"{row['controller']} (same seeds)")
+    ax.set(ylabel=f"held-out walk rate ({int(curve['seeds'].iloc[-1])} seeds)", ylim=(0, 1.02))

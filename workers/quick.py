@@ -5,8 +5,9 @@ One robust gafrl-c run with the default protocol (run seed 0) and a small budget
 seeds of 120 s beside the untrained expert (where the search started) and the linear law
 (3, 1). It prints the three side by side with Wilson 95 % intervals, says plainly whether the
 champion is clearly ahead of the expert (intervals apart) and where it stands against the
-law, and writes a learning curve and the champion's ZMP tracking as PNGs. About 15,000
-simulated seconds in all: under 10 minutes on 2 cores.
+law, and writes the learning curve (the champion's held-out walk rate at the start, after
+4,000 s and at the end) and the champion's ZMP tracking as PNGs. About 15,000 simulated
+seconds in all: under 10 minutes on 2 cores.
 """
 
 from __future__ import annotations
@@ -20,6 +21,10 @@ QUICK_BUDGET_S = 8000.0
 """Training budget of the quick job (simulated s): three or four generations of the default."""
 QUICK_HELD_OUT = 20
 """Held-out seeds of the quick job (120 s each)."""
+QUICK_CURVE_POINTS_S = (0.0, 4000.0)
+"""The quick job's learning-curve points before its end (s): the start, which is the
+untrained expert (read off its reference walks), and the champion after the generation
+that passes 4,000 s."""
 TRACKING_RESOLUTION_M = 0.0005
 """The RMS ZMP error difference (m) below which the quick job calls the champion's tracking
 the law's: half the printed 0.1 cm."""
@@ -99,7 +104,8 @@ def run_quick(out: Path, workers: int) -> dict:
               f"{config.population}, from --start {config.start}, budget "
               f"{config.max_sim_seconds:.0f} simulated s) -> {out}", flush=True)
         with WorkerPool(config.env_config_dict(), workers=workers) as pool:
-            summary = Trainer(config, pool).run(folder=folder, saved=saved)
+            summary = Trainer(config, pool, curve_points_s=QUICK_CURVE_POINTS_S).run(
+                folder=folder, saved=saved)
     rows = {row["controller"]: row for row in summary["held_out"]}
     print(f"\nheld-out seeds walked 120 s, of {QUICK_HELD_OUT} (Wilson 95 %), and balance "
           "quality (chatter share x / y, RMS ZMP error x / y):")

@@ -105,3 +105,37 @@ def percentile_censored(values: Sequence[float], q: float) -> float:
     if position == lower:
         return float(data[lower])
     return math.inf
+
+
+def iqm(values: Sequence[float]) -> float:
+    """The interquartile mean (Agarwal et al., NeurIPS 2021): the mean of the values left
+    after cutting ``int(n / 4)`` from each end of the sorted values, as rliable's
+    ``aggregate_iqm`` (``scipy.stats.trim_mean(values, 0.25)``) computes it; summed
+    exactly (``math.fsum``), so no SIMD path enters."""
+    x = np.sort(np.asarray(values, dtype=float).ravel())
+    if x.size == 0:
+        raise ValueError("iqm needs at least one value")
+    cut = int(0.25 * x.size)
+    kept = x[cut:x.size - cut]
+    return math.fsum(kept.tolist()) / kept.size
+
+
+def stratified_bootstrap(scores: Sequence[Sequence[float]], statistic,
+                         rng: np.random.Generator, reps: int = 2000,
+                         level: float = 0.95) -> tuple[float, float, float]:
+    """(point estimate, low, high) of ``statistic`` over the runs of several strata (rows of
+    ``scores``: one row per stratum, e.g. per learner and curve point, one value per run
+    seed), with a percentile interval from resampling the runs of each stratum with
+    replacement, every stratum alike (rliable's stratified bootstrap). ``statistic`` takes
+    the flattened scores of all strata."""
+    rows = [np.asarray(r, dtype=float) for r in scores]
+    if not rows or any(r.size == 0 for r in rows):
+        raise ValueError("stratified_bootstrap needs at least one run in every stratum")
+    point = float(statistic(np.concatenate(rows)))
+    draws = np.empty(reps)
+    for k in range(reps):
+        draws[k] = statistic(np.concatenate([r[rng.integers(0, r.size, r.size)]
+                                             for r in rows]))
+    tail = (1.0 - level) / 2.0
+    low, high = np.quantile(draws, [tail, 1.0 - tail])
+    return point, float(low), float(high)

@@ -65,10 +65,14 @@ class Trainer:
     """Runs one TrainConfig on a WorkerPool and writes its outputs."""
 
     def __init__(self, config: TrainConfig, pool: WorkerPool, progress: bool = True,
-                 loggers: list | None = None) -> None:
+                 loggers: list | None = None,
+                 curve_points_s: tuple[float, ...] = curve.CURVE_POINTS_S) -> None:
         """``progress``: the CLI's progress line on stderr; ``loggers``: more loggers
-        (``workers.progress.Logger``), called after every generation and at the end."""
+        (``workers.progress.Logger``), called after every generation and at the end;
+        ``curve_points_s``: the learning curve's points before the end (s,
+        ``workers.curve``)."""
         self.config = config
+        self.curve_points_s = tuple(curve_points_s)
         self.pool = pool
         self.type = config.agent_spec
         self.actor_kind = config.actor_kind
@@ -173,7 +177,8 @@ class Trainer:
         if state.curve is not None:
             state.curve = curve.snapshot_due(state.curve, state.sim_seconds, state.generation,
                                              self._returned(state.champion),
-                                             self.config.max_sim_seconds)
+                                             self.config.max_sim_seconds,
+                                             self.curve_points_s)
 
     def _ga_iteration(self, state: RunState) -> dict:
         cfg = self.config
@@ -277,7 +282,8 @@ class Trainer:
             first.unlink()  # the first success was the last walk: keep no byte copy
         artifacts.write_exports(self.out / "export_final.npz", self._exports(state))
         policy = {"agent": cfg.agent_type, "actor_kind": self.actor_kind,
-                  "agents": {a: {"genome": g} for a, g in self._returned(state.champion).items()},
+                  "agents": {a: {"genome": g}
+                             for a, g in self._returned(state.champion).items()},
                   "critics": state.critics, "env": cfg.env_config_dict()}
         artifacts.write_policy(self.out / "policy.json", policy)
         held_out = evaluate_policy(self.pool, policy, cfg.seed, cfg.held_out_seeds,
@@ -286,13 +292,18 @@ class Trainer:
                               [{k: v for k, v in r.items() if k != "trace"} for r in held_out])
         controllers = [summarise("champion", held_out, policy)]
         cache = Path(cfg.reference_cache) if cfg.reference_cache else self.out
+        known = {curve.genome_key(self.actor_kind, self._returned(state.champion)): held_out}
         for name in REFERENCES:
             rows = reference_rows(self.pool, name, cfg.env_config_dict(), cfg.seed,
                                   cfg.held_out_seeds, cfg.max_walk_time_s, cache)
-            controllers.append(summarise(name, rows, _reference(name, cfg)))
+            reference = _reference(name, cfg)
+            controllers.append(summarise(name, rows, reference))
+            if reference["actor_kind"] == self.actor_kind:
+                known[curve.genome_key(self.actor_kind, {
+                    a: reference["agents"][a]["genome"] for a in AGENTS})] = rows
         artifacts.write_table(self.out / "held_out_summary.csv", controllers)
         if state.curve is not None:
-            self._write_curve(state, policy, held_out)
+            self._write_curve(state, policy, held_out, known)
         champion = controllers[0]
         summary = {"agent": cfg.agent_type, "protocol": cfg.protocol, "seed": cfg.seed,
                    "iterations": state.generation,
@@ -308,8 +319,10 @@ class Trainer:
         return summary
 
 
-    def _write_curve(self, state: RunState, policy: dict, held_out: list[dict]) -> None:
-        """curve.csv: every snapshot walked on the curve's held-out seeds, then the end."""
+    def _write_curve(self, state: RunState, policy: dict, held_out: list[dict],
+                     known: dict) -> None:
+        """curve.csv: every snapshot on the curve's held-out seeds (read off ``known``
+        walks where it is one of them), then the end."""
         cfg = self.config
         count = curve.curve_seed_count(cfg.held_out_seeds)
 
@@ -318,8 +331,8 @@ class Trainer:
             return evaluate_policy(self.pool, snap, cfg.seed, count, cfg.max_walk_time_s)
 
         final = {"point_s": cfg.max_sim_seconds, "generation": state.generation,
-                 "sim_seconds": state.sim_seconds}
-        rows = curve.curve_rows(state.curve, walk, final, held_out, count)
+                 "sim_seconds": state.sim_seconds, "rows": held_out}
+        rows = curve.curve_rows(state.curve, self.actor_kind, walk, known, final, count)
         artifacts.write_table(self.out / curve.CURVE_FILE, rows, curve.CURVE_COLUMNS)
 
 
