@@ -50,6 +50,30 @@ def test_a_fresh_run_never_takes_over_a_finished_one(finished_run, tmp_path, cap
                                                    "--resume"], capsys)
 
 
+def test_a_run_killed_before_its_first_checkpoint_resumes_from_the_start(finished_run,
+                                                                       tmp_path, capsys):
+    """What a run writes before its first checkpoint (config.json, export_initial.npz) is
+    all a --resume finds: it starts again and gives the uninterrupted run's bytes; another
+    config's early files, or a finished run without its checkpoint, are refused in one line
+    that names the file, and nothing in the folder is touched."""
+    early = tmp_path / "early"
+    early.mkdir()
+    for name in ("config.json", "export_initial.npz"):
+        shutil.copy(finished_run / name, early / name)
+    refused = _refused([*TINY, "--seed", "3", "--out", str(early), "--resume"], capsys)
+    assert "config.json" in refused and "seed" in refused
+    assert sorted(p.name for p in early.iterdir()) == ["config.json", "export_initial.npz"]
+    train_main([*TINY, "--out", str(early), "--resume"])
+    for name in ("generations.csv", "held_out.csv", "summary.json", "policy.json"):
+        assert (early / name).read_bytes() == (finished_run / name).read_bytes()
+    done = tmp_path / "done"
+    shutil.copytree(finished_run, done)
+    (done / "checkpoint.json").unlink()
+    before = {p.name: p.read_bytes() for p in done.iterdir()}
+    assert "holds a finished run" in _refused([*TINY, "--out", str(done), "--resume"], capsys)
+    assert {p.name: p.read_bytes() for p in done.iterdir()} == before
+
+
 def test_resume_checks_the_checkpoint_not_the_config_file(finished_run, tmp_path, capsys):
     out = tmp_path / "R"
     shutil.copytree(finished_run, out)

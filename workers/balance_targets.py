@@ -75,14 +75,14 @@ def read_j50(folder: Path) -> dict[str, float] | None:
     return {d: float(table[d]) for d in PUSH_DIRECTIONS}
 
 
-def paired_j50_difference(first: Path, second: Path, resamples: int = PAIRED_RESAMPLES
-                          ) -> dict[str, tuple[float, float, float]] | None:
-    """J50 of the push grid in folder ``first`` minus that in ``second`` per direction (N·s),
-    with a 95 % interval from a paired bootstrap: the same resampled (seed, phase) scenarios
-    for both, so what the two grids share (the scenario's other disturbances) cancels. The
-    grids must have walked the same scenarios and impulses. None when either grid's walks
-    (``push_recovery.csv``) are missing; a bound is ±inf where the resamples' J50 leave the
-    impulse grid in its tail (``censored_interval``)."""
+def paired_j50_draws(first: Path, second: Path, resamples: int = PAIRED_RESAMPLES
+                     ) -> dict[str, tuple[float, np.ndarray]] | None:
+    """J50 of the push grid in folder ``first`` minus that in ``second`` per direction (N·s)
+    and its paired bootstrap draws: the same resampled (seed, phase) scenarios for both, so
+    what the two grids share (the scenario's other disturbances) cancels, and the same draws
+    for every pair of grids with as many scenarios. The grids must have walked the same
+    scenarios and impulses. None when either grid's walks (``push_recovery.csv``) are
+    missing; a draw is ±inf or NaN where a resample's J50 leaves the impulse grid."""
     import pandas as pd
 
     from .pushes import j50, scenario_survival
@@ -104,8 +104,19 @@ def paired_j50_difference(first: Path, second: Path, resamples: int = PAIRED_RES
         boot = np.array([j50(grid_a, surv_a[k].mean(axis=0)) - j50(grid_b, surv_b[k].mean(axis=0))
                          for k in draws])
         diff = j50(grid_a, surv_a.mean(axis=0)) - j50(grid_b, surv_b.mean(axis=0))
-        out[d] = (float(diff), *censored_interval(boot))
+        out[d] = (float(diff), boot)
     return out
+
+
+def paired_j50_difference(first: Path, second: Path, resamples: int = PAIRED_RESAMPLES
+                          ) -> dict[str, tuple[float, float, float]] | None:
+    """``paired_j50_draws`` as (difference, low, high) per direction: a 95 % interval whose
+    bound is ±inf where the resamples' J50 leave the impulse grid in its tail
+    (``censored_interval``)."""
+    draws = paired_j50_draws(first, second, resamples)
+    if draws is None:
+        return None
+    return {d: (diff, *censored_interval(boot)) for d, (diff, boot) in draws.items()}
 
 
 def censored_interval(values: np.ndarray) -> tuple[float, float]:

@@ -6,7 +6,7 @@ seeds of 120 s beside the untrained expert (where the search started) and the li
 (3, 1). It prints the three side by side with Wilson 95 % intervals, says plainly whether the
 champion is clearly ahead of the expert (intervals apart) and where it stands against the
 law, and writes the learning curve (the champion's held-out walk rate at the start, after
-4,000 s and at the end) and the champion's ZMP tracking as PNGs. About 15,000 simulated
+8,000 s and at the end) and the champion's ZMP tracking as PNGs. About 22,000 simulated
 seconds in all: under 10 minutes on 2 cores.
 """
 
@@ -17,14 +17,14 @@ from pathlib import Path
 
 from .config import TrainConfig
 
-QUICK_BUDGET_S = 8000.0
-"""Training budget of the quick job (simulated s): three or four generations of the default."""
+QUICK_BUDGET_S = 16000.0
+"""Training budget of the quick job (simulated s): about six generations of the default."""
 QUICK_HELD_OUT = 20
 """Held-out seeds of the quick job (120 s each)."""
-QUICK_CURVE_POINTS_S = (0.0, 4000.0)
+QUICK_CURVE_POINTS_S = (0.0, 8000.0)
 """The quick job's learning-curve points before its end (s): the start, which is the
 untrained expert (read off its reference walks), and the champion after the generation
-that passes 4,000 s."""
+that passes 8,000 s."""
 TRACKING_RESOLUTION_M = 0.0005
 """The RMS ZMP error difference (m) below which the quick job calls the champion's tracking
 the law's: half the printed 0.1 cm."""

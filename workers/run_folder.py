@@ -138,14 +138,19 @@ class RunFolder:
         """Lock the folder and check it; return the checkpoint's state on resume.
 
         Raises RunFolderError (nothing written) when another run holds the folder, when a
-        fresh run meets an old one without ``overwrite``, when ``resume`` finds no
-        checkpoint, a pickle, a corrupt file, or a checkpoint of another config.
+        fresh run meets an old one without ``overwrite``, when ``resume`` finds a pickle, a
+        corrupt file, or a checkpoint of another config, or no run at all (a mistyped --out).
+        ``resume`` continues whatever run is there: one stopped before its first checkpoint
+        (its config.json, nothing computed yet) starts from the start.
         """
         self.check_path(self.path)
         made = [p for p in [self.path, *self.path.parents] if not p.exists()]
         self.path.mkdir(parents=True, exist_ok=True)
         try:
             self._lock()
+            if resume and self._nothing_computed_yet(result_affecting):
+                self._clear()
+                return None
             if resume:
                 return self._load(result_affecting)
             if self.holds_a_run():
@@ -153,10 +158,7 @@ class RunFolder:
                     raise RunFolderError(
                         f"--out {str(self.path)!r} already holds a run; use --resume to "
                         f"continue it, --overwrite to replace it, or another --out")
-                for name in RUN_FILES:
-                    (self.path / name).unlink(missing_ok=True)
-                for cached in self.path.glob("reference_*.csv"):
-                    cached.unlink()
+                self._clear()
             return None
         except BaseException:
             self.close()
@@ -164,6 +166,33 @@ class RunFolder:
                 if folder.exists() and not any(folder.iterdir()):
                     folder.rmdir()
             raise
+
+    def _clear(self) -> None:
+        """Remove a run's files (``RUN_FILES``) and its cached reference walks."""
+        for name in RUN_FILES:
+            (self.path / name).unlink(missing_ok=True)
+        for cached in self.path.glob("reference_*.csv"):
+            cached.unlink()
+
+    def _nothing_computed_yet(self, result_affecting: dict) -> bool:
+        """Whether a --resume finds a run's config.json and no checkpoint: what a run writes
+        before its first one, so it starts from the start. RunFolderError when that
+        config.json is another run's, or when a finished run's summary is there without its
+        checkpoint."""
+        if (self.path / CHECKPOINT).exists() or (self.path / "checkpoint.pkl").exists():
+            return False
+        if (self.path / "summary.json").exists():
+            raise RunFolderError(f"--resume: {str(self.path)!r} holds a finished run "
+                                 f"(summary.json) and no {CHECKPOINT}: nothing to continue; "
+                                 f"read it as it is, or use --overwrite or another --out")
+        if not (self.path / "config.json").exists():
+            return False
+        changed = self.finished_config_differs(result_affecting)
+        if changed:
+            raise RunFolderError(f"--resume refused: {self.path / 'config.json'} is of "
+                                 f"another config (it differs in {changed}); use the same "
+                                 f"options, --overwrite or another --out")
+        return True
 
     def _lock(self) -> None:
         path = self.path / LOCK
