@@ -73,7 +73,7 @@ def test_the_fuzzy_surface_option_is_checked_and_old_runs_read_as_free():
 
     assert TrainConfig(fuzzy_surface="odd", agent_type="cmaes-fuzzy").actor_kind == "fuzzy-odd"
     assert TrainConfig(agent_type="gafrl-a", fuzzy_surface="free").actor_kind == "fuzzy"
-    assert TrainConfig(agent_type="gafrl-a").actor_kind == "fuzzy-odd"  # the GAFRL default
+    assert TrainConfig(agent_type="gafrl-a").actor_kind == "fuzzy"  # the default: free
     assert TrainConfig(agent_type="cmaes-fuzzy").actor_kind == "fuzzy"
     with pytest.raises(ValueError, match="fuzzy_surface 'odd' is a robust-protocol option"):
         TrainConfig(agent_type="garl", fuzzy_surface="odd")

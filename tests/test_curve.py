@@ -55,19 +55,17 @@ def test_known_walks_are_read_and_every_other_pair_walks_once():
     assert out[0]["zmp_rms_x_m"] == pytest.approx(0.03)
 
 
-def _train(out, budget_s, points):
-    config, _, _ = parse_train_args([*TINY, "--max-sim-seconds", str(budget_s),
-                                     "--out", str(out)])
-    with WorkerPool(config.env_config_dict(), workers=2) as pool:
-        Trainer(config, pool, progress=False, curve_points_s=points).run()
-    return config
+def _config(out, budget_s):
+    return parse_train_args([*TINY, "--max-sim-seconds", str(budget_s), "--out", str(out)])[0]
 
 
 @pytest.mark.slow
 def test_a_curve_point_is_the_run_with_that_budget_and_changes_no_other_byte(tmp_path):
-    full = _train(tmp_path / "full", 40.0, (0.0, 15.0))
-    short = _train(tmp_path / "short", 15.0, ())
-    plain = _train(tmp_path / "plain", 40.0, ())
+    full, short = _config(tmp_path / "full", 40.0), _config(tmp_path / "short", 15.0)
+    plain = _config(tmp_path / "plain", 40.0)
+    with WorkerPool(full.env_config_dict(), workers=2) as pool:  # one pool for the three
+        for config, points in ((full, (0.0, 15.0)), (short, ()), (plain, ())):
+            Trainer(config, pool, progress=False, curve_points_s=points).run()
     for name in ("generations.csv", "held_out.csv", "summary.json", "policy.json"):
         assert (tmp_path / "full" / name).read_bytes() == (tmp_path / "plain" / name).read_bytes()
     rows = pd.read_csv(tmp_path / "full" / "curve.csv")

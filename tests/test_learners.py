@@ -519,13 +519,18 @@ def test_the_reproduction_plan_runs_either_half_or_both():
 
     def halves(protocols):
         return {(c.protocol, c.agent_spec.learning) for c in plan(
-            ReproduceArgs(protocols=protocols, run_seeds="0", robust_run_seeds="0"))}
+            ReproduceArgs(protocols=protocols, run_seeds="0", robust_run_seeds="0",
+                          baseline_run_seeds="0"))}
     assert {p for p, _ in halves("paper")} == {"paper"}
     assert ("paper", "frl") in halves("paper")
     assert {p for p, _ in halves("robust")} == {"robust"}
     assert halves("paper,robust") == halves("paper") | halves("robust")
     with pytest.raises(ValueError, match="protocols must be"):
         plan(ReproduceArgs(protocols="strict"))
+    robust = [(c.agent_type, c.seed) for c in plan(ReproduceArgs(protocols="robust"))]
+    assert robust[:15] == [(a, s) for s in range(5) for a in ("gafrl-a", "gafrl-b", "gafrl-c")]
+    assert robust[15:] == [(a, s) for s in range(3) for a in ("garl", "cmaes-fuzzy",
+                                                              "ga-linear")]
 
 
 def test_the_paired_exact_mcnemar_test():

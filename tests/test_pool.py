@@ -245,18 +245,18 @@ def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
 
     from biped_marl.workers.reproduce import ReproduceArgs, run_all
     args = ReproduceArgs(out=str(tmp_path / "paper"), run_seeds="0-1", robust_run_seeds="0",
-                         frl=False)
+                         baseline_run_seeds="0", frl=False)
     tiny = {"population": 4, "window_s": 0.5, "max_generations": 2, "max_walk_time_s": 2.0,
             "held_out_seeds": 2, "scenarios": 1, "validation_seeds": 1, "stop_on_success": False}
     records = run_all(args, overrides=tiny)
-    assert len(records) == 4 * 2 + 5
+    assert len(records) == 4 * 2 + 6  # paper: 4 types x 2 seeds; robust: 3 GAFRL + 3 baselines
     import ray
     assert not ray.is_initialized()  # the one local Ray of the runs is shut down after them
     out = tmp_path / "paper"
     assert (out / "paper" / "gafrl-c-seed1" / "summary.json").exists()
     assert (out / "robust" / "cmaes-fuzzy-seed0" / "summary.json").exists()
     table = pd.read_csv(out / "table5.csv")
-    assert len(table) == 4 + 5
+    assert len(table) == 4 + 6
     paper_c = table[(table["agent"] == "gafrl-c") & (table["protocol"] == "paper")].iloc[0]
     assert paper_c["paper_case_iterations"] == 33 and paper_c["run_seeds"] == "0,1"
     assert paper_c["held_out"].endswith("/4")  # pooled over the two seeds
@@ -302,7 +302,8 @@ def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
     with pytest.raises(RunFolderError, match=r"robust/gafrl-a-seed0.*\['mutation_range'\]"):
         run_all(args, overrides=tiny)
     with pytest.raises(SystemExit) as exit_info:  # the CLI's plan is not the tiny one
-        main(["--out", str(out), "--run-seeds", "0-1", "--robust-run-seeds", "0", "--no-frl"])
+        main(["--out", str(out), "--run-seeds", "0-1", "--robust-run-seeds", "0",
+              "--baseline-run-seeds", "0", "--no-frl"])
     assert exit_info.value.code == 2
     assert "holds a finished run of another config" in capsys.readouterr().err
     assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before

@@ -335,7 +335,7 @@ def test_the_start_floor_is_an_option_of_the_quality_champion_rules(capsys):
             parse_train_args(["--champion-floor", "start", *bad])
         assert "champion_floor 'start' applies to" in capsys.readouterr().err
     assert parse_train_args(["--champion-floor", "start"])[0].champion_floor == "start"
-    assert TrainConfig().champion_floor == "start"  # the GAFRL types' default
+    assert TrainConfig().champion_floor == "none"  # the default: no floor
     assert TrainConfig(agent_type="garl").champion_floor == "none"
     assert current_fields({})["champion_floor"] == "none"  # what every earlier run used
     with pytest.raises(SystemExit):
