@@ -1,7 +1,7 @@
 """The balance ablation: what each choice of the robust protocol does to how the champion
 balances, run seed by run seed, against the first row and the linear law (3, 1).
 
-Each row is the first row (``DEFAULT``: gafrl-c under the robust default until 2026-12-22,
+Each row is the first row (``DEFAULT``: gafrl-c under the robust default,
 ``--max-sim-seconds 56000``) with the gafrl-train
 options of ``ROWS`` changed, on each run seed of ``--seeds``; its run folder is
 ``<root>/<folder>`` with the seed filled in. A folder trained under other options than its row
@@ -103,7 +103,7 @@ ROWS: dict[str, tuple[str, tuple[str, ...]]] = {
                                             ("--agent", "ga-linear")),
     "ga-linear started at the law (3, 1)": ("law-ga-linear-seed{seed}",
                                             ("--agent", "ga-linear", "--start", "law")),
-    "today's default without the critic (its key held at 0)": (
+    "the law-start baseline without the critic (its key held at 0)": (
         "default-nocritic-gafrl-c-seed{seed}",
         ("--start", "law", "--fuzzy-surface", "odd", "--champion-floor", "start", "--ranking",
          "graded-margin-capped", "--champion-shrink", "0.25", "--critic-warmup-generations",

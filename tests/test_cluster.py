@@ -18,7 +18,7 @@ RUN = ["--agent", "gafrl-b", "--seed", "3", "--population", "4", "--scenarios", 
        "--held-out-seeds", "1", "--max-generations", "3", "--keep-going", "--workers", "2",
        "--quiet"]
 """A short robust run that keeps both workers busy for a few seconds per generation (the
-GAFRL default of before 2026-12-22, whose walks from Table 3 fall early)."""
+robust default, whose walks from Table 3 fall early)."""
 
 pytestmark = [pytest.mark.slow, pytest.mark.ray]
 

@@ -51,7 +51,7 @@ def test_a_fraction_outside_the_unit_interval_and_a_run_without_a_start_are_refu
     with pytest.raises(ValueError, match="tracking-garl-seed0: shrinking toward the start"):
         shrunk.shrunk_policy(BALANCE / "tracking-garl-seed0", 0.5)
     with pytest.raises(ValueError, match="already its champion shrunk by 0.25"):
-        shrunk.shrunk_policy(BALANCE / "default-gafrl-a-seed3", 0.5)  # today's default
+        shrunk.shrunk_policy(BALANCE / "default-gafrl-a-seed3", 0.5)  # the law-start baseline
 
 
 def test_the_summary_of_the_committed_walks_is_the_committed_summary(experiment, tmp_path):

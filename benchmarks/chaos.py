@@ -1,0 +1,284 @@
+"""Chaos: kill the driver, a Ray worker and a cluster node at random moments, resume, lose nothing.
+
+A small robust run (``RUN``) is trained once uninterrupted, timed, as the reference. Then:
+
+- **driver kills**: the same command runs in its own process group and is SIGKILLed at a
+  moment drawn from the chaos seed; the same command with ``--resume`` continues it, and is
+  killed again, until the kills are made; a run that finishes first is compared and a fresh
+  one started, so every kill lands on a live run;
+- **worker kills**: one run on a local Ray, in which a Ray worker process (an actor of the
+  pool) is SIGKILLed at each drawn moment; the pool restarts it and the run goes on;
+- **node kills**: one run on a ``ray.cluster_utils`` cluster (a head with no CPU, two 1-CPU
+  nodes on this machine), from which a node is removed without a graceful exit at each drawn
+  moment and a fresh one added.
+
+Every finished run's ``generations.csv``, ``held_out.csv``, ``summary.json`` and
+``policy.json`` are compared byte for byte with the reference. Each kill is reported with
+where it landed, read from the run folder at that moment: before the first checkpoint, in a
+generation's windows or its validation race (told apart by the time since the last
+checkpoint against the previous generation's split in ``timings.csv``), in the held-out
+evaluation, while writing (a ``.tmp`` file present), or after the end.
+
+Run: ``python benchmarks/chaos.py --seed 0`` (``--driver-kills 10 --worker-kills 5
+--node-kills 2`` by default; ``--out`` keeps the folders, else a temporary one is removed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+RUN = ["--agent", "gafrl-a", "--seed", "9", "--workers", "2", "--protocol", "robust",
+       "--population", "8", "--window-s", "2.0", "--max-generations", "10", "--scenarios", "2",
+       "--validation-seeds", "2", "--max-walk-time-s", "6", "--held-out-seeds", "2",
+       "--keep-going", "--quiet"]
+"""The run every kill lands on (about 45 s on 2 quiet cores)."""
+COMPARED = ("generations.csv", "held_out.csv", "summary.json", "policy.json")
+"""The files that must be the reference's bytes."""
+CHAOS_PURPOSE = 2000
+"""SeedSequence entropy of the kill moments, beside the chaos seed (no training stream)."""
+
+
+@dataclass(frozen=True)
+class ChaosConfig:
+    """One chaos benchmark."""
+
+    seed: int = 0
+    """Chaos seed: the kill moments derive from it."""
+    driver_kills: int = 10
+    """SIGKILLs of the driver's process group, each followed by the same command's resume."""
+    worker_kills: int = 5
+    """SIGKILLs of a Ray worker process, in one run."""
+    node_kills: int = 2
+    """Nodes removed from a ray.cluster_utils cluster, in one run."""
+    timeout_s: float = 900.0
+    """Longest wait for one process (s)."""
+    run_options: tuple[str, ...] = ()
+    """gafrl-train options after ``RUN``'s, which they override (a shorter run for tests)."""
+
+
+RUN_OPTIONS: list[str] = []
+"""``ChaosConfig.run_options`` of the benchmark being run (set by ``run_chaos``)."""
+
+
+def _train(out: Path, extra: list[str], env: dict | None = None) -> subprocess.Popen:
+    command = [str(Path(sys.executable).parent / "gafrl-train"), *RUN, *RUN_OPTIONS,
+               "--out", str(out), *extra]
+    return subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True, env=env)
+
+
+def _wait(process: subprocess.Popen, timeout_s: float) -> None:
+    _, err = process.communicate(timeout=timeout_s)
+    if process.returncode != 0:
+        raise RuntimeError(f"gafrl-train exited {process.returncode}: {err[-1500:]}")
+
+
+def where(folder: Path, now: float) -> str:
+    """Where a kill at wall time ``now`` landed, read from the run folder."""
+    import pandas as pd
+
+    if list(folder.glob("*.tmp")):
+        return "while writing"
+    if (folder / "summary.json").exists():
+        return "after the end"
+    if (folder / "policy.json").exists():
+        return "held-out evaluation"
+    checkpoint = folder / "checkpoint.json"
+    if not checkpoint.exists():
+        return "before the first checkpoint"
+    timings = pd.read_csv(folder / "timings.csv") if (folder / "timings.csv").exists() else None
+    since = now - checkpoint.stat().st_mtime
+    if timings is None or "rollout_s" not in timings:
+        return "in a generation"
+    last = timings.iloc[-1]
+    return ("in a generation's windows" if since < float(last["rollout_s"])
+            else "in the validation race")
+
+
+def _same(folder: Path, reference: Path) -> list[str]:
+    """The compared files that differ from the reference's (missing ones included)."""
+    return [n for n in COMPARED if not (folder / n).exists()
+            or (folder / n).read_bytes() != (reference / n).read_bytes()]
+
+
+def driver_chaos(root: Path, reference: Path, kills: int, wall_s: float,
+                 rng: np.random.Generator, timeout_s: float) -> tuple[list[dict], list[str]]:
+    """Kill the driver ``kills`` times, resuming after each; return the kills and the files
+    any finished round got wrong."""
+    made, wrong, round_ = [], [], 0
+    folder = root / "driver-0"
+    while len(made) < kills:
+        resume = ["--resume"] if (folder / "config.json").exists() else []
+        process = _train(folder, resume)
+        moment = float(rng.uniform(0.5, 0.6 * wall_s))
+        try:
+            process.wait(timeout=moment)
+        except subprocess.TimeoutExpired:
+            landed = where(folder, time.time())
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+            made.append({"kind": "driver", "round": round_, "at_s": moment, "where": landed})
+            continue
+        if process.returncode != 0:
+            raise RuntimeError(f"gafrl-train exited {process.returncode}: "
+                               f"{process.stderr.read()[-1500:]}")
+        wrong += [f"{folder.name}/{n}" for n in _same(folder, reference)]
+        round_ += 1
+        folder = root / f"driver-{round_}"
+    if (folder / "config.json").exists():  # finish the last round
+        _wait(_train(folder, ["--resume"]), timeout_s)
+        wrong += [f"{folder.name}/{n}" for n in _same(folder, reference)]
+    return made, wrong
+
+
+def _ray_workers(marker: str) -> list[int]:
+    """PIDs of the Ray worker processes (``ray::`` actors) of the Ray keeping its files in
+    ``marker``."""
+    pids = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            cmdline = (entry / "cmdline").read_bytes()
+            environ = (entry / "environ").read_bytes()
+        except OSError:
+            continue
+        if cmdline.startswith(b"ray::") and b"EvaluationActor" in cmdline \
+                and marker.encode() in environ:
+            pids.append(int(entry.name))
+    return sorted(pids)
+
+
+def _moments(rng: np.random.Generator, count: int, wall_s: float) -> list[float]:
+    return sorted(float(t) for t in rng.uniform(0.2 * wall_s, 0.8 * wall_s, count))
+
+
+def worker_chaos(root: Path, reference: Path, kills: int, wall_s: float,
+                 rng: np.random.Generator, timeout_s: float) -> tuple[list[dict], list[str]]:
+    """Kill a Ray worker ``kills`` times in one run; return the kills and wrong files."""
+    folder = root / "worker"
+    ray_dir = Path(tempfile.mkdtemp(prefix="bmc", dir="/tmp"))  # Ray's socket paths stay short
+    process = _train(folder, [], env={**os.environ, "RAY_TMPDIR": str(ray_dir)})
+    made, start = [], time.time()
+    try:
+        for moment in _moments(rng, kills, wall_s):
+            time.sleep(max(0.0, start + moment - time.time()))
+            victims = _ray_workers(str(ray_dir))
+            if process.poll() is not None or not victims:
+                break
+            landed = where(folder, time.time())
+            os.kill(victims[int(rng.integers(len(victims)))], signal.SIGKILL)
+            made.append({"kind": "worker", "round": 0, "at_s": moment, "where": landed})
+        _wait(process, timeout_s)
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+        shutil.rmtree(ray_dir, ignore_errors=True)
+    return made, [f"worker/{n}" for n in _same(folder, reference)]
+
+
+def node_chaos(root: Path, reference: Path, kills: int, wall_s: float,
+               rng: np.random.Generator, timeout_s: float) -> tuple[list[dict], list[str]]:
+    """Remove a cluster node ``kills`` times in one run; return the kills and wrong files."""
+    from ray.cluster_utils import Cluster
+
+    folder = root / "node"
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 0,
+                                                            "include_dashboard": False})
+    made = []
+    try:
+        nodes = [cluster.add_node(num_cpus=1) for _ in range(2)]
+        cluster.wait_for_nodes()
+        process = _train(folder, ["--address", cluster.address],
+                         env={**os.environ, "RAY_ADDRESS": ""})
+        start = time.time()
+        try:
+            for moment in _moments(rng, kills, wall_s):
+                time.sleep(max(0.0, start + moment - time.time()))
+                if process.poll() is not None:
+                    break
+                landed = where(folder, time.time())
+                victim = nodes.pop(int(rng.integers(len(nodes))))
+                cluster.remove_node(victim, allow_graceful=False)
+                nodes.append(cluster.add_node(num_cpus=1))
+                made.append({"kind": "node", "round": 0, "at_s": moment, "where": landed})
+            _wait(process, timeout_s)
+        finally:
+            if process.poll() is None:
+                os.killpg(process.pid, signal.SIGKILL)
+    finally:
+        cluster.shutdown()
+    return made, [f"node/{n}" for n in _same(folder, reference)]
+
+
+def run_chaos(config: ChaosConfig, root: Path) -> dict:
+    """The reference, then the three kinds of kills; the kills made and the verdict."""
+    rng = np.random.default_rng(np.random.SeedSequence([config.seed, CHAOS_PURPOSE]))
+    RUN_OPTIONS[:] = list(config.run_options)
+    reference = root / "reference"
+    started = time.time()
+    _wait(_train(reference, []), config.timeout_s)
+    wall_s = time.time() - started
+    kills, wrong = [], []
+    for kind, count in ((driver_chaos, config.driver_kills),
+                        (worker_chaos, config.worker_kills), (node_chaos, config.node_kills)):
+        if count:
+            made, bad = kind(root, reference, count, wall_s, rng, config.timeout_s)
+            kills += made
+            wrong += bad
+    return {"reference_wall_s": wall_s, "kills": kills, "wrong": wrong,
+            "identical": not wrong}
+
+
+def report(result: dict, config: ChaosConfig) -> str:
+    """The kills, where they landed, and the verdict, as plain lines."""
+    import pandas as pd
+
+    kills = pd.DataFrame(result["kills"], columns=["kind", "round", "at_s", "where"])
+    lines = [f"chaos seed {config.seed}: reference run {result['reference_wall_s']:.1f} s wall"]
+    for kind in ("driver", "worker", "node"):
+        mine = kills[kills["kind"] == kind]
+        places = ", ".join(f"{w} {n}" for w, n in mine["where"].value_counts().items())
+        lines.append(f"  {kind} kills: {len(mine)} ({places or 'none'})")
+    lines.append("  verdict: " + ("byte-identical to the uninterrupted run" if
+                                  result["identical"] else f"DIFFERS: {result['wrong']}"))
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--driver-kills", type=int, default=ChaosConfig.driver_kills)
+    p.add_argument("--worker-kills", type=int, default=ChaosConfig.worker_kills)
+    p.add_argument("--node-kills", type=int, default=ChaosConfig.node_kills)
+    p.add_argument("--out", type=Path, default=None, help="keep the run folders here")
+    ns = p.parse_args(argv)
+    for name in ("seed", "driver_kills", "worker_kills", "node_kills"):
+        if getattr(ns, name) < 0:
+            p.error(f"--{name.replace('_', '-')} must be >= 0, got {getattr(ns, name)}")
+    config = ChaosConfig(ns.seed, ns.driver_kills, ns.worker_kills, ns.node_kills)
+    root = ns.out or Path(tempfile.mkdtemp(prefix="chaos"))
+    if ns.out and root.exists() and any(root.iterdir()):
+        p.error(f"--out {str(root)!r} is not empty; the benchmark needs a fresh folder")
+    try:
+        result = run_chaos(config, root)
+    finally:
+        if ns.out is None:
+            shutil.rmtree(root, ignore_errors=True)
+    print(report(result, config))
+    return 0 if result["identical"] else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
