@@ -3,6 +3,7 @@
 
 import importlib.util
 import json
+import sys
 from pathlib import Path
 
 import pytest
@@ -17,6 +18,7 @@ ROOT = Path(__file__).resolve().parent.parent
 def _chaos():
     spec = importlib.util.spec_from_file_location("chaos", ROOT / "benchmarks" / "chaos.py")
     module = importlib.util.module_from_spec(spec)
+    sys.modules["chaos"] = module  # a dataclass looks its module up there
     spec.loader.exec_module(module)
     return module
 

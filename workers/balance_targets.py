@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .run_folder import load_run
+from .run_folder import load_run, recorded_path
 from .seeds import held_out_seeds
 from .statistics import discordant, mcnemar_exact
 
@@ -49,9 +49,7 @@ def law_rows(run: Path, name: str = "linear"):
     import pandas as pd
 
     config, _ = load_run(run)
-    cache = Path(config.reference_cache) if config.reference_cache else run
-    if not cache.is_absolute() and not cache.exists():
-        cache = run / cache
+    cache = recorded_path(run, config.reference_cache) if config.reference_cache else run
     seeds = held_out_seeds(config.seed, config.held_out_seeds)
     found = [p for p in sorted(cache.glob(f"reference_{name}_*.csv"),
                                key=lambda p: p.stat().st_mtime)

@@ -36,7 +36,7 @@ def load_curves(runs_dir: Path):
     with the agent, run seed and the law's and expert's walks of the same seeds."""
     import pandas as pd
 
-    from .held_out import cached_reference_rows
+    from .balance_targets import law_rows
     from .run_folder import load_run
 
     frames = []
@@ -44,16 +44,13 @@ def load_curves(runs_dir: Path):
         config, _ = load_run(folder)
         curve = pd.read_csv(folder / CURVE_FILE)
         count = int(curve["seeds"].iloc[-1])
-        cache = Path(config.reference_cache) if config.reference_cache else folder
         refs = {}
         for name in ("linear", "expert"):
-            rows = cached_reference_rows(name, config.env_config_dict(), config.seed,
-                                         config.held_out_seeds, config.max_walk_time_s,
-                                         cache)
+            rows = law_rows(folder, name)
             if rows is None:
-                raise ValueError(f"{folder}: no cached {name} walks of its held-out seeds in "
-                                 f"{cache}; run the folder's command again to walk them")
-            refs[name] = sum(bool(r["success"]) for r in rows[:count]) / count
+                raise ValueError(f"{folder}: its reference cache holds no {name} walks of its "
+                                 f"held-out seeds; run the folder's command again to walk them")
+            refs[name] = float(rows["success"].head(count).astype(bool).mean())
         curve = curve.assign(agent=config.agent_type, seed=config.seed, run=folder.name,
                              rate=curve["successes"] / curve["seeds"],
                              law_rate=refs["linear"], expert_rate=refs["expert"])

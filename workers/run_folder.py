@@ -272,6 +272,20 @@ class RunFolder:
         atomic_write(self.path / CHECKPOINT, json.dumps(payload))
 
 
+def recorded_path(folder: str | Path, recorded: str) -> Path:
+    """A folder a run's config.json names (recorded relative to where the run started): as
+    it stands if absolute, else under the first ancestor of the run ``folder`` (the folder
+    itself first) that holds it, else as recorded (from the working directory)."""
+    path = Path(recorded)
+    if path.is_absolute():
+        return path
+    folder = Path(folder).resolve()
+    for base in (folder, *folder.parents):
+        if (base / path).exists():
+            return base / path
+    return path
+
+
 def load_run(path: str | Path, need_state: bool = False) -> tuple:
     """A run folder for readers: ``(TrainConfig, state)``, the config rebuilt from
     config.json and the checkpoint's state (None without a checkpoint, or RunFolderError
