@@ -6,11 +6,14 @@ A small robust run (``RUN``) is trained once uninterrupted, timed, as the refere
   moment drawn from the chaos seed; the same command with ``--resume`` continues it, and is
   killed again, until the kills are made; a run that finishes first is compared and a fresh
   one started, so every kill lands on a live run;
-- **worker kills**: one run on a local Ray, in which a Ray worker process (an actor of the
+- **worker kills**: a run on a local Ray in which a Ray worker process (an actor of the
   pool) is SIGKILLed at each drawn moment; the pool restarts it and the run goes on;
-- **node kills**: one run on a ``ray.cluster_utils`` cluster (a head with no CPU, two 1-CPU
+- **node kills**: a run on a ``ray.cluster_utils`` cluster (a head with no CPU, two 1-CPU
   nodes on this machine), from which a node is removed without a graceful exit at each drawn
   moment and a fresh one added.
+
+Worker and node kills are drawn in the first half of a run (after its Ray is up); a run that
+ends before its kills are made is compared and another one started.
 
 Every finished run's ``generations.csv``, ``held_out.csv``, ``summary.json`` and
 ``policy.json`` are compared byte for byte with the reference. Each kill is reported with
@@ -160,66 +163,90 @@ def _ray_workers(marker: str) -> list[int]:
     return sorted(pids)
 
 
-def _moments(rng: np.random.Generator, count: int, wall_s: float) -> list[float]:
-    return sorted(float(t) for t in rng.uniform(0.2 * wall_s, 0.8 * wall_s, count))
+def _await_start(folder: Path, process: subprocess.Popen, timeout_s: float) -> float:
+    """Wait until the run has started (its config.json written, Ray up); the wall time then."""
+    deadline = time.time() + timeout_s
+    while not (folder / "config.json").exists():
+        if process.poll() is not None or time.time() > deadline:
+            raise RuntimeError(f"{folder}: the run never started (exit {process.poll()})")
+        time.sleep(0.05)
+    return time.time()
 
 
-def worker_chaos(root: Path, reference: Path, kills: int, wall_s: float,
-                 rng: np.random.Generator, timeout_s: float) -> tuple[list[dict], list[str]]:
-    """Kill a Ray worker ``kills`` times in one run; return the kills and wrong files."""
-    folder = root / "worker"
-    ray_dir = Path(tempfile.mkdtemp(prefix="bmc", dir="/tmp"))  # Ray's socket paths stay short
-    process = _train(folder, [], env={**os.environ, "RAY_TMPDIR": str(ray_dir)})
-    made, start = [], time.time()
-    try:
-        for moment in _moments(rng, kills, wall_s):
-            time.sleep(max(0.0, start + moment - time.time()))
-            victims = _ray_workers(str(ray_dir))
-            if process.poll() is not None or not victims:
-                break
-            landed = where(folder, time.time())
-            os.kill(victims[int(rng.integers(len(victims)))], signal.SIGKILL)
-            made.append({"kind": "worker", "round": 0, "at_s": moment, "where": landed})
-        _wait(process, timeout_s)
-    finally:
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)
-        shutil.rmtree(ray_dir, ignore_errors=True)
-    return made, [f"worker/{n}" for n in _same(folder, reference)]
-
-
-def node_chaos(root: Path, reference: Path, kills: int, wall_s: float,
-               rng: np.random.Generator, timeout_s: float) -> tuple[list[dict], list[str]]:
-    """Remove a cluster node ``kills`` times in one run; return the kills and wrong files."""
-    from ray.cluster_utils import Cluster
-
-    folder = root / "node"
-    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 0,
-                                                            "include_dashboard": False})
-    made = []
-    try:
-        nodes = [cluster.add_node(num_cpus=1) for _ in range(2)]
-        cluster.wait_for_nodes()
-        process = _train(folder, ["--address", cluster.address],
-                         env={**os.environ, "RAY_ADDRESS": ""})
-        start = time.time()
+def _kill_rounds(root: Path, reference: Path, kind: str, kills: int, wall_s: float,
+                 rng: np.random.Generator, timeout_s: float, start_run, kill_one
+                 ) -> tuple[list[dict], list[str]]:
+    """Runs started by ``start_run(folder)``, each killed by ``kill_one(round)`` at moments
+    drawn in its first half after it started, a round after another until ``kills`` kills
+    have landed on a live run; every finished round is compared with the reference."""
+    made, wrong, round_ = [], [], 0
+    while len(made) < kills:
+        folder = root / f"{kind}-{round_}"
+        process = start_run(folder)
         try:
-            for moment in _moments(rng, kills, wall_s):
-                time.sleep(max(0.0, start + moment - time.time()))
+            started = _await_start(folder, process, timeout_s)
+            left = kills - len(made)
+            for moment in sorted(rng.uniform(0.05, 0.5, left) * wall_s):
+                time.sleep(max(0.0, started + moment - time.time()))
                 if process.poll() is not None:
                     break
                 landed = where(folder, time.time())
-                victim = nodes.pop(int(rng.integers(len(nodes))))
-                cluster.remove_node(victim, allow_graceful=False)
-                nodes.append(cluster.add_node(num_cpus=1))
-                made.append({"kind": "node", "round": 0, "at_s": moment, "where": landed})
+                if not kill_one(round_):
+                    break
+                made.append({"kind": kind, "round": round_, "at_s": float(moment),
+                             "where": landed})
             _wait(process, timeout_s)
         finally:
             if process.poll() is None:
                 os.killpg(process.pid, signal.SIGKILL)
+        wrong += [f"{folder.name}/{n}" for n in _same(folder, reference)]
+        round_ += 1
+    return made, wrong
+
+
+def worker_chaos(root: Path, reference: Path, kills: int, wall_s: float,
+                 rng: np.random.Generator, timeout_s: float) -> tuple[list[dict], list[str]]:
+    """Kill a Ray worker ``kills`` times; return the kills and wrong files."""
+    ray_dir = Path(tempfile.mkdtemp(prefix="bmc", dir="/tmp"))  # Ray's socket paths stay short
+    env = {**os.environ, "RAY_TMPDIR": str(ray_dir)}
+
+    def kill_one(_round: int) -> bool:
+        victims = _ray_workers(str(ray_dir))
+        if victims:
+            os.kill(victims[int(rng.integers(len(victims)))], signal.SIGKILL)
+        return bool(victims)
+
+    try:
+        return _kill_rounds(root, reference, "worker", kills, wall_s, rng, timeout_s,
+                            lambda folder: _train(folder, [], env=env), kill_one)
+    finally:
+        shutil.rmtree(ray_dir, ignore_errors=True)
+
+
+def node_chaos(root: Path, reference: Path, kills: int, wall_s: float,
+               rng: np.random.Generator, timeout_s: float) -> tuple[list[dict], list[str]]:
+    """Remove a cluster node ``kills`` times (a fresh one joins each time); return the kills
+    and wrong files."""
+    from ray.cluster_utils import Cluster
+
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 0,
+                                                            "include_dashboard": False})
+    try:
+        nodes = [cluster.add_node(num_cpus=1) for _ in range(2)]
+        cluster.wait_for_nodes()
+
+        def kill_one(_round: int) -> bool:
+            victim = nodes.pop(int(rng.integers(len(nodes))))
+            cluster.remove_node(victim, allow_graceful=False)
+            nodes.append(cluster.add_node(num_cpus=1))
+            return True
+
+        env = {**os.environ, "RAY_ADDRESS": ""}
+        return _kill_rounds(root, reference, "node", kills, wall_s, rng, timeout_s,
+                            lambda folder: _train(folder, ["--address", cluster.address],
+                                                  env=env), kill_one)
     finally:
         cluster.shutdown()
-    return made, [f"node/{n}" for n in _same(folder, reference)]
 
 
 def run_chaos(config: ChaosConfig, root: Path) -> dict:

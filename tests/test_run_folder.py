@@ -74,15 +74,34 @@ def test_a_run_killed_before_its_first_checkpoint_resumes_from_the_start(finishe
     assert {p.name: p.read_bytes() for p in done.iterdir()} == before
 
 
-def test_resume_checks_the_checkpoint_not_the_config_file(finished_run, tmp_path, capsys):
+def test_a_config_file_edited_by_hand_is_named_and_nothing_is_touched(finished_run, tmp_path,
+                                                                     capsys):
     out = tmp_path / "R"
     shutil.copytree(finished_run, out)
     config = json.loads((out / "config.json").read_text())
-    config["config"]["seed"] = 99  # a stray edit of config.json does not fool --resume
+    config["config"]["seed"] = 99  # an edit of config.json fools neither way of resuming
     (out / "config.json").write_text(json.dumps(config))
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
     assert "seed" in _refused([*TINY, "--seed", "99", "--out", str(out), "--resume"], capsys)
+    line = _refused([*TINY, "--out", str(out), "--resume", "--max-generations", "2"], capsys)
+    assert "config.json differs from" in line and "['seed']" in line and "restore it" in line
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    shutil.copy(finished_run / "config.json", out / "config.json")  # restored: it resumes
     train_main([*TINY, "--out", str(out), "--resume", "--max-generations", "2"])
     assert (out / "generations.csv").read_text().count("\n") == 3
+
+
+def test_a_missing_export_is_written_again_on_resume(finished_run, tmp_path, capsys):
+    out = tmp_path / "R"
+    shutil.copytree(finished_run, out)
+    (out / "export_initial.npz").unlink()
+    train_main([*TINY, "--out", str(out), "--resume", "--max-generations", "2"])
+    assert "export_initial.npz was missing; written again from the run seed" in \
+        capsys.readouterr().err
+    with np.load(out / "export_initial.npz") as again, \
+            np.load(finished_run / "export_initial.npz") as first:
+        assert sorted(again.files) == sorted(first.files)
+        assert all(np.array_equal(again[k], first[k]) for k in first.files)
 
 
 def test_a_crafted_pickle_is_never_loaded(tmp_path, capsys):
@@ -104,7 +123,10 @@ def test_a_corrupt_checkpoint_is_refused(finished_run, tmp_path, capsys, content
     out = tmp_path / "R"
     shutil.copytree(finished_run, out)
     (out / "checkpoint.json").write_bytes(content)
-    assert "corrupt" in _refused([*TINY, "--out", str(out), "--resume"], capsys)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    line = _refused([*TINY, "--out", str(out), "--resume"], capsys)
+    assert "corrupt" in line and "checkpoint.json" in line and "--overwrite" in line
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # nothing touched
 
 
 def test_a_second_run_on_a_locked_folder_is_refused_and_told_the_owner(tmp_path, capsys):

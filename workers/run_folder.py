@@ -252,6 +252,15 @@ class RunFolder:
         if changed:
             raise RunFolderError(f"--resume refused: the config differs from the stopped run "
                                  f"in {changed}; use the same options or a new --out")
+        record = self.path / "config.json"
+        from .defaults import current_fields
+
+        edited = (self.finished_config_differs(current_fields(saved_config))
+                  if record.exists() else [])
+        if edited:
+            raise RunFolderError(f"--resume refused: {record} differs from {path} in {edited} "
+                                 f"(edited by hand?); restore it to the run's config, which "
+                                 f"{CHECKPOINT} holds, or use --overwrite or another --out")
         return state
 
     def finished_config_differs(self, result_affecting: dict) -> list[str]:

@@ -16,6 +16,7 @@ depend on which worker ran what.
 from __future__ import annotations
 
 import json
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -138,6 +139,7 @@ class Trainer:
         cfg = self.config
         if saved is not None:
             state = RunState(**{"curve": None, **saved})
+            self._restore_initial_exports()
         else:
             state = self._initial_state()
             self._snapshot(state)
@@ -171,6 +173,14 @@ class Trainer:
         atomic_write(self.out / HELD_OUT_TIMING, json.dumps(  # wall time: not a result
             {"held_out_wall_s": split["held_out_s"]}))
         return summary
+
+    def _restore_initial_exports(self) -> None:
+        """A resumed run whose export_initial.npz is gone writes it again: the start state
+        derives from the run seed alone, so the file is the one the run first wrote."""
+        path = self.out / "export_initial.npz"
+        if not path.exists():
+            artifacts.write_exports(path, self._exports(self._initial_state()))
+            print(f"{path} was missing; written again from the run seed", file=sys.stderr)
 
     def _snapshot(self, state: RunState) -> None:
         """Add the learning curve's points that the run has reached (``workers.curve``)."""
