@@ -278,6 +278,9 @@ def report(result: dict, config: ChaosConfig) -> str:
         mine = kills[kills["kind"] == kind]
         places = ", ".join(f"{w} {n}" for w, n in mine["where"].value_counts().items())
         lines.append(f"  {kind} kills: {len(mine)} ({places or 'none'})")
+    for k in result["kills"]:
+        lines.append(f"    {k['kind']:>6} kill, run {k['round']}, {k['at_s']:5.1f} s in: "
+                     f"{k['where']}")
     lines.append("  verdict: " + ("byte-identical to the uninterrupted run" if
                                   result["identical"] else f"DIFFERS: {result['wrong']}"))
     return "\n".join(lines)

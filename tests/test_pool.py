@@ -268,6 +268,11 @@ def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
     for name in ("fig10_output_mfs.png", "fig11_learning_curves.png",
                  "fig12_ga_vs_frl_vs_cmaes.png", "fig13_zmp_type_b.png", "fig14_zmp_type_c.png"):
         assert (out / name).stat().st_size > 10_000, name
+    curves = pd.read_csv(out / "learning_curves.csv")  # every robust learner, start and end
+    assert set(curves["agent"]) == {"gafrl-a", "gafrl-b", "gafrl-c", "garl", "cmaes-fuzzy",
+                                    "ga-linear"}
+    assert (curves.groupby("agent")["point_s"].min() == 0).all()
+    assert (out / "learning_curves.png").stat().st_size > 10_000
     readme = (out / "README.md").read_text()
     assert "Table 5 over run seeds" in readme and "## What it shows" in readme
     assert "against the references' on the same seeds" in readme and "(expert " in readme

@@ -17,7 +17,8 @@ Without ``--quick`` it runs, into ``--out`` (``results/paper``), one folder per 
 A finished run is skipped and named, a checkpointed one resumed, an absent one started; one
 line per run reports it with an ETA from the throughput measured so far. Then it writes
 ``table5.csv`` / ``table5.md`` and ``ordering.csv`` (``workers/table5.py``), the figures
-(``workers/figures.py``) and a short ``README.md`` with both tables.
+(``workers/figures.py``), the learning curves over run seeds of the robust runs
+(``workers/learning_report.py``) and a short ``README.md`` with both tables.
 """
 
 from __future__ import annotations
@@ -232,6 +233,9 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
     write_tables(out, records, write_costs(out, costs))
     from .figures import plot_figures
     plot_figures(out)
+    if list((out / "robust").glob("*/curve.csv")):
+        from .learning_report import write_report
+        write_report(out / "robust", out)  # learning_curves.csv, .md and .png
     return records
 
 
