@@ -19,8 +19,9 @@ Every finished run's ``generations.csv``, ``held_out.csv``, ``summary.json`` and
 ``policy.json`` are compared byte for byte with the reference. Each kill is reported with
 where it landed, read from the run folder at that moment: before the first checkpoint, in a
 generation's windows or its validation race (told apart by the time since the last
-checkpoint against the previous generation's split in ``timings.csv``), in the held-out
-evaluation, while writing (a ``.tmp`` file present), or after the end.
+checkpoint against the previous generation's split in ``timings.csv``), while a resumed
+process has not yet ended a generation (Ray starting, the stopped generation redone), in the
+held-out evaluation, while writing (a ``.tmp`` file present), or after the end.
 
 Run: ``python benchmarks/chaos.py --seed 0`` (``--driver-kills 10 --worker-kills 5
 --node-kills 2`` by default; ``--out`` keeps the folders, else a temporary one is removed).
@@ -87,8 +88,10 @@ def _wait(process: subprocess.Popen, timeout_s: float) -> None:
         raise RuntimeError(f"gafrl-train exited {process.returncode}: {err[-1500:]}")
 
 
-def where(folder: Path, now: float) -> str:
-    """Where a kill at wall time ``now`` landed, read from the run folder."""
+def where(folder: Path, now: float, launched: float = 0.0) -> str:
+    """Where a kill at wall time ``now`` landed, read from the run folder; ``launched`` is
+    when the killed process started (a resumed one has written no checkpoint of its own
+    until its first generation ends)."""
     import pandas as pd
 
     if list(folder.glob("*.tmp")):
@@ -101,6 +104,8 @@ def where(folder: Path, now: float) -> str:
     if not checkpoint.exists():
         return "before the first checkpoint"
     timings = pd.read_csv(folder / "timings.csv") if (folder / "timings.csv").exists() else None
+    if checkpoint.stat().st_mtime < launched:
+        return "resuming, before its first generation ended"
     since = now - checkpoint.stat().st_mtime
     if timings is None or "rollout_s" not in timings:
         return "in a generation"
@@ -123,12 +128,13 @@ def driver_chaos(root: Path, reference: Path, kills: int, wall_s: float,
     folder = root / "driver-0"
     while len(made) < kills:
         resume = ["--resume"] if (folder / "config.json").exists() else []
+        launched = time.time()
         process = _train(folder, resume)
         moment = float(rng.uniform(0.5, 0.6 * wall_s))
         try:
             process.wait(timeout=moment)
         except subprocess.TimeoutExpired:
-            landed = where(folder, time.time())
+            landed = where(folder, time.time(), launched)
             os.killpg(process.pid, signal.SIGKILL)
             process.wait()
             made.append({"kind": "driver", "round": round_, "at_s": moment, "where": landed})
@@ -182,6 +188,7 @@ def _kill_rounds(root: Path, reference: Path, kind: str, kills: int, wall_s: flo
     made, wrong, round_ = [], [], 0
     while len(made) < kills:
         folder = root / f"{kind}-{round_}"
+        launched = time.time()
         process = start_run(folder)
         try:
             started = _await_start(folder, process, timeout_s)
@@ -190,7 +197,7 @@ def _kill_rounds(root: Path, reference: Path, kind: str, kills: int, wall_s: flo
                 time.sleep(max(0.0, started + moment - time.time()))
                 if process.poll() is not None:
                     break
-                landed = where(folder, time.time())
+                landed = where(folder, time.time(), launched)
                 if not kill_one(round_):
                     break
                 made.append({"kind": kind, "round": round_, "at_s": float(moment),
