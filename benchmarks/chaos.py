@@ -126,8 +126,10 @@ def driver_chaos(root: Path, reference: Path, kills: int, wall_s: float,
     any finished round got wrong."""
     made, wrong, round_ = [], [], 0
     folder = root / "driver-0"
+    started = False
     while len(made) < kills:
-        resume = ["--resume"] if (folder / "config.json").exists() else []
+        resume = ["--resume"] if started else []  # the same command after every kill
+        started = True
         launched = time.time()
         process = _train(folder, resume)
         moment = float(rng.uniform(0.5, 0.6 * wall_s))
@@ -144,8 +146,8 @@ def driver_chaos(root: Path, reference: Path, kills: int, wall_s: float,
                                f"{process.stderr.read()[-1500:]}")
         wrong += [f"{folder.name}/{n}" for n in _same(folder, reference)]
         round_ += 1
-        folder = root / f"driver-{round_}"
-    if (folder / "config.json").exists():  # finish the last round
+        folder, started = root / f"driver-{round_}", False
+    if started:  # finish the last round
         _wait(_train(folder, ["--resume"]), timeout_s)
         wrong += [f"{folder.name}/{n}" for n in _same(folder, reference)]
     return made, wrong

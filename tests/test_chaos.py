@@ -37,6 +37,16 @@ def test_a_folder_killed_before_its_first_checkpoint_resumes_from_the_start(tmp_
     with pytest.raises(RunFolderError, match=r"config.json is of another config.*seed"):
         RunFolder(folder).open(other.result_affecting(), resume=True, overwrite=False)
     assert json.loads((folder / "config.json").read_text())["config"]["seed"] == 9
+    # killed while Ray started, before config.json: only the run's .lock is left
+    early = tmp_path / "early"
+    early.mkdir()
+    (early / ".lock").write_text("host h pid 1\n")
+    assert RunFolder(early).open(config.result_affecting(), resume=True,
+                                 overwrite=False) is None
+    empty = tmp_path / "empty"  # but a folder no run has used is a mistyped --out
+    empty.mkdir()
+    with pytest.raises(RunFolderError, match="holds no checkpoint.json"):
+        RunFolder(empty).open(config.result_affecting(), resume=True, overwrite=False)
 
 
 @pytest.mark.slow

@@ -146,9 +146,10 @@ class RunFolder:
         self.check_path(self.path)
         made = [p for p in [self.path, *self.path.parents] if not p.exists()]
         self.path.mkdir(parents=True, exist_ok=True)
+        left_behind = (self.path / LOCK).exists()  # a run stopped here without its exit
         try:
             self._lock()
-            if resume and self._nothing_computed_yet(result_affecting):
+            if resume and self._nothing_computed_yet(result_affecting, left_behind):
                 self._clear()
                 return None
             if resume:
@@ -174,11 +175,12 @@ class RunFolder:
         for cached in self.path.glob("reference_*.csv"):
             cached.unlink()
 
-    def _nothing_computed_yet(self, result_affecting: dict) -> bool:
-        """Whether a --resume finds a run's config.json and no checkpoint: what a run writes
-        before its first one, so it starts from the start. RunFolderError when that
-        config.json is another run's, or when a finished run's summary is there without its
-        checkpoint."""
+    def _nothing_computed_yet(self, result_affecting: dict, left_behind: bool) -> bool:
+        """Whether a --resume finds a run's config.json and no checkpoint, or no run file
+        but the ``.lock`` of a run that stopped without its exit (``left_behind``): what a
+        run leaves before its first checkpoint, so it starts from the start. RunFolderError
+        when that config.json is another run's, or when a finished run's summary is there
+        without its checkpoint."""
         if (self.path / CHECKPOINT).exists() or (self.path / "checkpoint.pkl").exists():
             return False
         if (self.path / "summary.json").exists():
@@ -186,7 +188,7 @@ class RunFolder:
                                  f"(summary.json) and no {CHECKPOINT}: nothing to continue; "
                                  f"read it as it is, or use --overwrite or another --out")
         if not (self.path / "config.json").exists():
-            return False
+            return left_behind and not self.holds_a_run()
         changed = self.finished_config_differs(result_affecting)
         if changed:
             raise RunFolderError(f"--resume refused: {self.path / 'config.json'} is of "
