@@ -112,30 +112,16 @@ def standing_robot(plan):
     robot.close()
 
 
-SLOW_CALLS = ("train_main(", "eval_main(", "WorkerPool(", "subprocess.", "run_all(", "_train(",
-              "_gafrl_train(", "_interrupt_and_refuse(",
-              "reproduce.main(", ".main([", "ray.init(", "Popen(", "Trainer(")
-"""Calls that start Ray, a training run or a subprocess: a test making one is ``slow`` and
-``ray`` (``pytest -m "not slow"`` is the fast subset; CI runs everything)."""
 SLOW_FIXTURES = {"two_worker_run", "robust_generation", "finished_run", "shared_ray"}
-"""Fixtures that train a run or start Ray."""
+"""Fixtures that train a run or start Ray: a test using one is ``slow`` and ``ray``. A test
+that trains, starts Ray or spawns a process itself carries ``@pytest.mark.slow`` (or its
+module's ``pytestmark``); ``pytest -m "not slow"`` is the fast subset, CI runs everything."""
 
 
 def pytest_collection_modifyitems(config, items):
-    """Mark the tests that start Ray, train or spawn processes, by what their code calls (one
-    home for the rule, so a new test is marked without remembering to)."""
-    import inspect
-
+    """Mark the tests that use a fixture of ``SLOW_FIXTURES`` as slow and ray."""
     for item in items:
-        function = getattr(item, "function", None)
-        if function is None:
-            continue
-        try:
-            source = inspect.getsource(function)
-        except (OSError, TypeError):
-            continue
-        if any(call in source for call in SLOW_CALLS) or \
-                SLOW_FIXTURES & set(getattr(item, "fixturenames", ())):
+        if SLOW_FIXTURES & set(getattr(item, "fixturenames", ())):
             item.add_marker(pytest.mark.slow)
             item.add_marker(pytest.mark.ray)
 

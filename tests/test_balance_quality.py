@@ -378,6 +378,7 @@ def test_every_ranking_choice_has_a_key_and_an_unknown_one_is_refused():
         TrainConfig(ranking="graded-margin-uncapped")
 
 
+@pytest.mark.slow
 def test_the_zmp_figure_draws_a_run_and_reads_its_window(tmp_path, experiment):
     zmp_figure = experiment("zmp_figure")
     t = np.arange(12.0, 14.0, 1 / 60)
@@ -394,6 +395,7 @@ def test_the_zmp_figure_draws_a_run_and_reads_its_window(tmp_path, experiment):
         zmp_figure.main([str(tmp_path), "--out", str(tmp_path)])  # no trace in that folder
 
 
+@pytest.mark.slow
 def test_the_zmp_figure_replays_a_champion_and_a_reference_on_a_held_out_seed(
         tmp_path, experiment, capsys):
     zmp_figure = experiment("zmp_figure")

@@ -208,6 +208,7 @@ def test_two_runs_part_where_a_logged_column_other_than_fitness_differs(experime
     assert influence.parting_generation(FIXTURE, folders["parted"]) == 2
 
 
+@pytest.mark.slow
 def test_the_run_index_lists_what_each_folder_was_trained_with(experiment, tmp_path):
     index = experiment("run_index")
     root = tmp_path / "runs"
@@ -239,6 +240,7 @@ def test_the_run_index_lists_what_each_folder_was_trained_with(experiment, tmp_p
         index.main([str(tmp_path / "README.md").replace("README.md", "empty")])
 
 
+@pytest.mark.slow
 def test_the_surface_profile_reads_the_laws_gain_and_a_champions_local_gain(experiment,
                                                                             capsys):
     profile = experiment("surface_profile")
@@ -257,6 +259,7 @@ def test_the_surface_profile_reads_the_laws_gain_and_a_champions_local_gain(expe
         profile.main([str(BALANCE / "push")])
 
 
+@pytest.mark.slow
 def test_start_record_reads_the_start_and_the_champion_from_a_committed_run(experiment, capsys):
     """law-odd-gafrl-c-seed2: the start (the law) walked 14 of 16 validation seeds, the
     champion that the smooth rule's slack let in 13, and it walks 37 held-out seeds against
@@ -278,6 +281,7 @@ def test_start_record_reads_the_start_and_the_champion_from_a_committed_run(expe
     assert free["floor_free"] and free["start_walks"] == free["champion_walks"] == 16
 
 
+@pytest.mark.slow
 def test_floor_convergence_tells_a_floor_run_that_became_the_run_without_it(experiment,
                                                                             capsys):
     """Run seed 0's floor run took the run without the floor's 16-of-16 pair in generation 4
@@ -348,6 +352,7 @@ def test_the_start_walks_replay_the_committed_start_rows_bit_for_bit(experiment,
         walks.main([str(run), "--out", str(out)])
 
 
+@pytest.mark.slow
 def test_the_start_table_pools_what_the_champions_trade_against_their_start(experiment,
                                                                              capsys):
     """The committed start walks against the floor champions: gafrl-c's run seed 0 walks 3
@@ -382,6 +387,7 @@ def test_the_start_table_pools_what_the_champions_trade_against_their_start(expe
         walks.main([])
 
 
+@pytest.mark.slow
 def test_the_fall_causes_name_the_push_before_each_held_out_fall(experiment, tmp_path, capsys):
     """Every fall of the committed start walks of run seed 0 is listed with the push before
     it, which the env draws for the walk's seed; they all came after a side push toward the
@@ -424,6 +430,7 @@ def test_the_fall_causes_name_the_push_before_each_held_out_fall(experiment, tmp
         causes.main([str(bare)])
 
 
+@pytest.mark.slow
 def test_the_capture_margin_sees_the_champion_depart_from_its_start(experiment, tmp_path, capsys):
     """On the committed walks of run seed 0 the floor champion of gafrl-b keeps its capture
     point closer to the feet's outer edges than its start does, on the seeds both walk, and
@@ -453,6 +460,7 @@ def test_the_capture_margin_sees_the_champion_depart_from_its_start(experiment, 
         margin.main([str(BALANCE / champion), "--controllers", "linear", "--out", str(taken)])
 
 
+@pytest.mark.slow
 def test_the_window_margins_walk_a_runs_training_windows(experiment, tmp_path):
     """The law walked on the scenario windows of a run's first generation: one row per
     controller, every window counted, the margin percentiles in order and inside the feet."""
@@ -471,6 +479,7 @@ def test_the_window_margins_walk_a_runs_training_windows(experiment, tmp_path):
 
 @pytest.mark.parametrize("row", [("law-odd-floor-gafrl-c-seed{}", 129),
                                  ("law-odd-capped-gafrl-b-seed{}", 129)])
+@pytest.mark.slow
 def test_the_rows_the_readme_calls_met_meet_every_target_from_their_committed_runs(
         experiment, capsys, row):
     """The README's rows that meet every target on run seeds 0-2, judged again from the
@@ -485,6 +494,7 @@ def test_the_rows_the_readme_calls_met_meet_every_target_from_their_committed_ru
     assert "pooled walks" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_window_design_walks_only_the_runs_and_the_law_when_asked(experiment, capsys):
     """--runs-only: a run's champion and a replay folder's pair, each beside the law (3, 1),
     on the dense windows and the harder ones; nothing of the grid, the expert or the planes."""
@@ -500,6 +510,7 @@ def test_window_design_walks_only_the_runs_and_the_law_when_asked(experiment, ca
         assert (frame[f"{label}_time"] <= 1.0 + 1e-9).all()
 
 
+@pytest.mark.slow
 def test_same_search_tells_equal_actors_from_different_ones(experiment, tmp_path, capsys):
     """The committed capped gafrl-b and gafrl-c champions of run seed 0 have the same actors
     bit for bit and different critics; a copy with one actor parameter moved is told apart,

@@ -4,11 +4,14 @@ import json
 import shlex
 from pathlib import Path
 
+import pytest
+
 from biped_marl.workers.cli import train_main
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
+@pytest.mark.slow
 def test_the_committed_tiny_run_regenerates_byte_for_byte(tmp_path):
     committed = ROOT / "tests" / "fixtures" / "tiny-robust"
     record = json.loads((committed / "config.json").read_text())

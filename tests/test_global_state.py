@@ -8,6 +8,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from conftest import GLOBAL_ADDRESS_FILE, plain_ray_init_works, ray_processes, short_temp_dir
 
 TRAIN = "from biped_marl.workers.cli import train_cli; train_cli()"
@@ -18,6 +20,7 @@ def _gafrl_train(args: list[str], env: dict, **kwargs) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
 
 
+@pytest.mark.slow
 def test_gafrl_train_leaves_no_ray_after_ctrl_c_or_a_bad_config(tmp_path):
     ray_tmp = short_temp_dir()
     try:

@@ -384,6 +384,7 @@ def test_initial_populations():
     assert fuzzy_b.q.max() == 0.0 and fuzzy_c.q.max() > 0
 
 
+@pytest.mark.slow
 def test_learners_import_neither_pybullet_nor_ray():
     code = ("import sys, agents.agent_types, agents.frl, agents.critics, agents.ga; "
             "print('pybullet' in sys.modules, 'ray' in sys.modules)")

@@ -190,6 +190,7 @@ def test_joins_a_ray_head_on_loopback(tmp_path, two_worker_run):
     assert (temp_dir / "ray_current_cluster").exists()  # the head's address file stayed here
 
 
+@pytest.mark.slow
 def test_gafrl_eval_on_the_expert(tmp_path, capsys):
     from biped_marl.workers.cli import eval_main
     gif = tmp_path / "walk.gif"
@@ -212,6 +213,7 @@ def test_gafrl_eval_replays_a_trained_policy(two_worker_run, tmp_path):
     assert rows[0]["walk_time_s"] == pytest.approx(held_out["walk_time_s"][0])
 
 
+@pytest.mark.slow
 def test_frl_run_learns_online_through_the_pool(tmp_path):
     out = tmp_path / "frl"
     summary = train_main(["--agent", "frl-b", "--seed", "1", "--out", str(out), "--workers", "1",
@@ -227,6 +229,7 @@ def test_frl_run_learns_online_through_the_pool(tmp_path):
     assert summary["iterations"] == 2
 
 
+@pytest.mark.slow
 def test_success_needs_every_champion_trial(tmp_path):
     out = _train(tmp_path, "strict", "--workers", "2", "--success-trials", "3",
                  "--protocol", "paper")
@@ -237,6 +240,7 @@ def test_success_needs_every_champion_trial(tmp_path):
     assert (rows["success"] == (rows["champion_successes"] == 3)).all()
 
 
+@pytest.mark.slow
 def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
     """A tiny reproduction: paper and robust runs over two and one run seeds, the CMA-ES
     baseline, Table 5 with its statistics, the ordering tests and the figures; a second
@@ -314,6 +318,7 @@ def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
     assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
 
 
+@pytest.mark.slow
 def test_a_local_ray_start_that_timed_out_is_retried(monkeypatch, capsys):
     import ray
 
@@ -335,6 +340,7 @@ def test_a_local_ray_start_that_timed_out_is_retried(monkeypatch, capsys):
     assert not ray.is_initialized()
 
 
+@pytest.mark.slow
 def test_other_ray_start_errors_are_not_retried(monkeypatch):
     import ray
 

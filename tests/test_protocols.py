@@ -579,6 +579,7 @@ def test_an_in_process_pool_trains_the_same_bytes_as_ray(tmp_path, shared_ray):
         (tmp_path / "ray" / "generations.csv").read_bytes()
 
 
+@pytest.mark.slow
 def test_loggers_see_every_generation_and_the_end_and_change_nothing(tmp_path):
     """The Trainer's logger hooks: called after each generation with the state so far and
     once at the end; the progress line writes to its stream; the bytes do not change."""

@@ -96,6 +96,7 @@ def test_champion_shrink_is_a_robust_option_of_searched_fuzzy_and_linear_actors(
             TrainConfig(agent_type=agent, protocol=protocol, champion_shrink=0.5)
 
 
+@pytest.mark.slow
 def test_a_run_under_champion_shrink_searches_as_without_and_returns_the_shrunk_pair(
         experiment, tmp_path):
     """The committed tiny run's command with --champion-shrink 0.5: the same generations,

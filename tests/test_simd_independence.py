@@ -65,6 +65,7 @@ def test_seeded_walk_and_gait_plan_have_the_same_bits_at_any_simd_level():
     assert native == lowered
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("agent", ["gafrl-c", "garl"])
 def test_training_run_has_the_same_bytes_at_any_simd_level(tmp_path, agent):
     outputs = {}
