@@ -94,10 +94,19 @@ def paired_differences(champions: list, laws: list, rng: np.random.Generator,
             for k in draws}
 
 
-def _j50(runs: list[Path], push_root: Path, law_push: Path) -> dict | None:
+def _grid(push_roots, run: Path) -> Path:
+    """The push grid of a run: ``<root>/<run folder name>`` in the first of ``push_roots``
+    (one folder or several) that holds it."""
+    roots = [push_roots] if isinstance(push_roots, (str, Path)) else list(push_roots)
+    found = [Path(r) / Path(run).name for r in roots
+             if (Path(r) / Path(run).name / "push_recovery_j50.csv").exists()]
+    return found[0] if found else Path(roots[0]) / Path(run).name
+
+
+def _j50(runs: list[Path], push_root, law_push: Path) -> dict | None:
     """Per direction: the runs' mean J50, the law's, and the mean paired difference with a
     95 % interval (the same scenario draws for every run); None unless every run has a grid."""
-    grids = [Path(push_root) / Path(r).name for r in runs]
+    grids = [_grid(push_root, r) for r in runs]
     law = read_j50(law_push)
     if law is None or any(read_j50(g) is None for g in grids):
         return None
@@ -117,7 +126,7 @@ def _j50(runs: list[Path], push_root: Path, law_push: Path) -> dict | None:
     return out
 
 
-def score_learner(runs: list[Path], push_root: Path, law_push: Path,
+def score_learner(runs: list[Path], push_root, law_push: Path,
                   targets: PooledTargets = PooledTargets()) -> dict:
     """The pooled figures, paired differences and verdicts of one learner's runs."""
     pairs = [_walks(r) for r in runs]
@@ -184,8 +193,10 @@ def main(argv: list[str] | None = None) -> dict:
     """Score the run folders given as one learner."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("runs", nargs="+", type=Path, help="one learner's robust run folders")
-    p.add_argument("--push-root", type=Path, default=Path("results/balance/push"),
-                   help="folder of the champions' push grids, one per run folder name")
+    p.add_argument("--push-root", type=Path, nargs="+",
+                   default=[Path("results/balance/push"), Path("results/paper/push")],
+                   help="folders of the champions' push grids, one per run folder name, "
+                        "searched in order")
     p.add_argument("--law-push", type=Path, default=Path("results/balance/push/linear"),
                    help="the linear law's push grid")
     p.add_argument("--name", default=None, help="the learner's name in the report")
