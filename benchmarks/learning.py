@@ -5,7 +5,7 @@ task, and prints every final champion's held-out record (50 seeds, 120 s each) b
 references walked on the same seeds: the untrained expert (Table 3) and the linear law (3, 1).
 For each controller it prints successes with a Wilson 95 % interval, the training cost in
 simulated and wall seconds, the local gains at the origin (x plane, y plane), the balance
-quality of ``workers.quality`` per plane (chatter: the share of control steps whose measured
+quality of ``workers.evaluation.quality`` per plane (chatter: the share of control steps whose measured
 ZMP jumps more than 4 cm; the RMS ZMP tracking error; Sm, the amplitude-weighted mean
 frequency of the command θ), and
 ``vs_linear``: the champion against the linear law on the same seeds (seeds only the law walks
@@ -71,7 +71,7 @@ def run(out: Path, agent: str, seed: int, extra: list[str], cache: Path,
     (``reproduce.train_or_read``); return its summary and how it was obtained.
     FileNotFoundError for an unfinished run when ``train`` is False."""
     from biped_marl.workers.cli import parse_train_args
-    from biped_marl.workers.reproduce import train_or_read
+    from biped_marl.workers.reporting.reproduce import train_or_read
 
     if not train and not (out / "summary.json").exists():
         raise FileNotFoundError(out)
@@ -94,9 +94,9 @@ def versus_linear(out: Path, cache: Path) -> str:
     """The champion against the linear law on the same held-out seeds: seeds only the law
     walks / seeds only the champion walks, and the exact McNemar p-value ("" when the law's
     walks of this code are not cached)."""
-    from biped_marl.workers.held_out import cached_reference_rows
-    from biped_marl.workers.run_folder import load_run
-    from biped_marl.workers.statistics import discordant, mcnemar_exact
+    from biped_marl.workers.evaluation.held_out import cached_reference_rows
+    from biped_marl.workers.training.run_folder import load_run
+    from biped_marl.workers.evaluation.statistics import discordant, mcnemar_exact
 
     config, _ = load_run(out)
     linear = cached_reference_rows("linear", config.env_config_dict(), config.seed,

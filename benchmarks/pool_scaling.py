@@ -13,9 +13,9 @@ from __future__ import annotations
 import argparse
 import tempfile
 
-from biped_marl.workers.config import TrainConfig
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.training import Trainer
+from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.training.trainer import Trainer
 
 
 def one_generation(workers: int, population: int, window_s: float) -> dict:

@@ -36,11 +36,11 @@ import statistics
 import tempfile
 import time
 
-from biped_marl.workers.config import TrainConfig
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.task_streams import IN_FLIGHT, TaskQueue
-from biped_marl.workers.scaling import sized_for
-from biped_marl.workers.training import Trainer
+from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.pool.task_streams import IN_FLIGHT, TaskQueue
+from biped_marl.workers.pool.scaling import sized_for
+from biped_marl.workers.training.trainer import Trainer
 
 WORKER_COUNTS = (1, 2, 4, 8, 16, 32, 64)
 """The pool sizes the model predicts."""

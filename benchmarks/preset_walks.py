@@ -21,12 +21,12 @@ import itertools
 from pathlib import Path
 
 from biped_marl.tasks import PRESETS
-from biped_marl.workers import quality
-from biped_marl.workers.config import TrainConfig
-from biped_marl.workers.controllers import controller_policy
-from biped_marl.workers.held_out import evaluate_policy
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.statistics import discordant, mcnemar_exact, wilson_interval
+from biped_marl.workers.evaluation import quality
+from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.evaluation.controllers import controller_policy
+from biped_marl.workers.evaluation.held_out import evaluate_policy
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.evaluation.statistics import discordant, mcnemar_exact, wilson_interval
 
 MAX_WALK_S = 120.0
 """Default length of each walk (s), as the held-out evaluation's."""

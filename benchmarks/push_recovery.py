@@ -31,14 +31,14 @@ import numpy as np
 
 from biped_marl.geometry import DEFAULT_GEOMETRY, GRAVITY_M_S2
 from biped_marl.tasks import PRESETS
-from biped_marl.workers.config import TrainConfig
-from biped_marl.workers.controllers import controller_policy
+from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.evaluation.controllers import controller_policy
 from biped_marl.env import AGENTS
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.seeds import held_out_seeds
-from biped_marl.workers.statistics import percentile_censored
-from biped_marl.workers.generation import make_rollout_task
-from biped_marl.workers.pushes import (DIRECTIONS_DEG, capture_point_bound, gait_facts, j50,
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.evaluation.seeds import held_out_seeds
+from biped_marl.workers.evaluation.statistics import percentile_censored
+from biped_marl.workers.evaluation.tasks import make_rollout_task
+from biped_marl.workers.evaluation.pushes import (DIRECTIONS_DEG, capture_point_bound, gait_facts, j50,
                                        scenario_survival, single_push_ranges)
 
 PUSH_RUN_SEED = 7

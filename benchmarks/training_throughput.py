@@ -29,9 +29,9 @@ import pandas as pd
 from env_throughput import env_walk, replay_floor
 
 from biped_marl.env import EnvConfig
-from biped_marl.workers.config import TrainConfig
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.training import Trainer
+from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.training.trainer import Trainer
 
 
 def floor_rate(sim_seconds: float = 20.0) -> float:

@@ -1,7 +1,7 @@
 """A linear balance law on biped_walk_v1, the `biped-demo` walk as a script.
 
 θ = −k1·obs0 − k2·obs1 for each agent (the calibration's best linear law, README). The walk
-is ``biped_marl.workers.demo.walk_linear_law``, which uses the public PettingZoo API alone
+is ``biped_marl.workers.reporting.demo.walk_linear_law``, which uses the public PettingZoo API alone
 (``parallel_env``, ``reset``, ``step``); read it there. This script prints the outcome and
 writes nothing.
 Run: ``python examples/linear_feedback.py --seconds 120 --seed 0``.
@@ -9,7 +9,7 @@ Run: ``python examples/linear_feedback.py --seconds 120 --seed 0``.
 
 import argparse
 
-from biped_marl.workers.demo import walk_linear_law
+from biped_marl.workers.reporting.demo import walk_linear_law
 
 
 def main(argv=None) -> dict:

@@ -11,7 +11,7 @@ not run, or trained with ``--train`` (resumed when checkpointed; about 30 min on
 Per run it prints the held-out walks against the law's (McNemar), the balance-quality
 figures (chatter, RMS ZMP error, Sm per plane, as ``held_out_summary.csv`` pools them), J50
 per direction from the run's push grid (``<push-root>/<folder>``, else ``-``), the targets
-met (``workers.balance_targets``), the training's simulated seconds and generations, and
+met (``workers.reporting.balance_targets``), the training's simulated seconds and generations, and
 then, for every row but the first, the paired difference from the first row's champion on
 the same 50 seeds (the per-walk figures, mean with a bootstrap 95 % interval; ``*`` where
 it excludes 0), and per row the pooled walks and the runs that met each target. The per-run
@@ -32,8 +32,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from biped_marl.workers.balance_targets import PUSH_DIRECTIONS, read_j50, score_run
-from biped_marl.workers.statistics import bootstrap_mean_interval
+from biped_marl.workers.reporting.balance_targets import PUSH_DIRECTIONS, read_j50, score_run
+from biped_marl.workers.evaluation.statistics import bootstrap_mean_interval
 
 DEFAULT = ("--agent", "gafrl-c", "--max-sim-seconds", "56000")
 """The first row's gafrl-train options (besides seed, out and where it runs): the robust
@@ -135,7 +135,7 @@ def expected_config(options: tuple[str, ...], seed: int, folder: Path):
 
 def check_folder(label: str, options: tuple[str, ...], seed: int, folder: Path) -> None:
     """ValueError naming the folder and the fields where it was not trained as its row says."""
-    from biped_marl.workers.run_folder import load_run
+    from biped_marl.workers.training.run_folder import load_run
 
     want = expected_config(options, seed, folder).to_dict()
     have = load_run(folder)[0].to_dict()
@@ -150,7 +150,7 @@ def check_folder(label: str, options: tuple[str, ...], seed: int, folder: Path) 
 def train(options: tuple[str, ...], seed: int, folder: Path, workers: int, cache: Path) -> None:
     """Train (or resume) one row's run through the reproduction's runner."""
     from biped_marl.workers.cli import parse_train_args
-    from biped_marl.workers.reproduce import train_or_read
+    from biped_marl.workers.reporting.reproduce import train_or_read
 
     argv = [*DEFAULT, *options, "--seed", str(seed), "--out", str(folder), "--quiet",
             "--workers", str(workers), "--reference-cache", str(cache)]

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from biped_marl.workers.balance_targets import PUSH_DIRECTIONS, Targets, score_runs
+from biped_marl.workers.reporting.balance_targets import PUSH_DIRECTIONS, Targets, score_runs
 
 
 def verdict(value) -> str:

@@ -4,7 +4,7 @@ walks a controller loses at the margin before it loses them?
 91 % of the held-out falls follow a side push toward the downhill side of the ground
 (``experiments/fall_causes.py``), and the floor champions lose a handful of seeds their start
 walks. This walks each controller on the run's held-out seeds and measures, per walk, the
-frontal *outer margin* of ``workers.quality``: how far the capture point stays inside the
+frontal *outer margin* of ``workers.evaluation.quality``: how far the capture point stays inside the
 stance foot's outer edge (its smallest value over the walk, and its mean). It prints, per
 controller, the walks and the mean of both figures over the seeds every controller walks to
 the end (their common survivors), and for each controller after the first the paired
@@ -29,12 +29,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from biped_marl.workers.controllers import controller_policy
-from biped_marl.workers.held_out import evaluate_policy
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.quality import MARGIN_COLUMNS, QUALITY_COLUMNS
-from biped_marl.workers.run_folder import RunFolderError, load_run
-from biped_marl.workers.statistics import bootstrap_mean_interval
+from biped_marl.workers.evaluation.controllers import controller_policy
+from biped_marl.workers.evaluation.held_out import evaluate_policy
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.evaluation.quality import MARGIN_COLUMNS, QUALITY_COLUMNS
+from biped_marl.workers.training.run_folder import RunFolderError, load_run
+from biped_marl.workers.evaluation.statistics import bootstrap_mean_interval
 
 BOOTSTRAP = 4000
 """Bootstrap resamples of the seeds."""

@@ -23,11 +23,11 @@ import numpy as np
 from biped_marl.agents.agent_types import actor_from_genome
 from biped_marl.agents.asn import GENOME_SIZE, N_OUT
 from biped_marl.env import AGENTS
-from biped_marl.workers import artifacts
-from biped_marl.workers.controllers import load_policy
-from biped_marl.workers.held_out import evaluate_policy
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.run_folder import load_run
+from biped_marl.workers.evaluation import artifacts
+from biped_marl.workers.evaluation.controllers import load_policy
+from biped_marl.workers.evaluation.held_out import evaluate_policy
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.training.run_folder import load_run
 
 
 def centred(policy: dict) -> tuple[dict, dict]:

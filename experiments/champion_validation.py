@@ -2,14 +2,14 @@
 
 Prints for each generation the champion's source, its validation walks (of M) and the mean of
 its walks' RMS ZMP error and chatter per plane. Rows written since the ``validation_*``
-columns exist (``workers.robust_protocol``) are read from ``generations.csv``; older rows are
+columns exist (``workers.training.robust_protocol``) are read from ``generations.csv``; older rows are
 reconstructed from the checkpoint's validation cache, whose records are in the order the
 candidates were first walked (each generation adds ``candidates_walked`` of them, the last
 being the generation's best pair); a champion from ``--validation-top-k`` candidates is not
 reconstructed (NaN). Under ``--champion sturdy`` it also prints the push score of each
 generation's champion and, for the final champion, the pushes survived per direction
-(``workers.push_validation``); under ``--ranking graded-pushes``, the push grades of the
-top genome and the population mean per plane (``workers.push_grade``).
+(``workers.training.push_validation``); under ``--ranking graded-pushes``, the push grades of the
+top genome and the population mean per plane (``workers.training.push_grade``).
 
     python experiments/champion_validation.py results/balance/tracking-gafrl-c-seed0
 """
@@ -22,11 +22,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from biped_marl.workers.robust_protocol import VALIDATION_FIGURES as FIGURES
-from biped_marl.workers.run_folder import load_run
-from biped_marl.workers.push_validation import (PUSH_PHASES, PUSH_VALIDATION_SEEDS,
+from biped_marl.workers.training.robust_protocol import VALIDATION_FIGURES as FIGURES
+from biped_marl.workers.training.run_folder import load_run
+from biped_marl.workers.training.push_validation import (PUSH_PHASES, PUSH_VALIDATION_SEEDS,
                                                direction_survivals)
-from biped_marl.workers.validation import ValidationWalk, pair_key
+from biped_marl.workers.training.validation import ValidationWalk, pair_key
 
 
 def champion_rows(run: Path) -> pd.DataFrame:
@@ -68,7 +68,7 @@ def champion_rows(run: Path) -> pd.DataFrame:
 
 def _grades(row: pd.Series) -> dict:
     """The generation's push grades per plane, top genome and population mean (``graded-pushes``
-    ranking only; ``workers.push_grade``)."""
+    ranking only; ``workers.training.push_grade``)."""
     out = {}
     for plane in ("x", "y"):
         for which in ("best", "mean"):

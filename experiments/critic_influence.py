@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from biped_marl.env import AGENTS
-from biped_marl.workers.run_folder import load_run
+from biped_marl.workers.training.run_folder import load_run
 
 
 def final_state(run: Path) -> dict:

@@ -24,12 +24,12 @@ import pandas as pd
 from biped_marl.agents.agent_types import actor_from_genome, get_agent_type
 from biped_marl.agents.linear_law import local_gains
 from biped_marl.env import AGENTS
-from biped_marl.workers.evaluation import FITNESS_EPSILON
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.run_folder import load_run
-from biped_marl.workers.seeds import CRITIC_RANKING, derived_seed
-from biped_marl.workers.statistics import spearman_rho
-from biped_marl.workers.generation import make_rollout_task
+from biped_marl.workers.evaluation.rollouts import FITNESS_EPSILON
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.training.run_folder import load_run
+from biped_marl.workers.evaluation.seeds import CRITIC_RANKING, derived_seed
+from biped_marl.workers.evaluation.statistics import spearman_rho
+from biped_marl.workers.evaluation.tasks import make_rollout_task
 
 PURPOSE = CRITIC_RANKING
 """Seed purpose of this instrument, apart from every training stream."""

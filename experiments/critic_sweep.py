@@ -43,17 +43,17 @@ import pandas as pd
 from biped_marl.agents.agent_types import get_agent_type, initial_critic, initial_search
 from biped_marl.agents.critics import AHCCritic, FuzzyCritic, critic_from_dict
 from biped_marl.agents.paper import BETA, GAMMA
-from biped_marl.workers.config import TrainConfig
+from biped_marl.workers.training.config import TrainConfig
 from biped_marl.env import AGENTS
-from biped_marl.workers.evaluation import (FALL_PENALTY, FITNESS_EPSILON, capped_mean_abs,
+from biped_marl.workers.evaluation.rollouts import (FALL_PENALTY, FITNESS_EPSILON, capped_mean_abs,
                                            missing_steps)
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.protocols import ranks, survival_key
-from biped_marl.workers.run_folder import load_run
-from biped_marl.workers.seeds import WINDOW_DESIGN, CRITIC, GA, agent_rng, derived_seed
-from biped_marl.workers.statistics import spearman_rho
-from biped_marl.workers.generation import make_rollout_task
-from biped_marl.workers.training import Trainer
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.training.protocols import ranks, survival_key
+from biped_marl.workers.training.run_folder import load_run
+from biped_marl.workers.evaluation.seeds import WINDOW_DESIGN, CRITIC, GA, agent_rng, derived_seed
+from biped_marl.workers.evaluation.statistics import spearman_rho
+from biped_marl.workers.evaluation.tasks import make_rollout_task
+from biped_marl.workers.training.trainer import Trainer
 
 PURPOSE = WINDOW_DESIGN
 """Seed purpose of this instrument, apart from every training stream (and critic_ranking's)."""

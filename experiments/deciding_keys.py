@@ -23,9 +23,9 @@ from pathlib import Path
 import pandas as pd
 
 from biped_marl.env import AGENTS
-from biped_marl.workers.quality import PLANES
-from biped_marl.workers.ranking import RANKINGS
-from biped_marl.workers.run_folder import load_run
+from biped_marl.workers.evaluation.quality import PLANES
+from biped_marl.workers.training.ranking import RANKINGS
+from biped_marl.workers.training.run_folder import load_run
 
 PREFIX = "decided_by_"
 """The generations.csv column prefix of the deciding shares."""

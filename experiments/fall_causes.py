@@ -25,9 +25,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from biped_marl.workers.balance_targets import law_rows
-from biped_marl.workers.config import env_config_from_dict
-from biped_marl.workers.run_folder import RunFolderError, load_run
+from biped_marl.workers.reporting.balance_targets import law_rows
+from biped_marl.workers.pool.envs import env_config_from_dict
+from biped_marl.workers.training.run_folder import RunFolderError, load_run
 
 
 def episode_pushes(env, seed: int) -> tuple[list[dict], float]:

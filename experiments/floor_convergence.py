@@ -33,9 +33,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from biped_marl.workers.robust_protocol import VALIDATION_FIGURES
-from biped_marl.workers.run_folder import RunFolderError, load_run
-from biped_marl.workers.validation import pair_key, successes_of
+from biped_marl.workers.training.robust_protocol import VALIDATION_FIGURES
+from biped_marl.workers.training.run_folder import RunFolderError, load_run
+from biped_marl.workers.training.validation import pair_key, successes_of
 
 SEARCH_COLUMNS = ("best_fitness_x", "best_fitness_y", "mean_fitness_x", "mean_fitness_y",
                   "mean_survived_x", "mean_survived_y", "best_survived_x", "best_survived_y",

@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from biped_marl.agents.agent_types import actor_from_genome
-from biped_marl.workers.balance_targets import read_j50
-from biped_marl.workers.statistics import spearman_rho
+from biped_marl.workers.reporting.balance_targets import read_j50
+from biped_marl.workers.evaluation.statistics import spearman_rho
 
 
 def offsets(run: Path) -> dict[str, float]:

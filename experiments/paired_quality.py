@@ -20,13 +20,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from biped_marl.workers.balance_targets import law_rows
-from biped_marl.workers.run_folder import load_run
-from biped_marl.workers.statistics import bootstrap_mean_interval, discordant, mcnemar_exact
+from biped_marl.workers.reporting.balance_targets import law_rows
+from biped_marl.workers.training.run_folder import load_run
+from biped_marl.workers.evaluation.statistics import bootstrap_mean_interval, discordant, mcnemar_exact
 
 FIGURES = ("chatter_x_share", "chatter_y_share", "zmp_rms_x_m", "zmp_rms_y_m",
            "smoothness_x_hz", "smoothness_y_hz")
-"""The per-walk quality figures compared (``workers.quality``)."""
+"""The per-walk quality figures compared (``workers.evaluation.quality``)."""
 BOOTSTRAP = 4000
 """Bootstrap resamples of the seeds."""
 SEED = 20261217

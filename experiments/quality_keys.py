@@ -25,12 +25,12 @@ import numpy as np
 import pandas as pd
 
 from biped_marl.env import AGENTS
-from biped_marl.workers.evaluation import FITNESS_EPSILON
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.run_folder import load_run
-from biped_marl.workers.seeds import QUALITY_KEYS, derived_seed
-from biped_marl.workers.statistics import spearman_rho
-from biped_marl.workers.generation import make_rollout_task
+from biped_marl.workers.evaluation.rollouts import FITNESS_EPSILON
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.training.run_folder import load_run
+from biped_marl.workers.evaluation.seeds import QUALITY_KEYS, derived_seed
+from biped_marl.workers.evaluation.statistics import spearman_rho
+from biped_marl.workers.evaluation.tasks import make_rollout_task
 
 PURPOSE = QUALITY_KEYS
 """Seed purpose of this instrument, apart from every training stream and instrument."""

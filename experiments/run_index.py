@@ -21,8 +21,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from biped_marl.workers.run_folder import load_run
-from biped_marl.workers.table5 import markdown
+from biped_marl.workers.training.run_folder import load_run
+from biped_marl.workers.reporting.table5 import markdown
 
 WHERE_OPTIONS = {"--out", "--workers", "--address", "--reference-cache", "--trace-digits"}
 """Options that say where a run ran, not what it computed (left out of the index)."""

@@ -34,12 +34,12 @@ import pandas as pd
 
 from biped_marl.agents.agent_types import get_agent_type, shrunk_toward_start, start_genome
 from biped_marl.env import AGENTS
-from biped_marl.workers import artifacts
-from biped_marl.workers.balance_targets import law_rows
-from biped_marl.workers.controllers import REFERENCES, load_policy, reference_policy
-from biped_marl.workers.held_out import evaluate_policy, summarise
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.run_folder import load_run
+from biped_marl.workers.evaluation import artifacts
+from biped_marl.workers.reporting.balance_targets import law_rows
+from biped_marl.workers.evaluation.controllers import REFERENCES, load_policy, reference_policy
+from biped_marl.workers.evaluation.held_out import evaluate_policy, summarise
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.training.run_folder import load_run
 
 
 def shrunk_policy(run: Path, fraction: float) -> dict:

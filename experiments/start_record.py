@@ -28,8 +28,8 @@ import pandas as pd
 
 from biped_marl.agents.agent_types import get_agent_type, start_genome
 from biped_marl.env import AGENTS
-from biped_marl.workers.run_folder import RunFolderError, load_run
-from biped_marl.workers.validation import (ValidationWalk, pair_key, successes_of,
+from biped_marl.workers.training.run_folder import RunFolderError, load_run
+from biped_marl.workers.training.validation import (ValidationWalk, pair_key, successes_of,
                                            tracking_error_m)
 
 

@@ -34,13 +34,13 @@ import pandas as pd
 
 from biped_marl.agents.agent_types import get_agent_type, start_genome
 from biped_marl.env import AGENTS
-from biped_marl.workers import artifacts
-from biped_marl.workers.balance_targets import law_rows
-from biped_marl.workers.controllers import load_policy
-from biped_marl.workers.held_out import evaluate_policy
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.run_folder import RunFolderError, load_run
-from biped_marl.workers.statistics import discordant, mcnemar_exact
+from biped_marl.workers.evaluation import artifacts
+from biped_marl.workers.reporting.balance_targets import law_rows
+from biped_marl.workers.evaluation.controllers import load_policy
+from biped_marl.workers.evaluation.held_out import evaluate_policy
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.training.run_folder import RunFolderError, load_run
+from biped_marl.workers.evaluation.statistics import discordant, mcnemar_exact
 
 
 def start_policy(run: Path, start: str | None = None, agents: tuple[str, ...] = AGENTS

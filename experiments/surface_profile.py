@@ -1,7 +1,7 @@
 """A champion's control surface along the error axis: how much it commands for small errors.
 
 For each controller (a run folder's champion, ``linear`` for the law (3, 1), ``expert``, or
-any other name ``workers.controllers`` knows), prints per
+any other name ``workers.evaluation.controllers`` knows), prints per
 agent the command θ(e, 0) − θ(0, 0) in degrees at the normalised ZMP errors ``--errors``
 (rate zero) and the secant gain −(θ(e, 0) − θ(0, 0)) / e in degrees per normalised unit, so
 a flat centre (a dead band: little command for small errors, more further out) shows as a
@@ -18,7 +18,7 @@ import argparse
 from pathlib import Path
 
 from biped_marl.agents.agent_types import actor_from_genome
-from biped_marl.workers.controllers import controller_policy
+from biped_marl.workers.evaluation.controllers import controller_policy
 
 ERRORS = (0.05, 0.1, 0.25, 0.5, 1.0)
 """Normalised ZMP errors Δzmp at which the surface is read (rate Δżmp = 0)."""
@@ -26,7 +26,7 @@ ERRORS = (0.05, 0.1, 0.25, 0.5, 1.0)
 
 def actors(source: str) -> dict:
     """Per agent, a callable (Δzmp, Δżmp) -> θ in degrees of the controller ``source``
-    names (``workers.controllers.controller_policy``: expert, linear, linear:K1,K2, a run
+    names (``workers.evaluation.controllers.controller_policy``: expert, linear, linear:K1,K2, a run
     folder or a policy.json). SystemExit naming the source when it names none."""
     try:
         _, policy = controller_policy(source, env_config=None)  # read, never walked

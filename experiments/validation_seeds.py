@@ -24,11 +24,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from biped_marl.workers.config import TrainConfig
-from biped_marl.workers.held_out import cached_reference_rows, evaluate_policy, reference_policy
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.run_folder import load_run
-from biped_marl.workers.seeds import validation_seeds
+from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.evaluation.held_out import cached_reference_rows, evaluate_policy, reference_policy
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.training.run_folder import load_run
+from biped_marl.workers.evaluation.seeds import validation_seeds
 
 
 def candidate_survival(run: Path, count: int) -> tuple[int, np.ndarray] | None:

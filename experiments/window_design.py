@@ -30,13 +30,13 @@ import pandas as pd
 
 from biped_marl.agents.asn import expert_genome
 from biped_marl.agents.linear_law import REFERENCE_GAINS
-from biped_marl.workers.config import TrainConfig
+from biped_marl.workers.training.config import TrainConfig
 from biped_marl.env import AGENTS
-from biped_marl.workers.held_out import reference_policy
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.seeds import WINDOW_DESIGN, derived_seed
-from biped_marl.workers.statistics import spearman_rho
-from biped_marl.workers.generation import make_rollout_task
+from biped_marl.workers.evaluation.held_out import reference_policy
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.evaluation.seeds import WINDOW_DESIGN, derived_seed
+from biped_marl.workers.evaluation.statistics import spearman_rho
+from biped_marl.workers.evaluation.tasks import make_rollout_task
 
 PURPOSE = WINDOW_DESIGN
 """Seed purpose of this instrument, apart from every training stream."""

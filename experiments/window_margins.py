@@ -6,7 +6,7 @@ pushes of the run's config. This walks each controller on the scenario seeds of 
 first ``--generations`` generations, exactly as the robust protocol walks a genome (the
 window's duration, disturbances and seeds), and prints per controller the windows it falls
 in and percentiles of the survived windows' smallest frontal outer margin
-(``workers.quality.outer_margin_m``, cm). ``quality.MARGIN_CAP_M`` was read from this table.
+(``workers.evaluation.quality.outer_margin_m``, cm). ``quality.MARGIN_CAP_M`` was read from this table.
 
     python experiments/window_margins.py results/balance/law-odd-margin-gafrl-b-seed1 \\
         --controllers results/balance/start-law-odd-seed1 linear
@@ -24,11 +24,11 @@ import numpy as np
 import pandas as pd
 
 from biped_marl.env import AGENTS
-from biped_marl.workers.controllers import controller_policy
-from biped_marl.workers.generation import make_rollout_task
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.run_folder import RunFolderError, load_run
-from biped_marl.workers.seeds import scenario_seeds
+from biped_marl.workers.evaluation.controllers import controller_policy
+from biped_marl.workers.evaluation.tasks import make_rollout_task
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.training.run_folder import RunFolderError, load_run
+from biped_marl.workers.evaluation.seeds import scenario_seeds
 
 PERCENTILES = (0, 5, 10, 25, 50, 75)
 """The percentiles of the survived windows' smallest margin printed."""

@@ -27,8 +27,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from biped_marl.workers.figures import plot_zmp_tracking
-from biped_marl.workers.quality import CHATTER_JUMP_M
+from biped_marl.workers.reporting.figures import plot_zmp_tracking
+from biped_marl.workers.evaluation.quality import CHATTER_JUMP_M
 
 WINDOW_S = (10.0, 16.0)
 """The drawn window (s), as ``plot_zmp_tracking`` draws it."""
@@ -49,10 +49,10 @@ def replayed_trace(pool, spec: str, env_config: dict, run_seed: int, index: int,
                    max_time_s: float, path: Path) -> tuple[str, Path]:
     """(label, path): ``spec`` walked by ``pool`` on held-out seed ``index`` of
     ``run_seed`` (``held_out.evaluate_policy``), its per-step trace written to ``path``."""
-    from biped_marl.workers import artifacts
-    from biped_marl.workers.controllers import controller_policy
-    from biped_marl.workers.held_out import evaluate_policy
-    from biped_marl.workers.seeds import held_out_seeds
+    from biped_marl.workers.evaluation import artifacts
+    from biped_marl.workers.evaluation.controllers import controller_policy
+    from biped_marl.workers.evaluation.held_out import evaluate_policy
+    from biped_marl.workers.evaluation.seeds import held_out_seeds
 
     label, policy = controller_policy(spec, env_config)
     seed = held_out_seeds(run_seed, index + 1)[index]
@@ -108,7 +108,7 @@ def main(argv: list[str] | None = None) -> list[Path]:
         p.error(f"--held-out must be a held-out seed index >= 0, got {ns.held_out}")
     if not ns.max_walk_time_s > 0:
         p.error(f"--max-walk-time-s must be a walk length > 0 s, got {ns.max_walk_time_s}")
-    from biped_marl.workers.pool import InProcessPool
+    from biped_marl.workers.pool.ray_pool import InProcessPool
 
     env_config, run_seed = replay_task(Path(ns.runs[0]))
     written = []

@@ -172,7 +172,7 @@ def shared_ray():
     take it (tests/test_pool.py, test_cluster.py, test_global_state.py)."""
     import ray
 
-    from biped_marl.workers.pool import _start_local_ray
+    from biped_marl.workers.pool.ray_pool import _start_local_ray
 
     if ray.is_initialized():
         raise RuntimeError("shared_ray: a Ray is already running in the test process")

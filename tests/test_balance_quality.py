@@ -16,12 +16,12 @@ from biped_marl.agents.agent_types import (expert_linear_gains, get_agent_type, 
                                            actor_from_genome)
 from biped_marl.agents.asn import FuzzyActionNetwork, expert_genome
 from biped_marl.agents.linear_law import local_gains
-from biped_marl.workers import quality
-from biped_marl.workers.config import CHOICES, TrainConfig
-from biped_marl.workers.controllers import controller_policy
-from biped_marl.workers.protocols import ranking_key
-from biped_marl.workers.ranking import MARGIN_CAPPED_LEVELS_M, deciding_shares
-from biped_marl.workers.seeds import GA, agent_rng
+from biped_marl.workers.evaluation import quality
+from biped_marl.workers.training.config import CHOICES, TrainConfig
+from biped_marl.workers.evaluation.controllers import controller_policy
+from biped_marl.workers.training.protocols import ranking_key
+from biped_marl.workers.training.ranking import MARGIN_CAPPED_LEVELS_M, deciding_shares
+from biped_marl.workers.evaluation.seeds import GA, agent_rng
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -188,7 +188,7 @@ def test_controllers_by_name_and_clear_errors_for_the_rest(tmp_path):
 
 
 def test_j50_interpolates_from_the_unpushed_baseline():
-    from biped_marl.workers.pushes import j50
+    from biped_marl.workers.evaluation.pushes import j50
     grid = np.array([0.0, 1.0, 2.0, 3.0])
     assert j50(grid, np.array([1.0, 1.0, 0.75, 0.25])) == pytest.approx(2.5)
     assert j50(grid, np.array([1.0, 1.0, 1.0, 1.0])) == math.inf
@@ -248,7 +248,7 @@ def test_preset_walks_compares_controllers_seed_by_seed(tmp_path, shared_ray):
 
 
 def test_the_quick_job_says_plainly_where_the_champion_stands():
-    from biped_marl.workers.quick import verdict
+    from biped_marl.workers.reporting.quick import verdict
 
     def row(k, low, high, rms_x=0.04, rms_y=0.04):
         return {"successes": k, "wilson_low": low, "wilson_high": high,

@@ -8,9 +8,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from biped_marl.workers.balance_targets import (PUSH_DIRECTIONS, Targets, pooled_walks,
+from biped_marl.workers.reporting.balance_targets import (PUSH_DIRECTIONS, Targets, pooled_walks,
                                                 read_j50, score_run, score_runs)
-from biped_marl.workers.seeds import held_out_seeds
+from biped_marl.workers.evaluation.seeds import held_out_seeds
 
 ROOT = Path(__file__).resolve().parent.parent
 FIXTURE = ROOT / "tests" / "fixtures" / "tiny-robust"
@@ -150,7 +150,7 @@ def test_the_ablation_refuses_a_folder_trained_under_other_options(experiment, t
 
 
 def test_the_bootstrap_interval_holds_the_mean_and_refuses_what_it_cannot_average():
-    from biped_marl.workers.statistics import bootstrap_mean_interval
+    from biped_marl.workers.evaluation.statistics import bootstrap_mean_interval
 
     values = np.arange(20.0)
     mean, low, high = bootstrap_mean_interval(values, np.random.default_rng(0))
@@ -163,7 +163,7 @@ def test_the_bootstrap_interval_holds_the_mean_and_refuses_what_it_cannot_averag
 
 
 def test_the_paired_j50_difference_resamples_the_same_scenarios_for_both(tmp_path):
-    from biped_marl.workers.balance_targets import censored_interval, paired_j50_difference
+    from biped_marl.workers.reporting.balance_targets import censored_interval, paired_j50_difference
 
     law = pd.read_csv(BALANCE / "push" / "linear" / "push_recovery.csv")
     same, weaker = tmp_path / "same", tmp_path / "weaker"
@@ -406,8 +406,8 @@ def test_the_fall_causes_name_the_push_before_each_held_out_fall(experiment, tmp
     assert "pooled over 2 walk sets: 9 falls on 6 distinct seeds, 8 (89 %) after a downhill " \
            "side push" in out  # the two share three fallen seeds
     from biped_marl.env import BipedWalkEnv
-    from biped_marl.workers.config import env_config_from_dict
-    from biped_marl.workers.run_folder import load_run
+    from biped_marl.workers.pool.envs import env_config_from_dict
+    from biped_marl.workers.training.run_folder import load_run
 
     env = BipedWalkEnv(env_config_from_dict(load_run(start)[0].env_config_dict()))
     try:

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from biped_marl.workers import artifacts
-from biped_marl.workers.config import TrainConfig
-from biped_marl.workers.run_folder import RunFolder, RunFolderError
+from biped_marl.workers.evaluation import artifacts
+from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.training.run_folder import RunFolder, RunFolderError
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from biped_marl.workers.demo import main as demo_main
+from biped_marl.workers.reporting.demo import main as demo_main
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -31,7 +31,7 @@ def test_every_train_config_field_has_a_documented_option():
     import dataclasses
 
     from biped_marl.workers.cli import FLAG_NAMES, _train_parser
-    from biped_marl.workers.config import TrainConfig, option_name
+    from biped_marl.workers.training.config import TrainConfig, option_name
     actions = {a.dest: a for a in _train_parser()._actions}
     for field in dataclasses.fields(TrainConfig):
         assert field.name in actions, f"no option for TrainConfig.{field.name}"
@@ -47,7 +47,7 @@ def test_every_train_config_field_has_a_documented_option():
 
 def test_robust_keeps_going_after_success_unless_asked_and_paper_stops():
     from biped_marl.workers.cli import _train_parser
-    from biped_marl.workers.config import TrainConfig
+    from biped_marl.workers.training.config import TrainConfig
 
     def config(argv):
         ns = vars(_train_parser().parse_args(argv))
@@ -66,10 +66,10 @@ def test_robust_keeps_going_after_success_unless_asked_and_paper_stops():
 
 
 def test_the_fuzzy_surface_option_is_checked_and_old_runs_read_as_free():
-    from biped_marl.workers.config import TrainConfig
-    from biped_marl.workers.run_folder import RunFolder
+    from biped_marl.workers.training.config import TrainConfig
+    from biped_marl.workers.training.run_folder import RunFolder
 
-    from biped_marl.workers.defaults import current_fields
+    from biped_marl.workers.training.defaults import current_fields
 
     assert TrainConfig(fuzzy_surface="odd", agent_type="cmaes-fuzzy").actor_kind == "fuzzy-odd"
     assert TrainConfig(agent_type="gafrl-a", fuzzy_surface="free").actor_kind == "fuzzy"
@@ -94,9 +94,9 @@ def test_the_fuzzy_surface_option_is_checked_and_old_runs_read_as_free():
 
 
 def test_the_start_option_is_checked_and_old_runs_read_as_table3():
-    from biped_marl.workers.config import TrainConfig
-    from biped_marl.workers.defaults import current_fields
-    from biped_marl.workers.run_folder import RunFolder
+    from biped_marl.workers.training.config import TrainConfig
+    from biped_marl.workers.training.defaults import current_fields
+    from biped_marl.workers.training.run_folder import RunFolder
 
     assert TrainConfig(start="law", fuzzy_surface="odd").start == "law"
     assert TrainConfig(agent_type="ga-linear", start="law").start == "law"

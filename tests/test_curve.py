@@ -5,11 +5,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from biped_marl.workers import curve
+from biped_marl.workers.training import curve
 from biped_marl.workers.cli import parse_train_args
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.seeds import held_out_seeds
-from biped_marl.workers.training import Trainer
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.evaluation.seeds import held_out_seeds
+from biped_marl.workers.training.trainer import Trainer
 
 TINY = ["--agent", "gafrl-c", "--seed", "5", "--population", "4", "--scenarios", "2",
         "--window-s", "0.5", "--validation-seeds", "2", "--max-walk-time-s", "2",

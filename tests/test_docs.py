@@ -5,8 +5,8 @@ import re
 from pathlib import Path
 
 from biped_marl.workers.cli import FLAG_NAMES, options_markdown
-from biped_marl.workers.config import option_name
-from biped_marl.workers.config import TrainConfig
+from biped_marl.workers.training.config import option_name
+from biped_marl.workers.training.config import TrainConfig
 
 ROOT = Path(__file__).resolve().parent.parent
 LINK = re.compile(r"\]\(([^)#\s]+)(?:#[^)]*)?\)")

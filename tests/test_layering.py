@@ -13,8 +13,11 @@ PACKAGES = {"biped_marl": ROOT / "biped_marl", "biped_marl.agents": ROOT / "agen
 def modules() -> dict[str, Path]:
     out = {}
     for package, folder in PACKAGES.items():
-        for path in folder.glob("*.py"):
-            out[package if path.stem == "__init__" else f"{package}.{path.stem}"] = path
+        for path in folder.rglob("*.py"):
+            parts = path.relative_to(folder).with_suffix("").parts
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            out[".".join((package, *parts))] = path
     return out
 
 
@@ -93,5 +96,38 @@ def test_layers_import_only_downward():
         else:  # the env's package
             assert not any(t.startswith(("biped_marl.agents", "biped_marl.workers"))
                            for t in found), f"{name} imports a learner or a worker"
-    pool = imports("biped_marl.workers.pool", mods["biped_marl.workers.pool"])
+    pool = imports("biped_marl.workers.pool.ray_pool", mods["biped_marl.workers.pool.ray_pool"])
     assert not any("fuzzy" in t or t.endswith((".asn", ".critics")) for t in pool)
+
+
+WORKER_LAYERS = ("pool", "evaluation", "training", "reporting", "cli")
+"""The roles of ``workers/``, bottom first: each imports only from the roles below it (and
+from itself): the pool runtime, evaluation, training, reporting, the command lines."""
+
+
+def worker_layer(module: str) -> int | None:
+    """The index in WORKER_LAYERS of a ``biped_marl.workers`` module, None outside them."""
+    parts = module.split(".")
+    if parts[:2] != ["biped_marl", "workers"] or len(parts) < 3:
+        return None
+    return WORKER_LAYERS.index(parts[2])
+
+
+def test_every_worker_module_sits_in_a_role():
+    names = [m for m in modules() if m.startswith("biped_marl.workers.")]
+    assert names and all(worker_layer(m) is not None for m in names), names
+
+
+def test_worker_roles_import_only_downward():
+    for name, targets in graph().items():
+        mine = worker_layer(name)
+        if mine is None:
+            continue
+        upward = sorted(t for t in targets if (worker_layer(t) or 0) > mine)
+        assert not upward, f"{name} ({WORKER_LAYERS[mine]}) imports from above: {upward}"
+
+
+def test_the_layer_check_sees_an_upward_import():
+    assert worker_layer("biped_marl.workers.reporting.quick") > worker_layer(
+        "biped_marl.workers.pool.ray_pool")
+    assert worker_layer("biped_marl.agents.ga") is None

@@ -449,7 +449,7 @@ def test_cmaes_is_seeded_resumable_and_leaves_the_global_rng_alone():
     import json
 
     from biped_marl.agents.cmaes import CMAES
-    from biped_marl.workers.run_folder import from_data, to_data
+    from biped_marl.workers.training.run_folder import from_data, to_data
     np.random.seed(123)
     global_state = np.random.get_state()[1].copy()
 
@@ -477,7 +477,7 @@ def test_cmaes_is_seeded_resumable_and_leaves_the_global_rng_alone():
 def test_rank_test_is_the_exact_one_sided_mann_whitney():
     import math
 
-    from biped_marl.workers.table5 import rank_test
+    from biped_marl.workers.reporting.table5 import rank_test
     assert rank_test([1, 2], [3, 4]) == pytest.approx(1 / 6)  # 1 of C(4, 2) splits
     assert rank_test([3, 4], [1, 2]) == 1.0
     assert rank_test([1.0, math.inf], [math.inf, math.inf]) == pytest.approx(0.5)  # ties share
@@ -486,8 +486,8 @@ def test_rank_test_is_the_exact_one_sided_mann_whitney():
 
 
 def test_table5_rows_pool_held_out_and_count_runs_that_never_succeeded():
-    from biped_marl.workers.reproduce import parse_seeds
-    from biped_marl.workers.table5 import RunRecord, ordering_tests, reading, table5_rows
+    from biped_marl.workers.reporting.reproduce import parse_seeds
+    from biped_marl.workers.reporting.table5 import RunRecord, ordering_tests, reading, table5_rows
 
     def record(agent, seed, iterations, sim, held):
         return RunRecord(agent, "paper", seed, iterations, sim, held, 10, 1000.0,
@@ -516,7 +516,7 @@ def test_table5_rows_pool_held_out_and_count_runs_that_never_succeeded():
 
 
 def test_the_reproduction_plan_runs_either_half_or_both():
-    from biped_marl.workers.reproduce import ReproduceArgs, plan
+    from biped_marl.workers.reporting.reproduce import ReproduceArgs, plan
 
     def halves(protocols):
         return {(c.protocol, c.agent_spec.learning) for c in plan(
@@ -535,14 +535,14 @@ def test_the_reproduction_plan_runs_either_half_or_both():
 
 
 def test_the_paired_exact_mcnemar_test():
-    from biped_marl.workers.statistics import mcnemar_exact
+    from biped_marl.workers.evaluation.statistics import mcnemar_exact
     assert mcnemar_exact(6, 3) == pytest.approx(2 * (1 + 9 + 36 + 84) / 2 ** 9)
     assert mcnemar_exact(3, 6) == mcnemar_exact(6, 3)
     assert mcnemar_exact(0, 6) == pytest.approx(2 / 2 ** 6)
     assert mcnemar_exact(0, 0) == 1.0 and mcnemar_exact(4, 4) == 1.0
     with pytest.raises(ValueError, match="discordant"):
         mcnemar_exact(-1, 2)
-    from biped_marl.workers.statistics import discordant
+    from biped_marl.workers.evaluation.statistics import discordant
     assert discordant([True, True, False, False], [True, False, True, False]) == (1, 1)
     assert discordant([True, True, True], [False, False, True]) == (2, 0)
     with pytest.raises(ValueError, match="same seeds"):
@@ -550,7 +550,7 @@ def test_the_paired_exact_mcnemar_test():
 
 
 def test_spearman_rho_ranks_ties_by_their_average():
-    from biped_marl.workers.statistics import average_ranks, spearman_rho
+    from biped_marl.workers.evaluation.statistics import average_ranks, spearman_rho
     assert list(average_ranks([3.0, 1.0, 3.0, 2.0])) == [3.5, 1.0, 3.5, 2.0]
     assert spearman_rho([1, 2, 3, 4], [10, 20, 30, 1000]) == pytest.approx(1.0)
     assert spearman_rho([1, 2, 3, 4], [4, 3, 2, 1]) == pytest.approx(-1.0)
@@ -562,7 +562,7 @@ def test_spearman_rho_ranks_ties_by_their_average():
 
 
 def test_percentile_censored_is_numpys_where_defined_and_inf_off_the_grid():
-    from biped_marl.workers.statistics import percentile_censored
+    from biped_marl.workers.evaluation.statistics import percentile_censored
     finite = [3.0, 1.0, 2.0, 5.0]
     for q in (0.0, 2.5, 50.0, 97.5, 100.0):
         assert percentile_censored(finite, q) == float(np.percentile(finite, q))

@@ -5,8 +5,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from biped_marl.workers import learning_report
-from biped_marl.workers.statistics import iqm, stratified_bootstrap
+from biped_marl.workers.reporting import learning_report
+from biped_marl.workers.evaluation.statistics import iqm, stratified_bootstrap
 
 
 @pytest.mark.parametrize("n", (1, 3, 4, 5, 10, 17))

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from biped_marl.workers.cli import parse_train_args, train_main
-from biped_marl.workers.evaluation import rollout
-from biped_marl.workers.pool import WorkerPool
-from biped_marl.workers.training import Trainer
+from biped_marl.workers.evaluation.rollouts import rollout
+from biped_marl.workers.pool.ray_pool import WorkerPool
+from biped_marl.workers.training.trainer import Trainer
 
 SMALL = ["--population", "6", "--window-s", "0.5", "--max-generations", "2",
          "--max-walk-time-s", "3", "--held-out-seeds", "2", "--scenarios", "2",
@@ -247,7 +247,7 @@ def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
     call skips every finished run and names it."""
     import pandas as pd
 
-    from biped_marl.workers.reproduce import ReproduceArgs, run_all
+    from biped_marl.workers.reporting.reproduce import ReproduceArgs, run_all
     args = ReproduceArgs(out=str(tmp_path / "paper"), run_seeds="0-1", robust_run_seeds="0",
                          baseline_run_seeds="0", frl=False)
     tiny = {"population": 4, "window_s": 0.5, "max_generations": 2, "max_walk_time_s": 2.0,
@@ -301,8 +301,8 @@ def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
     assert capsys.readouterr().out.count("not finished, left out") == 4
     assert not (out / "paper" / "garl-seed2").exists()
     # a finished run of another config is refused before anything trains, naming the field
-    from biped_marl.workers.reproduce import main
-    from biped_marl.workers.run_folder import RunFolderError
+    from biped_marl.workers.cli import reproduce_cli as main
+    from biped_marl.workers.training.run_folder import RunFolderError
     config_path = out / "robust" / "gafrl-a-seed0" / "config.json"
     recorded = json.loads(config_path.read_text())
     recorded["config"]["mutation_range"] = 0.5  # as if finished with another --mutation-range
@@ -360,7 +360,7 @@ def test_other_ray_start_errors_are_not_retried(monkeypatch):
 def test_a_cluster_join_whose_gcs_did_not_answer_is_retried(monkeypatch, capsys):
     import ray
 
-    from biped_marl.workers import pool as pool_module
+    from biped_marl.workers.pool import ray_pool as pool_module
 
     calls = []
 
@@ -379,7 +379,7 @@ def test_a_cluster_join_whose_gcs_did_not_answer_is_retried(monkeypatch, capsys)
 def test_a_cluster_that_never_answers_is_named(monkeypatch):
     import ray
 
-    from biped_marl.workers import pool as pool_module
+    from biped_marl.workers.pool import ray_pool as pool_module
 
     calls = []
 

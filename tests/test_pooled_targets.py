@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from biped_marl.workers.pooled_targets import PooledTargets, _pooled, paired_differences
+from biped_marl.workers.reporting.pooled_targets import PooledTargets, _pooled, paired_differences
 
 
 def _walks(successes, chatter=0.2, rms=0.04, n=10):

@@ -11,19 +11,19 @@ from biped_marl.agents.agent_types import get_agent_type, initial_critic, start_
 from biped_marl.agents.asn import expert_genome
 from biped_marl.env import BipedWalkEnv
 from biped_marl.workers.cli import parse_train_args, train_main
-from biped_marl.workers.config import TrainConfig
-from biped_marl.workers.defaults import law_start_options
-from biped_marl.workers.defaults import current_fields
-from biped_marl.workers.evaluation import AGENTS, rollout
-from biped_marl.workers.pool import InProcessPool, WorkerPool
-from biped_marl.workers.validation import (best_record, choice_floor, lookahead, pair_key,
+from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.training.defaults import law_start_options
+from biped_marl.workers.training.defaults import current_fields
+from biped_marl.workers.evaluation.rollouts import AGENTS, rollout
+from biped_marl.workers.pool.ray_pool import InProcessPool, WorkerPool
+from biped_marl.workers.training.validation import (best_record, choice_floor, lookahead, pair_key,
                                            successes_of, sufficient_error_m, tracking_bar_m)
-from biped_marl.workers.ranking import RANKINGS
-from biped_marl.workers.protocols import (GenerationContext, RobustProtocol, ValidationWalk,
+from biped_marl.workers.training.ranking import RANKINGS
+from biped_marl.workers.training.protocols import (GenerationContext, RobustProtocol, ValidationWalk,
                                           ranks, select_champion, smooth_enough, walk_record,
                                survival_key)
-from biped_marl.workers.seeds import validation_seeds
-from biped_marl.workers.training import Trainer
+from biped_marl.workers.evaluation.seeds import validation_seeds
+from biped_marl.workers.training.trainer import Trainer
 
 GOLDEN = Path(__file__).resolve().parent / "golden"
 PAPER_GOLDEN = ["--protocol", "paper", "--seed", "7", "--population", "8", "--window-s", "1.5",
@@ -434,7 +434,7 @@ def test_window_push_scale_scales_only_the_windows_impulses(capsys):
 
 
 def test_a_saved_config_lacking_a_field_differs_in_it():
-    from biped_marl.workers.run_folder import changed_fields
+    from biped_marl.workers.training.run_folder import changed_fields
 
     wanted = TrainConfig(agent_type="gafrl-c").result_affecting()
     saved = {k: v for k, v in wanted.items() if k != "window_push_scale"}
@@ -444,7 +444,7 @@ def test_a_saved_config_lacking_a_field_differs_in_it():
 
 def _round_by_round_race(ctx, fresh, seeds, critics, known):
     """The validation race without look-ahead, on ``ctx.map``: the oracle of the race."""
-    from biped_marl.workers.protocols import RACE_SEEDS, _rollout_task
+    from biped_marl.workers.training.protocols import RACE_SEEDS, _rollout_task
 
     records, traces, active, walks_all = {k: [] for _, k in fresh}, {}, list(fresh), []
     floor = max((sum(bool(w[1]) for w in r) for r in known), default=0)
@@ -585,7 +585,7 @@ def test_loggers_see_every_generation_and_the_end_and_change_nothing(tmp_path):
     once at the end; the progress line writes to its stream; the bytes do not change."""
     import io
 
-    from biped_marl.workers.progress import ProgressLine
+    from biped_marl.workers.training.progress import ProgressLine
 
     class Seen:
         def __init__(self):
@@ -618,9 +618,9 @@ def _walks(successes: list[bool]) -> list[list]:
 
 
 def test_a_challenger_takes_over_only_if_it_walks_the_starts_seeds_on_all_m_plus_c():
-    """The decision of ``workers.confirmation.confirm`` on kept records (nothing walked): the
+    """The decision of ``workers.training.confirmation.confirm`` on kept records (nothing walked): the
     M + C seeds of the challenger against the start's, ties going to the challenger."""
-    from biped_marl.workers.confirmation import confirm, confirmation_seeds
+    from biped_marl.workers.training.confirmation import confirm, confirmation_seeds
 
     config = TrainConfig(champion_floor="start", confirmation_seeds=3, validation_seeds=4)
     cache = {"start": _walks([True, True, True, False]), "new": _walks([True] * 3 + [False]),
@@ -649,7 +649,7 @@ def test_confirmation_walks_the_challenger_and_the_start_and_counts_the_walks(tm
     takes over in generation 2): the memory keeps the start's genomes and both confirmation
     records (3 walks each), the champion walks at least the start's seeds of the M + C, and
     the run is the run without confirmation but for the 6 walks' seconds."""
-    from biped_marl.workers.run_folder import from_data
+    from biped_marl.workers.training.run_folder import from_data
 
     def run(name: str, *extra: str) -> tuple[dict, dict, pd.DataFrame]:
         out = tmp_path / name

@@ -6,13 +6,13 @@ from types import SimpleNamespace
 import pandas as pd
 import pytest
 
-from biped_marl.workers import push_grade as pg
+from biped_marl.workers.training import push_grade as pg
 from biped_marl.workers.cli import train_main
-from biped_marl.workers.config import TrainConfig
-from biped_marl.workers.push_validation import PUSH_BOUND_SHARE, PUSH_WATCH_S, push_walks
-from biped_marl.workers.pushes import DIRECTIONS_DEG, capture_point_bound, gait_facts
-from biped_marl.workers.ranking import ranking_key, ranks
-from biped_marl.workers.seeds import held_out_seeds, scenario_seeds, validation_seeds
+from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.training.push_validation import PUSH_BOUND_SHARE, PUSH_WATCH_S, push_walks
+from biped_marl.workers.evaluation.pushes import DIRECTIONS_DEG, capture_point_bound, gait_facts
+from biped_marl.workers.training.ranking import ranking_key, ranks
+from biped_marl.workers.evaluation.seeds import held_out_seeds, scenario_seeds, validation_seeds
 
 
 def _walks(*fell: bool) -> list:

@@ -6,12 +6,12 @@ import math
 import pandas as pd
 import pytest
 
-from biped_marl.workers import push_validation as pv
+from biped_marl.workers.training import push_validation as pv
 from biped_marl.workers.cli import train_main
-from biped_marl.workers.config import TrainConfig
-from biped_marl.workers.pushes import DIRECTIONS_DEG, capture_point_bound, gait_facts
-from biped_marl.workers.seeds import held_out_seeds, validation_seeds
-from biped_marl.workers.validation import (ValidationWalk, select_champion, sturdy_candidates,
+from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.evaluation.pushes import DIRECTIONS_DEG, capture_point_bound, gait_facts
+from biped_marl.workers.evaluation.seeds import held_out_seeds, validation_seeds
+from biped_marl.workers.training.validation import (ValidationWalk, select_champion, sturdy_candidates,
                                            successes_of)
 
 def _record(survived: dict) -> list:

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 from biped_marl.workers.cli import parse_train_args
-from biped_marl.workers.config import TrainConfig
-from biped_marl.workers.defaults import (ADDED_FIELDS, BASE_DEFAULTS, LAW_START_OPTIONS,
+from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.training.defaults import (ADDED_FIELDS, BASE_DEFAULTS, LAW_START_OPTIONS,
                                          current_fields, law_start_options)
 
 BALANCE = Path(__file__).resolve().parent.parent / "results" / "balance"

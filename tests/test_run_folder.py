@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from biped_marl.workers.cli import eval_main, train_main
-from biped_marl.workers.run_folder import RunFolder, RunFolderError, atomic_write, from_data, to_data
+from biped_marl.workers.evaluation.artifacts import atomic_write
+from biped_marl.workers.training.run_folder import RunFolder, RunFolderError, from_data, to_data
 
 TINY = ["--agent", "gafrl-a", "--seed", "1", "--population", "3", "--scenarios", "1",
         "--window-s", "0.3", "--validation-seeds", "1", "--max-walk-time-s", "1",
@@ -164,7 +165,7 @@ def test_a_lock_taken_as_the_owner_lets_go_is_retaken_on_the_live_file(tmp_path,
     """B opens .lock just before the owner removes it and lets go: B's flock then holds a
     removed file, and B must lock the one at the path, or a third run could take the
     folder beside B."""
-    import biped_marl.workers.run_folder as run_folder
+    import biped_marl.workers.training.run_folder as run_folder
 
     out = tmp_path / "R"
     owner = RunFolder(out)
@@ -278,7 +279,7 @@ def test_a_folder_written_under_a_renamed_field_still_loads_and_resumes(finished
                                                                        tmp_path):
     """config.json and checkpoints written when ``agent_type`` was called ``agent`` read
     under the current name (``config.RENAMED_FIELDS``)."""
-    from biped_marl.workers.run_folder import load_run
+    from biped_marl.workers.training.run_folder import load_run
 
     out = tmp_path / "old"
     shutil.copytree(finished_run, out)

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from biped_marl.workers.cli import parse_train_args
-from biped_marl.workers.scaling import BASE_WORKERS, WINDOWS_PER_WORKER, sized_for
+from biped_marl.workers.pool.scaling import BASE_WORKERS, WINDOWS_PER_WORKER, sized_for
 
 MODEL = Path(__file__).resolve().parents[1] / "benchmarks" / "pool_scaling_model.py"
 

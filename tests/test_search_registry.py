@@ -8,8 +8,8 @@ import pytest
 
 from biped_marl.agents import agent_types, search
 from biped_marl.workers.cli import train_main
-from biped_marl.workers.protocols import PROTOCOLS, get_protocol
-from biped_marl.workers.defaults import PROTOCOL_DEFAULTS
+from biped_marl.workers.training.protocols import PROTOCOLS, get_protocol
+from biped_marl.workers.training.defaults import PROTOCOL_DEFAULTS
 
 
 class RandomSearch:
@@ -94,7 +94,7 @@ def test_unknown_names_are_refused_naming_the_choices():
 
 def test_the_registries_name_every_kind_and_refuse_an_unknown_one():
     from biped_marl.agents.agent_types import ACTORS, AGENT_TYPES, actor_from_genome
-    from biped_marl.workers.protocols import PROTOCOLS, get_protocol
+    from biped_marl.workers.training.protocols import PROTOCOLS, get_protocol
 
     assert {t.actor for t in AGENT_TYPES.values()} <= set(ACTORS)
     for name in PROTOCOLS:

@@ -10,7 +10,7 @@ import pytest
 
 from biped_marl.agents.agent_types import actor_from_genome, shrunk_toward_start, start_genome
 from biped_marl.agents.linear_law import local_gains
-from biped_marl.workers import artifacts
+from biped_marl.workers.evaluation import artifacts
 
 BALANCE = Path(__file__).resolve().parents[1] / "results" / "balance"
 RUN = BALANCE / "law-odd-capped-gafrl-a-seed2"
@@ -85,7 +85,7 @@ def test_the_walks_of_the_ends_are_the_champions_and_the_starts(experiment, tmp_
 
 
 def test_champion_shrink_is_a_robust_option_of_searched_fuzzy_and_linear_actors():
-    from biped_marl.workers.config import TrainConfig
+    from biped_marl.workers.training.config import TrainConfig
 
     assert TrainConfig(agent_type="ga-linear", champion_shrink=0.25).champion_shrink == 0.25
     for bad in (0.0, 1.5, float("inf"), True):

@@ -12,7 +12,7 @@ import sys
 
 import pytest
 
-from biped_marl.workers.platform_info import lowered_dispatch_env, numpy_simd
+from biped_marl.workers.pool.platform_info import lowered_dispatch_env, numpy_simd
 
 WALK = """
 import hashlib, numpy as np
@@ -52,7 +52,7 @@ def _python(code: str, lowered: bool) -> str:
 
 
 def test_lowering_really_changes_the_dispatch():
-    code = ("import json; from biped_marl.workers.platform_info import numpy_simd; "
+    code = ("import json; from biped_marl.workers.pool.platform_info import numpy_simd; "
             "print(json.dumps(numpy_simd()['active']))")
     native, lowered = json.loads(_python(code, False)), json.loads(_python(code, True))
     assert native == numpy_simd()["active"] or os.environ.get("NPY_DISABLE_CPU_FEATURES")

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -14,10 +15,10 @@ import numpy as np
 from biped_marl.feedback import FEEDBACKS
 from biped_marl.tasks import PRESETS
 
-from .config import CHOICES as ROBUST_CHOICES
-from .config import FLAG_NAMES  # noqa: F401  (re-exported: the CLI's boolean flags)
-from .config import OPTION_ALIASES, OPTION_NAMES, STOP_FLAG, TrainConfig, option_name
-from .defaults import BASE_DEFAULTS, PROTOCOL_DEFAULTS
+from biped_marl.workers.training.config import CHOICES as ROBUST_CHOICES
+from biped_marl.workers.training.config import FLAG_NAMES  # noqa: F401  (re-exported: the CLI's boolean flags)
+from biped_marl.workers.training.config import OPTION_ALIASES, OPTION_NAMES, STOP_FLAG, TrainConfig, option_name
+from biped_marl.workers.training.defaults import BASE_DEFAULTS, PROTOCOL_DEFAULTS
 
 
 CHOICES = {"protocol": tuple(PROTOCOL_DEFAULTS), "feedback": FEEDBACKS, **ROBUST_CHOICES,
@@ -59,6 +60,8 @@ def add_dataclass_options(parser: argparse.ArgumentParser, cls, switches: dict |
         help_text = docs[f.name].replace("%", "%%")
         if f.name in switches:
             flag, action = switches[f.name]
+            if action == "store_false":
+                help_text = "skip this (on by default): " + help_text
             parser.add_argument(flag, dest=f.name, action=action, default=f.default,
                                 help=help_text)
             continue
@@ -85,7 +88,7 @@ def _train_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--size-for-workers", type=int, default=None, metavar="N",
                    help="robust: set --population and --scenarios for a pool of N workers "
-                        "(workers.scaling; the config records the numbers)")
+                        "(workers.pool.scaling; the config records the numbers)")
     return p
 
 
@@ -96,7 +99,7 @@ def parse_train_args(argv: list[str] | None = None) -> tuple[TrainConfig, bool, 
 
 
 def _parse_train_args(argv):
-    from .run_folder import RunFolder
+    from biped_marl.workers.training.run_folder import RunFolder
 
     parser = _train_parser()
     ns = parser.parse_args(argv)
@@ -108,7 +111,7 @@ def _parse_train_args(argv):
         config = TrainConfig(**values)
         RunFolder.check_path(config.out)
         if config.address:
-            from .pool import check_address
+            from biped_marl.workers.pool.ray_pool import check_address
             check_address(config.address)
     except ValueError as exc:
         parser.error(str(exc))
@@ -118,8 +121,8 @@ def _parse_train_args(argv):
 
 
 def _sized(ns, parser) -> dict:
-    """--size-for-workers: the population and scenarios it sets (workers.scaling)."""
-    from .scaling import sized_for
+    """--size-for-workers: the population and scenarios it sets (workers.pool.scaling)."""
+    from biped_marl.workers.pool.scaling import sized_for
 
     if ns.population is not None or ns.scenarios != TrainConfig.scenarios:
         parser.error("--size-for-workers sets --population and --scenarios; give either it "
@@ -132,12 +135,12 @@ def _sized(ns, parser) -> dict:
 
 def train_main(argv: list[str] | None = None) -> dict:
     """Run ``gafrl-train`` with ``argv``; return the run's summary."""
-    from .pool import WorkerPool
-    from .training import Trainer
+    from biped_marl.workers.pool.ray_pool import WorkerPool
+    from biped_marl.workers.training.trainer import Trainer
 
     import sys
 
-    from .run_folder import RunFolder, RunFolderError
+    from biped_marl.workers.training.run_folder import RunFolder, RunFolderError
 
     config, resume, quiet, overwrite = _parse_train_args(argv)
     folder = RunFolder(config.out)
@@ -169,13 +172,13 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
     """Replay a trained policy (or the untrained expert) on N seeds; return one row each."""
     from biped_marl.env import BipedWalkEnv
 
-    from . import artifacts, quality
-    from .config import env_config_from_dict
-    from .controllers import controller_policy, load_policy
+    from biped_marl.workers.evaluation import artifacts, quality
+    from biped_marl.workers.pool.envs import env_config_from_dict
+    from biped_marl.workers.evaluation.controllers import controller_policy, load_policy
     from biped_marl.env import AGENTS
 
-    from .evaluation import rollout
-    from .seeds import held_out_seeds
+    from biped_marl.workers.evaluation.rollouts import rollout
+    from biped_marl.workers.evaluation.seeds import held_out_seeds
 
     p = argparse.ArgumentParser(prog="gafrl-eval", description=eval_main.__doc__)
     p.add_argument("--policy", required=True,
@@ -264,7 +267,7 @@ def train_cli() -> int:
     Ctrl-C (after Ray has been shut down; the last checkpoint resumes with --resume)."""
     import sys
 
-    from .task_streams import defer_interrupts
+    from biped_marl.workers.pool.task_streams import defer_interrupts
 
     defer_interrupts()
     try:
@@ -313,3 +316,41 @@ def options_markdown() -> str:
         default = "off" if action.const is True else "none"
         rows.append(f"| `{action.option_strings[0]}` | {default} | {action.help} |")
     return "\n".join(rows) + "\n"
+
+
+def reproduce_cli(argv: list[str] | None = None) -> int:
+    """Console entry point of ``gafrl-reproduce`` (``workers.reporting.reproduce``)."""
+    from biped_marl.workers.reporting.reproduce import FLAGS, ReproduceArgs, plan, run_all
+    from biped_marl.workers.reporting import reproduce
+
+    d = ReproduceArgs()
+    p = argparse.ArgumentParser(prog="gafrl-reproduce", description=reproduce.__doc__.splitlines()[0])
+    add_dataclass_options(p, ReproduceArgs, {
+        name: (flag, "store_true" if name in ("report_only", "quick") else "store_false")
+        for name, flag in FLAGS.items()})
+    p.add_argument("--resume", action="store_true",
+                   help="(kept for old scripts) checkpointed runs are always resumed")
+    ns = p.parse_args(argv)
+    values = {k: v for k, v in vars(ns).items() if k != "resume"}
+    args = replace(d, **values)
+    if args.quick:
+        out = Path(args.out if args.out != d.out else "results/quick")
+        from biped_marl.workers.reporting.quick import QUICK, run_quick
+        from biped_marl.workers.training.run_folder import RunFolderError
+        try:
+            TrainConfig(**QUICK, workers=args.workers, out=str(out))
+            run_quick(out, args.workers)
+        except (ValueError, RunFolderError) as exc:
+            p.error(str(exc))
+        return 0
+    try:  # validate every run before any Ray start
+        plan(args)
+    except ValueError as exc:
+        p.error(str(exc))
+    from biped_marl.workers.training.run_folder import RunFolderError
+    try:
+        run_all(args)
+    except RunFolderError as exc:
+        p.error(str(exc))
+    return 0
+

@@ -1,0 +1,82 @@
+"""What a fitness protocol gets and gives in one generation, and the rollout task it builds.
+
+The training loop hands a protocol a :class:`GenerationContext` and takes back a
+:class:`GenerationOutcome`; neither knows how the other works (``workers.training.protocols``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from biped_marl.workers.evaluation.tasks import make_rollout_task
+
+
+@dataclass
+class GenerationContext:
+    """What a protocol may use in one generation."""
+
+    config: object
+    """The run's TrainConfig."""
+    generation: int
+    """0-based generation index."""
+    actor_kind: str
+    """Actor kind of both agents' genomes."""
+    map: object
+    """Runs a list of pool tasks, returning results in task order."""
+    incumbent: dict
+    """The champion pair so far (agent -> genome)."""
+    memory: dict
+    """Protocol state carried across generations and checkpoints (plain data)."""
+    learn: object
+    """``learn(critic, transitions)``: TD updates in order."""
+    stream: object = None
+    """``stream()``: a pool TaskStream (context manager) for the validation race; None: a
+    SequentialStream on ``map``, one walk at a time."""
+    workers: int = 1
+    """Workers of the pool: how far ahead the validation race queues its walks (it changes
+    no result, only how busy the workers are kept)."""
+
+
+@dataclass
+class GenerationOutcome:
+    """What a generation gives the training loop."""
+
+    fitness: dict
+    """agent -> (P,) fitness for ``GA.tell`` (higher is better)."""
+    champion: dict
+    """agent -> genome of the new champion pair."""
+    row: dict
+    """generations.csv fields of this generation (the loop adds the running totals)."""
+    success: bool
+    """Whether the run has succeeded this generation."""
+    steps: int
+    """Control steps simulated."""
+    episodes: int
+    """Walks started."""
+    trace: dict | None = None
+    """A ZMP trace of the champion, if one was recorded."""
+    timings: dict = field(default_factory=dict)
+    """Wall-time split (s)."""
+
+
+class FitnessProtocol(Protocol):
+    """What the training loop needs of a fitness protocol (``workers.training.protocols.PROTOCOLS``)."""
+
+    name: str
+    """The ``--protocol`` name."""
+    columns: list
+    """The protocol's own generations.csv columns, after the common ones."""
+
+    def generation(self, ctx: GenerationContext, pops: dict, critics: dict
+                   ) -> GenerationOutcome:
+        """Run one generation: rollouts, one fitness per genome per agent, the critics' TD
+        updates (through ``ctx.learn``) and the champion."""
+
+
+def rollout_task(ctx: GenerationContext, genomes: dict, critics: dict, seed: int,
+                  max_time_s: float, index: int, record: bool = False,
+                  disturbances: dict | None = None, keep_transitions: bool = True) -> tuple:
+    """:func:`make_rollout_task` for the generation's actor kind."""
+    return make_rollout_task(ctx.actor_kind, genomes, critics, seed, max_time_s, index,
+                             record, disturbances, keep_transitions)
