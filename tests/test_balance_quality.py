@@ -9,7 +9,6 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from biped_marl.agents.agent_types import (expert_linear_gains, get_agent_type, initial_search,
@@ -17,7 +16,9 @@ from biped_marl.agents.agent_types import (expert_linear_gains, get_agent_type, 
 from biped_marl.agents.asn import FuzzyActionNetwork, expert_genome
 from biped_marl.agents.linear_law import local_gains
 from biped_marl.workers.evaluation import quality
-from biped_marl.workers.training.config import CHOICES, TrainConfig
+from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.training.ranking import RANKINGS
+from biped_marl.workers.training.robust_options import RobustOptions
 from biped_marl.workers.evaluation.controllers import controller_policy
 from biped_marl.workers.training.protocols import ranking_key
 from biped_marl.workers.training.ranking import MARGIN_CAPPED_LEVELS_M, deciding_shares
@@ -121,43 +122,11 @@ def _window(fell: bool, walk: float, value: float, tracking: float):
     return SimpleNamespace(fell=fell, walk_time_s=walk, agents={"agent_x": agent})
 
 
-@pytest.mark.parametrize("ranking, third", [("value", "value"), ("tracking", "tracking")])
-def test_survival_first_then_the_quality_key(ranking, third):
-    cfg = TrainConfig(ranking=ranking)
-    smooth = [_window(False, 8.0, -1.0, 0.5)] * 2
-    rough = [_window(False, 8.0, -5.0, -0.5)] * 2
-    faller = [_window(False, 8.0, 0.0, 1.0), _window(True, 3.0, 0.0, 1.0)]
-    keys = {n: ranking_key(cfg, 3, "agent_x", w, 1.0)
-            for n, w in (("smooth", smooth), ("rough", rough), ("faller", faller))}
-    assert keys["smooth"] > keys["rough"] > keys["faller"]  # a fall outranks any quality
-    assert keys["smooth"][2] == (-1.0 if third == "value" else 0.5)
-
-
 def _quality_window(fell: bool, chatter_x: float, value: float = 0.0, rms_x: float = 0.05):
     agent = SimpleNamespace(mean_value=value, mean_tracking_reward=0.0, fitness=1.0)
     return SimpleNamespace(fell=fell, walk_time_s=3.0 if fell else 8.0, agents={"agent_x": agent},
                            quality={"chatter_x_share": chatter_x, "chatter_y_share": 0.0,
                                     "zmp_rms_x_m": rms_x, "zmp_rms_y_m": 0.0})
-
-
-def test_smooth_first_ranks_a_chattering_survivor_below_a_smooth_faller():
-    calm, rough = quality.SMOOTH_CHATTER_SHARE, quality.SMOOTH_CHATTER_SHARE + 0.01
-    chatterer = [_quality_window(False, rough)] * 3  # survives all three, never smooth
-    smooth_faller = [_quality_window(False, calm), _quality_window(True, 0.0),
-                     _quality_window(True, 0.0)]
-    smooth_walker = [_quality_window(False, calm, value=-2.0)] * 3
-    smooth_walker_better_value = [_quality_window(False, calm, value=-1.0)] * 3
-    keys = {}
-    for ranking in ("smooth", "smooth-first"):
-        cfg = TrainConfig(ranking=ranking)
-        keys[ranking] = [ranking_key(cfg, 3, "agent_x", w, 1.0) for w in
-                         (chatterer, smooth_faller, smooth_walker, smooth_walker_better_value)]
-    s = keys["smooth"]
-    assert s[0] > s[1]  # "smooth": survival first, so the chatterer wins
-    f = keys["smooth-first"]
-    assert f[1] > f[0]  # "smooth-first": a smooth window outranks surviving rough ones
-    assert f[3] > f[2] > f[1]  # then survival, then the critic's value breaks ties
-    assert f[2][:3] == (3, 3, 24.0) and f[0][:2] == (0, 3)
 
 
 def test_ga_linear_searches_two_gains_from_the_experts_local_gains():
@@ -166,7 +135,7 @@ def test_ga_linear_searches_two_gains_from_the_experts_local_gains():
     agent_type = get_agent_type("ga-linear")
     config = TrainConfig(agent_type="ga-linear")
     ga = initial_search(agent_type, config.ga_config(), agent_rng(0, GA, 0))
-    assert ga.population.shape == (config.population, 2)
+    assert ga.population.shape == (config.options.population, 2)
     assert np.array_equal(ga.population[0], expert_linear_gains())
     assert ga.population[1:].std(axis=0).min() > 1.0  # init noise 3 gains' units
     law = actor_from_genome(agent_type.actor, np.array([3.0, 1.0]))
@@ -278,25 +247,6 @@ def test_the_quick_job_says_plainly_where_the_champion_stands():
                                          "frontal plane.")
 
 
-def test_graded_ranking_sees_less_chatter_where_no_window_is_smooth():
-    rough, rougher = 0.80, 0.90  # both far above SMOOTH_CHATTER_SHARE: no smooth window
-    less = [_quality_window(False, rough, value=-3.0)] * 3
-    more = [_quality_window(False, rougher, value=-1.0)] * 3
-    more_better_value = [_quality_window(False, rougher, value=-0.5)] * 3
-    smooth_faller = [_quality_window(False, 0.0)] + [_quality_window(True, 0.0)] * 2
-    cfg = TrainConfig(ranking="smooth")
-    s = [ranking_key(cfg, 3, "agent_x", w, 1.0) for w in (less, more)]
-    assert s[0][:3] == s[1][:3]  # "smooth": the binary count is 0 for both, a tie
-    assert s[1] > s[0]  # and the critic's value decides for the rougher law
-    cfg = TrainConfig(ranking="graded")
-    g = [ranking_key(cfg, 3, "agent_x", w, 1.0)
-         for w in (less, more, more_better_value, smooth_faller)]
-    assert g[0] > g[2] > g[1]  # less chatter first; the value only between equal grades
-    assert g[0][:2] == (3, 3 * 2) and g[1][:2] == (3, 3 * 1)  # levels 0.85, 0.95 / 0.95
-    assert g[1] > g[3]  # survival still comes first
-    assert g[3][1] == len(quality.SMOOTH_GRADE_SHARES)  # a smooth window scores every level
-
-
 def test_graded_tracking_ranks_tracking_after_smoothness_and_before_the_critic():
     smooth = quality.SMOOTH_CHATTER_SHARE
     close = [_quality_window(False, smooth, value=-3.0, rms_x=0.031)] * 3
@@ -305,15 +255,13 @@ def test_graded_tracking_ranks_tracking_after_smoothness_and_before_the_critic()
     rough_close = [_quality_window(False, 0.50, rms_x=0.020)] * 3
     faller_close = [_quality_window(False, smooth, rms_x=0.020)] + \
         [_quality_window(True, smooth, rms_x=0.020)] * 2
-    cfg = TrainConfig(ranking="graded-tracking")
+    cfg = RobustOptions(ranking="graded-tracking")
     k = [ranking_key(cfg, 3, "agent_x", w, 1.0)
          for w in (close, loose, loose_alike, rough_close, faller_close)]
     assert k[0] > k[2] > k[1]  # closer tracking first; within one 0.5 cm step, the critic
     assert k[1][:4] == k[2][:4] and k[0][2] == 3 * 14 and k[1][2] == 3 * 9
     assert k[1] > k[3]  # smoothness still comes before tracking
     assert k[3] > k[4]  # and survival before both
-    assert ranking_key(TrainConfig(ranking="graded"), 3, "agent_x", close, 1.0) \
-        < ranking_key(TrainConfig(ranking="graded"), 3, "agent_x", loose, 1.0)  # graded: blind
 
 
 def _margin_window(fell: bool, margin_m: float, chatter_x: float = 0.2, rms_x: float = 0.04,
@@ -324,35 +272,15 @@ def _margin_window(fell: bool, margin_m: float, chatter_x: float = 0.2, rms_x: f
     return window
 
 
-def test_graded_margin_ranks_the_capture_point_margin_right_after_survival():
-    wide = [_margin_window(False, 0.032, chatter_x=0.40, rms_x=0.08)] * 3  # rough, loose
-    narrow = [_margin_window(False, 0.022, chatter_x=0.10, rms_x=0.03)] * 3  # smooth, close
-    narrow_alike = [_margin_window(False, 0.024, chatter_x=0.10, rms_x=0.03, value=1.0)] * 3
-    faller = [_margin_window(False, 0.050)] + [_margin_window(True, 0.050)] * 2
-    cfg = TrainConfig(ranking="graded-margin")
-    k = [ranking_key(cfg, 3, "agent_x", w, 1.0) for w in (wide, narrow, narrow_alike, faller)]
-    assert k[0] > k[2] > k[1] > k[3]  # margin before smoothness and tracking; survival first
-    assert k[0][1] == 3 * 9 and k[1][1] == 3 * 7  # levels −1.0 … 3.0 cm and −1.0 … 2.0 cm
-    assert k[1][:4] == k[2][:4]  # within one 0.5 cm step the margin ties: the value decides
-    assert ranking_key(cfg, 3, "agent_y", wide, 1.0)[1] == k[0][1]  # the pair's, both agents
-    assert k[3][1] == len(quality.MARGIN_GRADE_LEVELS_M)  # 5 cm or more scores every level
-    tracking = TrainConfig(ranking="graded-tracking")
-    assert ranking_key(tracking, 3, "agent_x", wide, 1.0) \
-        < ranking_key(tracking, 3, "agent_x", narrow, 1.0)  # graded-tracking: blind to it
-
-
 def test_graded_margin_capped_ranks_the_margin_only_near_the_outer_edges():
     far_rough = [_margin_window(False, 0.048, chatter_x=0.10, rms_x=0.06)] * 3
     inside_tight = [_margin_window(False, 0.031, chatter_x=0.10, rms_x=0.03)] * 3
     near_edge = [_margin_window(False, 0.021, chatter_x=0.10, rms_x=0.03)] * 3
-    cfg = TrainConfig(ranking="graded-margin-capped")
+    cfg = RobustOptions(ranking="graded-margin-capped")
     k = [ranking_key(cfg, 3, "agent_x", w, 1.0) for w in (far_rough, inside_tight, near_edge)]
     assert k[0][1] == k[1][1] == 3 * 9  # 3.1 and 4.8 cm both score every level to 3 cm
     assert k[1] > k[0] > k[2]  # above the cap tracking decides; near the edge the margin
     assert k[2][1] == 3 * 7  # 2.1 cm: the levels −1.0 … 2.0 cm
-    uncapped = TrainConfig(ranking="graded-margin")
-    assert ranking_key(uncapped, 3, "agent_x", far_rough, 1.0) \
-        > ranking_key(uncapped, 3, "agent_x", inside_tight, 1.0)  # uncapped: 4.8 cm wins
     assert max(MARGIN_CAPPED_LEVELS_M) == quality.MARGIN_CAP_M
 
 
@@ -368,31 +296,13 @@ def test_the_deciding_shares_count_where_each_pair_of_keys_first_differs():
 
 def test_every_ranking_choice_has_a_key_and_an_unknown_one_is_refused():
     windows = [_margin_window(False, 0.03)] * 2
-    for name in CHOICES["ranking"]:
-        cfg = TrainConfig(ranking=name)
-        key = ranking_key(cfg, 3, "agent_x", windows, 1.0, push_grade=2)
+    for name in RANKINGS:
+        key = ranking_key(RobustOptions(ranking=name), 3, "agent_x", windows, 1.0)
         assert isinstance(key, tuple) and all(np.isfinite(key)), name
-    with pytest.raises(ValueError, match="graded-pushes"):
-        ranking_key(TrainConfig(ranking="graded-pushes"), 3, "agent_x", windows, 1.0)
+        assert len(key) == len(RANKINGS[name])
     with pytest.raises(ValueError, match="ranking"):
-        TrainConfig(ranking="graded-margin-uncapped")
+        RobustOptions(ranking="graded-margin-uncapped")
 
-
-@pytest.mark.slow
-def test_the_zmp_figure_draws_a_run_and_reads_its_window(tmp_path, experiment):
-    zmp_figure = experiment("zmp_figure")
-    t = np.arange(12.0, 14.0, 1 / 60)
-    rocking = pd.DataFrame({"time_s": t, "desired_x_m": 0.0 * t,
-                            "zmp_x_m": np.where(np.arange(t.size) % 2, 0.05, -0.05)})
-    figures = zmp_figure.window_figures(rocking)
-    assert figures["chatter_x_share"] == 1.0 and figures["zmp_rms_x_m"] == pytest.approx(0.05)
-    calm = rocking.assign(zmp_x_m=0.01)
-    assert zmp_figure.window_figures(calm)["chatter_x_share"] == 0.0
-    run = ROOT / "tests" / "fixtures" / "tiny-robust"
-    (path,) = zmp_figure.main([str(run), "--out", str(tmp_path)])
-    assert path == tmp_path / "zmp_tracking_tiny-robust.png" and path.stat().st_size > 0
-    with pytest.raises(SystemExit):
-        zmp_figure.main([str(tmp_path), "--out", str(tmp_path)])  # no trace in that folder
 
 
 @pytest.mark.slow

@@ -12,12 +12,11 @@ from biped_marl.agents.asn import expert_genome
 from biped_marl.env import BipedWalkEnv
 from biped_marl.workers.cli import parse_train_args, train_main
 from biped_marl.workers.training.config import TrainConfig
-from biped_marl.workers.training.defaults import law_start_options
-from biped_marl.workers.training.defaults import current_fields
+from biped_marl.workers.training.recipes import get_recipe
 from biped_marl.workers.evaluation.rollouts import AGENTS, rollout
 from biped_marl.workers.pool.ray_pool import InProcessPool, WorkerPool
 from biped_marl.workers.training.validation import (best_record, choice_floor, lookahead, pair_key,
-                                           successes_of, sufficient_error_m, tracking_bar_m)
+                                           successes_of)
 from biped_marl.workers.training.ranking import RANKINGS
 from biped_marl.workers.training.protocols import (GenerationContext, RobustProtocol, ValidationWalk,
                                           ranks, select_champion, smooth_enough, walk_record,
@@ -30,11 +29,11 @@ PAPER_GOLDEN = ["--protocol", "paper", "--seed", "7", "--population", "8", "--wi
                 "--max-generations", "3", "--max-walk-time-s", "4", "--held-out-seeds", "3",
                 "--keep-going", "--quiet", "--workers", "2"]
 TINY = ["--agent", "gafrl-b", "--seed", "4", "--population", "3", "--scenarios", "2",
-        "--window-s", "0.4", "--validation-seeds", "2", "--validation-top-k", "1",
+        "--window-s", "0.4", "--validation-seeds", "2",
         "--max-walk-time-s", "1.5", "--held-out-seeds", "1", "--quiet"]
 """A tiny robust run under the default."""
-LAW_START = [*TINY, *law_start_options()]
-"""The same run as the "started at the answer" baseline (``defaults.LAW_START_OPTIONS``)."""
+LAW_START = [*TINY, "--recipe", "law-start"]
+"""The same run as the "started at the answer" baseline (recipe ``law-start``)."""
 
 
 @pytest.mark.parametrize("agent", ["gafrl-b", "garl"])
@@ -84,20 +83,20 @@ def robust_generation(tmp_path_factory):
 def test_robust_every_evaluation_sees_the_same_scenario_seeds(robust_generation):
     config, pops, calls, _, _ = robust_generation
     rollouts = calls[0]
-    assert len(rollouts) == 2 * 3 * config.scenarios  # both agents, each genome, K seeds
+    assert len(rollouts) == 2 * 3 * config.options.scenarios  # both agents, each genome, K seeds
     seeds_by_genome = {}
-    for k in range(0, len(rollouts), config.scenarios):
-        block = rollouts[k:k + config.scenarios]
+    for k in range(0, len(rollouts), config.options.scenarios):
+        block = rollouts[k:k + config.options.scenarios]
         seeds_by_genome[k] = [t[1]["seed"] for t in block]
-        assert all(t[1]["max_time_s"] == config.window_s for t in block)
+        assert all(t[1]["max_time_s"] == config.options.window_s for t in block)
     assert len({tuple(s) for s in seeds_by_genome.values()}) == 1
-    assert len(set(next(iter(seeds_by_genome.values())))) == config.scenarios
+    assert len(set(next(iter(seeds_by_genome.values())))) == config.options.scenarios
 
 
 def test_robust_each_genome_walks_with_the_other_agents_champion(robust_generation):
     config, pops, calls, _, _ = robust_generation
     for n, (_, kwargs) in enumerate(calls[0]):
-        agent_index, i = divmod(n // config.scenarios, 3)
+        agent_index, i = divmod(n // config.options.scenarios, 3)
         evaluated, partner = AGENTS[agent_index], AGENTS[1 - agent_index]
         assert np.array_equal(kwargs["genomes"][evaluated], pops[evaluated][i])
         assert np.array_equal(kwargs["genomes"][partner], expert_genome())
@@ -105,7 +104,7 @@ def test_robust_each_genome_walks_with_the_other_agents_champion(robust_generati
 
 def test_robust_champion_is_the_validated_best(robust_generation):
     config, _, calls, outcome, memory = robust_generation
-    seeds = validation_seeds(config.seed, config.validation_seeds)
+    seeds = validation_seeds(config.seed, config.options.validation_seeds)
     validation = calls[1]
     assert [t[1]["seed"] for t in validation[:len(seeds)]] == seeds
     assert all(t[1]["max_time_s"] == config.max_walk_time_s for t in validation)
@@ -178,47 +177,6 @@ def test_the_start_floor_keeps_every_seed_the_start_walks():
     assert choice_floor([start, sharper], "smooth") == 2  # the rule's slack alone
 
 
-def test_the_sufficient_champion_stops_trading_walks_for_tracking_below_the_bar():
-    def walk(ok, rms_x, rms_y):
-        return ValidationWalk(120.0 if ok else 50.0, ok, 1.0, 1.0, rms_x, rms_y, 0.1,
-                              0.1).to_list()
-
-    start = [walk(True, 0.040, 0.042)] * 3 + [walk(False, 0.040, 0.042)]   # 3 of 4
-    bar = tracking_bar_m(start)
-    assert bar == pytest.approx((0.95 * 0.040, 0.95 * 0.042))
-    settled = [walk(True, 0.036, 0.039)] * 3 + [walk(False, 0.036, 0.039)]  # under both bars
-    sharper = [walk(True, 0.030, 0.035)] * 3 + [walk(False, 0.030, 0.035)]  # sharper still
-    surer = [walk(True, 0.037, 0.0395)] * 4                                 # 4 of 4, under
-    lopsided = [walk(True, 0.020, 0.041)] * 3 + [walk(False, 0.020, 0.041)]  # over in y
-    rule = dict(start_floor=3, tracking_bar=bar)
-    assert select_champion([settled, sharper], "smooth", start_floor=3)[0] == 1
-    assert select_champion([settled, sharper], "sufficient", **rule)[0] == 0  # the incumbent
-    assert select_champion([settled, sharper, surer], "sufficient", **rule)[0] == 2  # walks
-    assert select_champion([lopsided, settled], "sufficient", **rule)[0] == 1  # both planes
-    assert select_champion([start, lopsided], "sufficient", **rule)[0] == 1  # still better
-    assert sufficient_error_m([ValidationWalk.from_list(w) for w in sharper], bar) == \
-        pytest.approx(sum(bar))
-    with pytest.raises(ValueError, match="tracking bar"):
-        select_champion([settled], "sufficient", start_floor=3)
-
-
-def test_the_calm_champion_counts_only_smooth_walks():
-    def walk(ok, chatter_x, chatter_y=0.1, rms=0.04):
-        return ValidationWalk(120.0 if ok else 50.0, ok, 1.0, 1.0, rms, rms, chatter_x,
-                              chatter_y).to_list()
-
-    rough = [walk(True, 0.9, rms=0.03)] * 4                 # walks all 4, chatters in x
-    half = [walk(True, 0.1), walk(True, 0.1), walk(True, 0.4), walk(False, 0.1)]
-    calm = [walk(True, 0.1)] * 3 + [walk(False, 0.1)]       # 3 smooth successes
-    assert [successes_of(r, "calm") for r in (rough, half, calm)] == [0, 2, 3]
-    assert successes_of(rough) == 4 and successes_of(rough, "smooth") == 4
-    assert select_champion([rough, calm], "smooth")[0] == 0  # 4 of 4 sets the bar
-    assert select_champion([rough, calm], "calm") == (1, 3, 410.0)
-    assert select_champion([rough, half, calm], "calm", best_ever=4)[0] == 2  # within 1
-    assert best_record({"a": rough, "b": calm}, "calm") == 3
-    assert successes_of([[120.0, True, 1.0, 1.0]], "calm") == 0  # no quality figures
-
-
 def test_a_survivor_ranks_above_a_faller_whatever_the_critic_says():
     env = BipedWalkEnv(max_walk_time_s=10.0)
     critic = initial_critic(get_agent_type("gafrl-b"), np.random.default_rng(0)).to_dict()
@@ -278,45 +236,14 @@ def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_
     assert (~rows["success"] | (rows["validation_successes"] == 2)).all()
 
 
-def test_partner_best_evolves_as_argmax_but_keeps_the_validated_champion(tmp_path, shared_ray):
-    """With --partner best every genome walks with the previous generation's best pair, as
-    under the argmax champion, so the two populations and critics evolve identically; the
-    champion is still the validated best, whose record never gets worse."""
-    base = [*TINY, "--max-generations", "4", "--keep-going", "--workers", "2",
-            "--validation-seeds", "4", "--max-walk-time-s", "3", "--ranking", "survival"]
-    train_main([*base, "--partner", "best", "--champion", "validated",
-                "--out", str(tmp_path / "best")])
-    train_main([*base, "--champion", "argmax", "--out", str(tmp_path / "argmax")])
-    train_main([*base, "--partner", "best", "--validation-top-k", "0", "--champion",
-                "validated", "--out", str(tmp_path / "pairs")])
-    best = pd.read_csv(tmp_path / "best" / "generations.csv")
-    argmax = pd.read_csv(tmp_path / "argmax" / "generations.csv")
-    pairs = pd.read_csv(tmp_path / "pairs" / "generations.csv")
-    search = ["best_fitness_x", "best_fitness_y", "mean_fitness_x", "mean_fitness_y",
-              "mean_survived_x", "mean_survived_y", "best_survived_x", "best_survived_y"]
-    assert best[search].to_csv(index=False) == argmax[search].to_csv(index=False)
-    assert pairs[search].to_csv(index=False) == argmax[search].to_csv(index=False)
-    for run in (best, pairs):
-        record = list(zip(run["validation_successes"], run["validation_walk_time_s"]))
-        assert record == sorted(record)  # the incumbent is always a candidate
-    assert (best["candidates_walked"] >= argmax["candidates_walked"]).all()
-    assert set(best["champion_source"]) <= {"incumbent", "x", "y", "both"}
-    # top k = 0: only the generation's best pair is new to validation
-    assert (pairs["candidates_walked"] <= 1).all()
-    assert set(pairs["champion_source"]) <= {"incumbent", "both"}
-
-
-@pytest.mark.parametrize("champion", [[], ["--champion", "sufficient"]],
-                         ids=["smooth", "sufficient"])
 def test_the_start_floor_remembers_the_start_and_never_goes_below_its_record(tmp_path,
-                                                                          shared_ray,
-                                                                          champion):
+                                                                          shared_ray):
     """--champion-floor start: the run's memory keeps the start pair's key (the law on both
     agents), its validation record is cached, and no champion walks fewer seeds than it."""
     out = tmp_path / "floor"
     train_main([*TINY, "--start", "law", "--champion-floor", "start", "--max-generations",
                 "3", "--keep-going", "--validation-seeds", "4", "--max-walk-time-s", "3",
-                "--out", str(out), "--workers", "2", *champion])
+                "--out", str(out), "--workers", "2"])
     memory = json.loads((out / "checkpoint.json").read_text())["state"]["memory"]
     law = get_agent_type("gafrl-b")  # the TINY agent
     start = {a: start_genome(law.actor, "law") for a in AGENTS}
@@ -325,35 +252,16 @@ def test_the_start_floor_remembers_the_start_and_never_goes_below_its_record(tmp
     rows = pd.read_csv(out / "generations.csv")
     assert (rows["validation_successes"] >= floor).all()
     config = json.loads((out / "config.json").read_text())["config"]
-    assert config["champion_floor"] == "start"
-    assert config["champion"] == (champion[1] if champion else "smooth")
+    assert config["overrides"]["champion_floor"] == "start"
 
 
-def test_the_start_floor_is_an_option_of_the_quality_champion_rules(capsys):
-    for bad in (["--protocol", "paper"], ["--champion", "validated"], ["--champion", "argmax"]):
-        with pytest.raises(SystemExit):
-            parse_train_args(["--champion-floor", "start", *bad])
-        assert "champion_floor 'start' applies to" in capsys.readouterr().err
-    assert parse_train_args(["--champion-floor", "start"])[0].champion_floor == "start"
-    assert TrainConfig().champion_floor == "none"  # the default: no floor
-    assert TrainConfig(agent_type="garl").champion_floor == "none"
-    assert current_fields({})["champion_floor"] == "none"  # what every earlier run used
+def test_the_start_floor_is_a_robust_option_and_off_by_default(capsys):
     with pytest.raises(SystemExit):
-        parse_train_args(["--champion", "sufficient", "--champion-floor", "none"])
-    assert "needs --champion-floor start" in capsys.readouterr().err
-    assert parse_train_args(["--champion", "sufficient", "--champion-floor",
-                             "start"])[0].champion == "sufficient"
-
-
-def test_partner_and_top_k_are_robust_options(capsys):
-    for bad in (["--partner", "best"], ["--validation-top-k", "0"], ["--ranking", "value"],
-                ["--champion", "smooth"]):
-        with pytest.raises(SystemExit):
-            parse_train_args(["--protocol", "paper", *bad])
-        assert "robust-protocol options" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        parse_train_args(["--validation-top-k", "-1"])
-    assert "validation_top_k must be an integer >= 0" in capsys.readouterr().err
+        parse_train_args(["--champion-floor", "start", "--protocol", "paper"])
+    assert "has no option champion_floor" in capsys.readouterr().err
+    assert parse_train_args(["--champion-floor", "start"])[0].options.champion_floor == "start"
+    assert TrainConfig().options.champion_floor == "none"  # the default: no floor
+    assert get_recipe("law-start").options.champion_floor == "start"
 
 
 def test_budget_stops_a_run(tmp_path, shared_ray):
@@ -386,7 +294,7 @@ def test_resume_refuses_a_changed_protocol(tmp_path, shared_ray):
 
 def test_robust_windows_meet_dense_pushes_and_validation_meets_the_task(robust_generation):
     config, _, calls, _, _ = robust_generation
-    interval = config.window_push_interval_s
+    interval = config.options.window_push_interval_s
     assert interval == 2.0  # the robust default
     for _, kwargs in calls[0]:
         ranges = kwargs["disturbances"]
@@ -406,39 +314,17 @@ def test_window_push_interval_is_validated_and_kept_out_of_paper(capsys):
         assert "window_push_interval_s" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         parse_train_args(["--protocol", "paper", "--window-push-interval-s", "2"])
-    assert "robust-protocol option" in capsys.readouterr().err
+    assert "has no option window_push_interval_s" in capsys.readouterr().err
     config, _, _ = parse_train_args(["--window-push-interval-s", "0"])
     assert config.window_disturbances_dict() is None
 
 
-def test_window_push_scale_scales_only_the_windows_impulses(capsys):
-    config, _, _ = parse_train_args(["--window-push-scale", "2"])
-    task = config.env_config_dict()["disturbances"]
-    ranges = config.window_disturbances_dict()
-    assert ranges["push_impulse_ns"] == tuple(2 * v for v in task["push_impulse_ns"])
-    assert tuple(ranges["push_interval_s"]) == (1.0, 2.0)  # the robust packing is kept
-    assert {k: v for k, v in ranges.items() if k != "push_impulse_ns" and
-            not k.startswith("push_")} == {k: v for k, v in task.items()
-                                           if not k.startswith("push_")}
-    assert task["push_impulse_ns"] == (0.5, 1.5)  # the task itself is untouched
-    config, _, _ = parse_train_args(["--window-push-scale", "2", "--window-push-interval-s",
-                                     "0"])
-    assert config.window_disturbances_dict()["push_interval_s"] == task["push_interval_s"]
-    for bad in ("0", "-1", "nan"):
-        with pytest.raises(SystemExit):
-            parse_train_args(["--window-push-scale", bad])
-        assert "window_push_scale" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        parse_train_args(["--protocol", "paper", "--window-push-scale", "2"])
-    assert "robust-protocol option" in capsys.readouterr().err
-
-
-def test_a_saved_config_lacking_a_field_differs_in_it():
+def test_a_saved_config_differing_in_a_field_names_it():
     from biped_marl.workers.training.run_folder import changed_fields
 
     wanted = TrainConfig(agent_type="gafrl-c").result_affecting()
-    saved = {k: v for k, v in wanted.items() if k != "window_push_scale"}
-    assert changed_fields(json.loads(json.dumps(saved)), wanted) == ["window_push_scale"]
+    saved = {**wanted, "held_out_seeds": 3}
+    assert changed_fields(json.loads(json.dumps(saved)), wanted) == ["held_out_seeds"]
     assert changed_fields(json.loads(json.dumps(wanted)), wanted) == []
 
 
@@ -459,10 +345,10 @@ def _round_by_round_race(ctx, fresh, seeds, critics, known):
         for j, (_, k) in enumerate(active):
             mine = walks[j * len(batch):(j + 1) * len(batch)]
             traces.setdefault(k, mine[0].trace)
-            records[k] += [walk_record(w, ctx.config.champion) for w in mine]
+            records[k] += [walk_record(w, "smooth") for w in mine]
         left = len(seeds) - start - len(batch)
         floor = max([floor] + [sum(w[1] for w in records[k]) for _, k in active])
-        margin = 1 if ctx.config.champion == "smooth" else 0
+        margin = 1
         active = [(g, k) for g, k in active
                   if sum(w[1] for w in records[k]) + left >= floor - margin]
         if not active:
@@ -486,7 +372,7 @@ def test_racing_ahead_on_a_stream_matches_the_round_by_round_race(shared_ray):
         fresh.append((genomes, f"candidate{n}"))
     critic = initial_critic(get_agent_type(config.agent_type), rng).to_dict()
     critics = {a: critic for a in AGENTS}
-    seeds = validation_seeds(config.seed, config.validation_seeds)
+    seeds = validation_seeds(config.seed, config.options.validation_seeds)
     with WorkerPool(config.env_config_dict(), workers=2) as pool:
         outcomes = []
         incumbent = [[3.0, True, 0.0, 0.0]] * 4  # an incumbent with 4 successes
@@ -615,74 +501,3 @@ def test_loggers_see_every_generation_and_the_end_and_change_nothing(tmp_path):
 def _walks(successes: list[bool]) -> list[list]:
     return [ValidationWalk(120.0 if s else 3.0, s, 1.0, 1.0, 0.03, 0.04, 0.1, 0.1).to_list()
             for s in successes]
-
-
-def test_a_challenger_takes_over_only_if_it_walks_the_starts_seeds_on_all_m_plus_c():
-    """The decision of ``workers.training.confirmation.confirm`` on kept records (nothing walked): the
-    M + C seeds of the challenger against the start's, ties going to the challenger."""
-    from biped_marl.workers.training.confirmation import confirm, confirmation_seeds
-
-    config = TrainConfig(champion_floor="start", confirmation_seeds=3, validation_seeds=4)
-    cache = {"start": _walks([True, True, True, False]), "new": _walks([True] * 3 + [False]),
-             "short": _walks([True, False])}
-    memory = {"start_pair": "start", "start_genomes": {a: np.zeros(17) for a in AGENTS},
-              "confirmation": {"start": _walks([True, True, False]),
-                               "new": _walks([True, False, False])}}
-
-    def no_walks(tasks):
-        raise AssertionError(f"walked {len(tasks)} tasks; every record was kept")
-
-    ctx = GenerationContext(config=config, generation=3, actor_kind="fuzzy", map=no_walks,
-                            incumbent={}, memory=memory, learn=Trainer._learn)
-    assert confirm(ctx, {}, "new", cache, {}) == (False, [])  # 4 of 7 against the start's 5
-    memory["confirmation"]["new"] = _walks([True, True, False])
-    assert confirm(ctx, {}, "new", cache, {}) == (True, [])  # 5 of 7: a tie takes over
-    cache["start"] = cache["short"]  # a start the race dropped confirms any challenger
-    assert confirm(ctx, {}, "new", cache, {}) == (True, [])
-    seeds = confirmation_seeds(4, 4, 3)  # the validation stream's next seeds
-    assert seeds == validation_seeds(4, 7)[4:] and not set(seeds) & set(validation_seeds(4, 4))
-
-
-def test_confirmation_walks_the_challenger_and_the_start_and_counts_the_walks(tmp_path,
-                                                                           shared_ray):
-    """--confirmation-seeds 3 under the start floor, from Table 3 (run seed 4: a challenger
-    takes over in generation 2): the memory keeps the start's genomes and both confirmation
-    records (3 walks each), the champion walks at least the start's seeds of the M + C, and
-    the run is the run without confirmation but for the 6 walks' seconds."""
-    from biped_marl.workers.training.run_folder import from_data
-
-    def run(name: str, *extra: str) -> tuple[dict, dict, pd.DataFrame]:
-        out = tmp_path / name
-        train_main([*TINY, "--champion-floor", "start", *extra, "--max-generations", "2",
-                    "--keep-going", "--validation-seeds", "4", "--max-walk-time-s", "3",
-                    "--out", str(out), "--workers", "2"])
-        state = from_data(json.loads((out / "checkpoint.json").read_text())["state"])
-        return state["memory"], state["champion"], pd.read_csv(out / "generations.csv")
-
-    memory, champion, rows = run("confirmed", "--confirmation-seeds", "3")
-    assert all(np.array_equal(memory["start_genomes"][a], expert_genome()) for a in AGENTS)
-    start, key, kept = memory["start_pair"], pair_key(champion), memory["confirmation"]
-    assert list(rows["champion_source"]) == ["incumbent", "y"] and set(kept) == {key, start}
-    assert all(len(r) == 3 for r in kept.values())
-
-    def walked(k):
-        return successes_of(memory["validation"][k] + kept[k])
-
-    assert walked(key) >= walked(start) > successes_of(memory["validation"][start])
-    plain_memory, plain_champion, plain = run("plain")
-    assert "start_genomes" not in plain_memory and "confirmation" not in plain_memory
-    assert pair_key(plain_champion) == key  # confirmed: the same choice
-    extra = sum(ValidationWalk.from_list(w).walk_time_s for r in kept.values() for w in r)
-    assert rows["sim_seconds_total"].iloc[0] == plain["sim_seconds_total"].iloc[0]
-    assert rows["sim_seconds_total"].iloc[1] - plain["sim_seconds_total"].iloc[1] == \
-        pytest.approx(extra, abs=1e-6)
-
-
-def test_confirmation_needs_the_start_floor_and_a_count(capsys):
-    with pytest.raises(SystemExit):
-        parse_train_args(["--confirmation-seeds", "16", "--champion-floor", "none"])
-    assert "needs --champion-floor start" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        parse_train_args(["--champion-floor", "start", "--confirmation-seeds", "-1"])
-    assert "confirmation_seeds must be an integer >= 0" in capsys.readouterr().err
-    assert TrainConfig().confirmation_seeds == 0  # the default keeps every recorded run

@@ -35,7 +35,7 @@ def test_the_search_grows_with_the_pool_beyond_the_base():
 
 def test_size_for_workers_is_recorded_in_the_config_and_refuses_a_clash(capsys):
     config, _, _ = parse_train_args(["--size-for-workers", "64", "--out", "x"])
-    assert (config.population, config.scenarios) == sized_for(64)
+    assert (config.options.population, config.options.scenarios) == sized_for(64)
     command = config.command()
     assert command[command.index("--population") + 1] == str(sized_for(64)[0])
     for clash in (["--population", "30"], ["--scenarios", "4"], ["--protocol", "paper"]):

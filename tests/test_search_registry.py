@@ -9,7 +9,7 @@ import pytest
 from biped_marl.agents import agent_types, search
 from biped_marl.workers.cli import train_main
 from biped_marl.workers.training.protocols import PROTOCOLS, get_protocol
-from biped_marl.workers.training.defaults import PROTOCOL_DEFAULTS
+from biped_marl.workers.training.recipes import OPTIONS, RECIPES
 
 
 class RandomSearch:
@@ -89,7 +89,8 @@ def test_unknown_names_are_refused_naming_the_choices():
         search.get_search("annealing")
     with pytest.raises(ValueError, match="expected one of"):
         get_protocol("tournament")
-    assert set(PROTOCOLS) == set(PROTOCOL_DEFAULTS)  # every protocol has its defaults
+    assert set(PROTOCOLS) == set(OPTIONS)  # every protocol has its options
+    assert {r.protocol for r in RECIPES} == set(PROTOCOLS)  # and a recipe
 
 
 def test_the_registries_name_every_kind_and_refuse_an_unknown_one():

@@ -6,6 +6,7 @@ Bad configurations are refused with a clear message before Ray starts.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -15,14 +16,19 @@ import numpy as np
 from biped_marl.feedback import FEEDBACKS
 from biped_marl.tasks import PRESETS
 
-from biped_marl.workers.training.config import CHOICES as ROBUST_CHOICES
-from biped_marl.workers.training.config import FLAG_NAMES  # noqa: F401  (re-exported: the CLI's boolean flags)
-from biped_marl.workers.training.config import OPTION_ALIASES, OPTION_NAMES, STOP_FLAG, TrainConfig, option_name
-from biped_marl.workers.training.defaults import BASE_DEFAULTS, PROTOCOL_DEFAULTS
+from biped_marl.workers.training.config import TrainConfig, train_config
+from biped_marl.workers.training.options_cli import (KEEP_GOING_FLAG, OPTION_ALIASES,
+                                                     STOP_FLAG, option_name)
+from biped_marl.workers.training.recipes import OPTIONS, RECIPES, all_option_names
+from biped_marl.workers.training.ranking import RANKINGS
+from biped_marl.workers.training.robust_options import FLOORS, START_CHOICES
+from biped_marl.agents.agent_types import SURFACES
 
 
-CHOICES = {"protocol": tuple(PROTOCOL_DEFAULTS), "feedback": FEEDBACKS, **ROBUST_CHOICES,
-           "disturbances": tuple(PRESETS)}
+CHOICES = {"feedback": FEEDBACKS, "disturbances": tuple(PRESETS), "protocol": tuple(OPTIONS),
+           "recipe": tuple(r.key for r in RECIPES) + tuple(dict.fromkeys(r.name for r in RECIPES)),
+           "ranking": tuple(RANKINGS), "fuzzy_surface": tuple(SURFACES),
+           "start": START_CHOICES, "champion_floor": FLOORS}
 """The allowed values of the options that take a name, from their one home each."""
 
 
@@ -72,15 +78,41 @@ def add_dataclass_options(parser: argparse.ArgumentParser, cls, switches: dict |
                             default=f.default, choices=choices.get(f.name), help=help_text)
 
 
+def _option_fields() -> list:
+    """The recipe options as dataclass fields, each once (robust's, then paper's)."""
+    import dataclasses
+
+    seen, out = set(), []
+    for cls in (OPTIONS["robust"], OPTIONS["paper"]):
+        for f in dataclasses.fields(cls):
+            if f.name not in seen:
+                seen.add(f.name)
+                out.append((cls, f))
+    return out
+
+
 def _train_parser() -> argparse.ArgumentParser:
-    """Every TrainConfig field becomes an option, its help text the field's docstring."""
-    p = argparse.ArgumentParser(prog="gafrl-train",
-                                description="Train GA+TD (or FRL) balance agents on the biped.")
-    p.add_argument(STOP_FLAG, dest="stop_on_success", action="store_true", default=None,
-                   help="stop at the first successful iteration (robust; paper always does)")
-    add_dataclass_options(p, TrainConfig,
-                          {name: (flag, "store_false") for name, flag in FLAG_NAMES.items()},
-                          CHOICES, OPTION_NAMES, OPTION_ALIASES)
+    """The TrainConfig fields, then every recipe option (given ones become overrides)."""
+    p = argparse.ArgumentParser(
+        prog="gafrl-train", description="Train GA+TD (or FRL) balance agents on the biped. "
+        "Recipes: " + "; ".join(f"{r.key}: {r.summary}" for r in RECIPES) + ".")
+    config = p.add_argument_group("run")
+    for f in dataclasses.fields(TrainConfig):
+        if f.name == "overrides":
+            continue
+        _add_field(config, TrainConfig, f, f.default)
+    config.add_argument("--protocol", choices=CHOICES["protocol"], default=None,
+                        help="the protocol's default recipe (recipe robust or paper)")
+    recipe = p.add_argument_group("recipe options (each given one overrides the recipe's)")
+    for cls, f in _option_fields():
+        if f.name == "stop_on_success":
+            recipe.add_argument(STOP_FLAG, dest=f.name, action="store_const", const=True,
+                                default=None, help="stop at the first successful generation")
+            recipe.add_argument(KEEP_GOING_FLAG, dest=f.name, action="store_const",
+                                const=False, default=None,
+                                help="train for the whole budget after a success")
+            continue
+        _add_field(recipe, cls, f, None)
     p.add_argument("--resume", action="store_true",
                    help="continue the run checkpointed in --out (same options)")
     p.add_argument("--overwrite", action="store_true",
@@ -90,6 +122,16 @@ def _train_parser() -> argparse.ArgumentParser:
                    help="robust: set --population and --scenarios for a pool of N workers "
                         "(workers.pool.scaling; the config records the numbers)")
     return p
+
+
+def _add_field(group, cls, f, default) -> None:
+    """One option of a dataclass field: its type from the annotation, its help its doc."""
+    kind = str(f.type)
+    convert = int if kind.startswith("int") else float if kind.startswith("float") else str
+    help_text = field_docs(cls)[f.name].replace("%", "%%")
+    group.add_argument(option_name(f.name), *OPTION_ALIASES.get(f.name, ()), dest=f.name,
+                       type=convert, default=default, choices=CHOICES.get(f.name),
+                       help=help_text)
 
 
 def parse_train_args(argv: list[str] | None = None) -> tuple[TrainConfig, bool, bool]:
@@ -105,10 +147,14 @@ def _parse_train_args(argv):
     ns = parser.parse_args(argv)
     values = {k: v for k, v in vars(ns).items()
               if k not in ("resume", "quiet", "overwrite", "size_for_workers")}
+    options = set(all_option_names())
+    values = {k: v for k, v in values.items() if not (k in options and v is None)}
+    if values.get("protocol") is None:
+        values.pop("protocol", None)
     try:
         if ns.size_for_workers is not None:
             values.update(_sized(ns, parser))
-        config = TrainConfig(**values)
+        config = train_config(**values)
         RunFolder.check_path(config.out)
         if config.address:
             from biped_marl.workers.pool.ray_pool import check_address
@@ -124,10 +170,10 @@ def _sized(ns, parser) -> dict:
     """--size-for-workers: the population and scenarios it sets (workers.pool.scaling)."""
     from biped_marl.workers.pool.scaling import sized_for
 
-    if ns.population is not None or ns.scenarios != TrainConfig.scenarios:
+    if ns.population is not None or ns.scenarios is not None:
         parser.error("--size-for-workers sets --population and --scenarios; give either it "
                      "or them")
-    if ns.protocol == "paper":
+    if ns.protocol == "paper" or (ns.recipe or "").startswith("paper"):
         parser.error("--size-for-workers sizes the robust protocol; paper keeps §5.1's sizes")
     population, scenarios = sized_for(ns.size_for_workers)
     return {"population": population, "scenarios": scenarios}
@@ -285,37 +331,34 @@ def eval_cli() -> int:
     return 0
 
 
-def _none_default(field_name: str) -> str:
-    """Whose default a field left as None takes (``defaults.type_defaults``, then
-    ``defaults.PROTOCOL_DEFAULTS``)."""
-    by_type = field_name in BASE_DEFAULTS
-    by_protocol = any(field_name in d for d in PROTOCOL_DEFAULTS.values())
-    return {(True, True): "the type's and protocol's", (True, False): "the type's"}.get(
-        (by_type, by_protocol), "the protocol's")
-
-
 def options_markdown() -> str:
-    """Every ``gafrl-train`` option as a Markdown table (docs/training.md embeds it, and a
-    test checks that the page carries the current one)."""
-    import dataclasses
-
+    """Every ``gafrl-train`` option as a Markdown table, and the recipes' values of the
+    options (docs/training.md embeds it; a test checks that the page carries this one)."""
     docs = field_docs(TrainConfig)
     rows = ["| option | default | meaning |", "|---|---|---|"]
     for f in dataclasses.fields(TrainConfig):
-        flag = FLAG_NAMES.get(f.name, option_name(f.name))
-        default = _none_default(f.name) if f.default is None else (
-            "on" if f.name in FLAG_NAMES else f"`{f.default}`")
-        text = docs[f.name].replace("|", "\\|")
+        if f.name == "overrides":
+            continue
+        default = "see meaning" if f.default is None else f"`{f.default}`"
+        rows.append(_md_row(option_name(f.name), default, docs[f.name], CHOICES.get(f.name)))
+    rows += ["", "| recipe option | " + " | ".join(f"`{r.key}`" for r in RECIPES)
+             + " | meaning |", "|---|" + "---|" * len(RECIPES) + "---|"]
+    for cls, f in _option_fields():
+        flag = STOP_FLAG if f.name == "stop_on_success" else option_name(f.name)
+        values = [f"`{getattr(r.options, f.name)}`" if hasattr(r.options, f.name) else "–"
+                  for r in RECIPES]
+        text = field_docs(cls)[f.name].replace("|", "\\|")
         if f.name in CHOICES:
             text += " Choices: " + ", ".join(f"`{c}`" for c in CHOICES[f.name]) + "."
-        rows.append(f"| `{flag}` | {default} | {text} |")
-    names = {f.name for f in dataclasses.fields(TrainConfig)}
-    for action in _train_parser()._actions:  # the options that are not config fields
-        if action.dest in names or action.dest == "help":
-            continue
-        default = "off" if action.const is True else "none"
-        rows.append(f"| `{action.option_strings[0]}` | {default} | {action.help} |")
+        rows.append(f"| `{flag}` | " + " | ".join(values) + f" | {text} |")
     return "\n".join(rows) + "\n"
+
+
+def _md_row(flag: str, default: str, text: str, choices) -> str:
+    text = text.replace("|", "\\|")
+    if choices:
+        text += " Choices: " + ", ".join(f"`{c}`" for c in choices) + "."
+    return f"| `{flag}` | {default} | {text} |"
 
 
 def reproduce_cli(argv: list[str] | None = None) -> int:

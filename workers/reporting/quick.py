@@ -101,7 +101,7 @@ def run_quick(out: Path, workers: int) -> dict:
         resume = (out / "checkpoint.json").exists()
         saved = folder.open(config.result_affecting(), resume=resume, overwrite=not resume)
         print(f"{'resuming' if resume else 'training'} robust gafrl-c (population "
-              f"{config.population}, from --start {config.start}, budget "
+              f"{config.options.population}, from --start {config.start}, budget "
               f"{config.max_sim_seconds:.0f} simulated s) -> {out}", flush=True)
         with WorkerPool(config.env_config_dict(), workers=workers) as pool:
             summary = Trainer(config, pool, curve_points_s=QUICK_CURVE_POINTS_S).run(

@@ -30,7 +30,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from biped_marl.agents.agent_types import FRL_TYPES, GA_TYPES
 
-from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.training.config import TrainConfig, changed, train_config
 from biped_marl.workers.reporting.reproduce_report import ASSUMED_SIM_S_PER_WALL_S, held_out_sim_seconds
 
 CMAES_TYPE = "cmaes-fuzzy"
@@ -71,8 +71,6 @@ class ReproduceArgs:
     """Also run the four FRL baselines (Fig. 12)."""
     cmaes: bool = True
     """Also run the CMA-ES and ga-linear baselines of the robust protocol."""
-    success_trials: int = 1
-    """Champion trials that must all succeed for a paper iteration to count (paper: 1)."""
     report_only: bool = False
     """Train nothing: tabulate and plot the finished runs, and name the others."""
     quick: bool = False
@@ -107,10 +105,10 @@ def plan(args: ReproduceArgs) -> list[TrainConfig]:
                          f"{args.protocols!r}")
     for seed in parse_seeds(args.run_seeds) if "paper" in halves else []:
         for agent in paper_types:
-            runs.append(TrainConfig(
+            runs.append(train_config(
                 agent_type=agent, protocol="paper", seed=seed, workers=args.workers,
                 population=args.population, max_generations=args.max_generations,
-                success_trials=args.success_trials, held_out_seeds=args.paper_held_out_seeds,
+                held_out_seeds=args.paper_held_out_seeds,
                 out=str(out / "paper" / f"{agent}-seed{seed}"),
                 reference_cache=str(out / "references")))
     robust = [(seed, agent) for seed in parse_seeds(args.robust_run_seeds)
@@ -118,7 +116,7 @@ def plan(args: ReproduceArgs) -> list[TrainConfig]:
     robust += [(seed, agent) for seed in parse_seeds(args.baseline_run_seeds)
                for agent in baselines]
     for seed, agent in robust if "robust" in halves else []:
-        runs.append(TrainConfig(
+        runs.append(train_config(
             agent_type=agent, protocol="robust", seed=seed, workers=args.workers,
             max_sim_seconds=args.max_sim_seconds, max_generations=1000,
             held_out_seeds=args.robust_held_out_seeds,
@@ -135,8 +133,8 @@ def worst_case_sim_seconds(config: TrainConfig) -> float:
         return config.max_sim_seconds + 5000.0 + held_out
     if config.agent_spec.learning == "frl":
         return config.max_generations * config.max_walk_time_s + held_out
-    per_generation = config.population * config.window_s \
-        + config.success_trials * config.max_walk_time_s
+    per_generation = config.options.population * config.options.window_s \
+        + config.max_walk_time_s
     return config.max_generations * per_generation + held_out
 
 
@@ -176,7 +174,7 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
     from biped_marl.workers.training.run_folder import RunFolder, RunFolderError
     from biped_marl.workers.reporting.table5 import RunRecord
 
-    runs = [replace(c, **overrides) if overrides else c for c in plan(args)]
+    runs = [changed(c, **overrides) if overrides else c for c in plan(args)]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stale = {}  # run folder -> the fields in which a finished run differs from the plan

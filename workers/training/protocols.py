@@ -10,20 +10,19 @@ A protocol is the training loop's counterpart of EvoTorch's ``Problem``. The GA 
 
 Two ship:
 
-- :class:`PaperProtocol` (``--protocol paper``): the paper's §5.3 loop as first built. Pair i
+- :class:`PaperProtocol` (recipe ``paper``): the paper's §5.3 loop as first built. Pair i
   of the two populations walks one window from its own reset seed; fitness is the critic's
   1/|r̂| with fallers capped below survivors; the champion is the argmax pair, walked once
-  (or ``success_trials`` times) for 120 s; one 120 s walk is a success.
-- :class:`RobustProtocol` (``--protocol robust``, the default): the same two populations and
-  the same critics, made to generalise. Every evaluation of a generation sees the same K
-  scenario seeds (common random numbers), with the task's pushes packed closer in time
-  so that an 8 s window meets several; genomes rank by windows survived, then time
-  survived, then the critic's 1/(mean|r̂| + ε); each genome walks with the other agent's
-  best genome of the previous generation (cooperative coevolution, Potter & De Jong 1994;
-  ``partner = "champion"``: with its validated champion); the champion is the best of the
-  candidates (the incumbent, each generation's best pair, and with ``validation_top_k``
-  the top genomes with their partners) on M fixed validation seeds, and success means
-  120 s on all M of them.
+  for 120 s; one 120 s walk is a success.
+- :class:`RobustProtocol` (recipes ``robust``, the default, and ``law-start``): the same
+  two populations and the same critics, made to generalise. Every evaluation of a
+  generation sees the same K scenario seeds (common random numbers), with the task's
+  pushes packed closer in time so that an 8 s window meets several; each genome walks with
+  the other agent's best genome of the previous generation (cooperative coevolution,
+  Potter & De Jong 1994); genomes rank by windows survived, then graded chatter and
+  tracking in their plane, then time survived, then the critic's value; the champion is
+  the better of the incumbent and the generation's best pair on M fixed validation seeds,
+  and success means 120 s on all M of them, walked smoothly.
 """
 
 from __future__ import annotations
@@ -45,7 +44,7 @@ __all__ = ["FitnessProtocol", "GenerationContext", "GenerationOutcome", "PROTOCO
 PROTOCOLS = {"robust": RobustProtocol, "paper": PaperProtocol}
 """The fitness protocols by ``--protocol`` name. A new protocol is one module with a class
 (``name``, ``columns``, ``generation(ctx, pops, critics) -> GenerationOutcome``) plus an entry
-here and its defaults in ``defaults.PROTOCOL_DEFAULTS``."""
+here, its options dataclass in ``recipes.OPTIONS`` and a recipe in ``recipes.RECIPES``."""
 
 
 def get_protocol(name: str) -> FitnessProtocol:

@@ -1,4 +1,4 @@
-"""How the robust protocol ranks genomes: survival first, then one key between the failures.
+"""How the robust protocol ranks genomes: survival first, then balance-quality grades.
 
 ``ranking_key`` builds a genome's key from its K windows; ``ranks`` turns keys into the
 fitness values the GA is told (only their order matters: binary tournaments and CMA-ES
@@ -12,7 +12,7 @@ import numpy as np
 
 from biped_marl import fixed_order
 
-from biped_marl.workers.evaluation.quality import (MARGIN_CAP_M, MARGIN_GRADE_LEVELS_M, PLANES, SMOOTH_CHATTER_SHARE,
+from biped_marl.workers.evaluation.quality import (MARGIN_CAP_M, MARGIN_GRADE_LEVELS_M, PLANES,
                       SMOOTH_GRADE_SHARES, TRACKING_GRADE_RMS_M)
 
 MARGIN_CAPPED_LEVELS_M = tuple(level for level in MARGIN_GRADE_LEVELS_M if level <= MARGIN_CAP_M)
@@ -39,8 +39,6 @@ class GenomeWindows:
     """Whether the critic's keys count (from generation ``critic_warmup_generations``)."""
     critic_score: float
     """The critic's 1/(mean|r̂| + ε) over the windows."""
-    push_grade: int | None
-    """The genome's push grade (``workers.training.push_grade``; ranking "graded-pushes" only)."""
 
     @property
     def survived(self) -> int:
@@ -60,30 +58,9 @@ class GenomeWindows:
         return fixed_order.mean([r.agents[self.agent].mean_value for r in self.windows])
 
     @property
-    def critic(self) -> float:
-        """The critic's 1/(mean|r̂| + ε); 0 before the warm-up ends."""
-        return self.critic_score if self.critic_on else 0.0
-
-    @property
-    def window_fitness(self) -> float:
-        """The paper's per-window 1/|r̂| with the faller cap, averaged over the windows."""
-        return fixed_order.mean([r.agents[self.agent].fitness for r in self.windows])
-
-    @property
-    def tracking_reward(self) -> float:
-        """The measured Table 4 reinforcement of the agent, averaged over the windows."""
-        return fixed_order.mean([r.agents[self.agent].mean_tracking_reward
-                                 for r in self.windows])
-
-    @property
     def smoothness(self) -> int:
         """``smoothness_grade`` in the agent's plane."""
         return smoothness_grade(self.windows, self.agent)
-
-    @property
-    def smooth_windows(self) -> int:
-        """``smooth_windows`` in the agent's plane."""
-        return smooth_windows(self.windows, self.agent)
 
     @property
     def tracking(self) -> int:
@@ -91,36 +68,16 @@ class GenomeWindows:
         return tracking_grade(self.windows, self.agent)
 
     @property
-    def margin(self) -> int:
-        """``margin_grade`` at MARGIN_GRADE_LEVELS_M (the frontal margin is the pair's)."""
-        return margin_grade(self.windows)
-
-    @property
     def margin_capped(self) -> int:
         """``margin_grade`` at MARGIN_CAPPED_LEVELS_M (up to MARGIN_CAP_M)."""
-        return margin_grade(self.windows, MARGIN_CAPPED_LEVELS_M)
+        return margin_grade(self.windows)
 
-    @property
-    def pushes(self) -> int:
-        """The genome's push grade (``workers.training.push_grade``); refused when not walked."""
-        if self.push_grade is None:
-            raise ValueError("ranking 'graded-pushes' needs the genome's push grade")
-        return self.push_grade
 
 
 RANKINGS: dict[str, tuple[str, ...]] = {
     "graded-tracking": ("survived", "smoothness", "tracking", "walked", "value"),
-    "graded-pushes": ("survived", "pushes", "smoothness", "tracking", "walked", "value"),
-    "graded-margin": ("survived", "margin", "smoothness", "tracking", "walked", "value"),
     "graded-margin-capped": ("survived", "margin_capped", "smoothness", "tracking", "walked",
                              "value"),
-    "graded": ("survived", "smoothness", "walked", "value"),
-    "smooth": ("survived", "smooth_windows", "walked", "value"),
-    "smooth-first": ("smooth_windows", "survived", "walked", "value"),
-    "value": ("survived", "walked", "value"),
-    "survival": ("survived", "walked", "critic"),
-    "tracking": ("survived", "walked", "tracking_reward"),
-    "critic": ("window_fitness",),
 }
 """The robust protocol's rankings: name -> the ``GenomeWindows`` properties that make a
 genome's key, compared in this order (higher is better). The first is the robust default; a
@@ -129,55 +86,31 @@ KEY_FIELDS = tuple(dict.fromkeys(f for fields in RANKINGS.values() for f in fiel
 """Every key field of some ranking, once, in the order the registry first names them."""
 
 
-def ranking_key(cfg, generation: int, agent: str, windows: list, critic_score: float,
-                push_grade: int | None = None) -> tuple:
-    """The robust ranking key of one genome from its K windows (higher is better).
+def ranking_key(options, generation: int, agent: str, windows: list,
+                critic_score: float) -> tuple:
+    """The robust ranking key of one genome from its K windows (higher is better), for the
+    ranking ``options.ranking`` (``RobustOptions``).
 
-    - ``survival``: windows survived, time survived, then the critic's 1/(mean|r̂| + ε);
-    - ``value``: windows survived, time survived, then the critic's mean value v(x) over the
-      states walked: its estimate of the discounted reinforcement those states earn, which
-      under Table 4 penalises tracking error and its rate;
-    - ``tracking``: windows survived, time survived, then the measured Table 4
-      reinforcement, averaged (no critic: the ablation of ``value``);
-    - ``smooth``: windows survived, then windows survived *smoothly* (the ZMP in the agent's
-      plane chattering on at most ``SMOOTH_CHATTER_SHARE`` of the steps: a second failure
-      signal, for balance quality), then time survived, then the critic's mean value v(x);
-    - ``smooth-first``: windows survived smoothly first (chattering is a failure signal on
-      a par with falling), then windows survived, then time survived, then the critic's
-      mean value v(x);
-    - ``graded``: windows survived, then the graded smoothness of the survived windows in
-      the agent's plane (``smoothness_grade``: the chatter share quantised in steps of 0.1,
-      so a population that chatters everywhere still sees which genome chatters less),
-      then time survived, then the critic's mean value v(x);
-    - ``graded-tracking`` (the robust default): as ``graded``, with the graded tracking of
-      the survived windows (``tracking_grade``: their RMS ZMP error in the agent's plane,
-      in steps of 0.5 cm) after the smoothness grade, so a population that has become smooth is then ranked
-      by how closely it follows the desired ZMP; the critic's value still decides between
-      genomes alike in both;
-    - ``graded-pushes``: as ``graded-tracking``, with the genome's ``push_grade`` (single
-      pushes near the capture-point bound survived in its plane's weaker direction:
-      ``workers.training.push_grade``) right after the windows survived;
-    - ``graded-margin``: as ``graded-tracking``, with the survived windows' graded outer
-      capture-point margin (``margin_grade``: each window's smallest frontal margin,
-      ``workers.evaluation.quality.outer_margin_m``, at the levels MARGIN_GRADE_LEVELS_M) right after the
-      windows survived, for both agents (the frontal margin is the pair's: a sagittal
-      agent that shifts the stance changes it too), so the search prefers, among survivors,
-      the laws that keep the capture point farthest inside the feet's outer edges;
-    - ``graded-margin-capped``: as ``graded-margin``, with the margin graded only up to
-      ``MARGIN_CAP_M`` (3 cm): a window whose capture point stays farther inside scores
-      full, so the margin separates only the genomes that come near the outer edges and
-      smoothness and tracking rank the rest;
-    - ``critic``: the paper's per-window 1/|r̂| with the faller cap, averaged.
+    - ``graded-tracking`` (recipe ``robust``): windows survived, then the graded smoothness
+      of the survived windows in the agent's plane (``smoothness_grade``: the chatter share
+      against the levels SMOOTH_GRADE_SHARES), then their graded tracking
+      (``tracking_grade``: the RMS ZMP error in the agent's plane in steps of 0.5 cm), then
+      time survived, then the critic's mean value v(x) over the states walked: its estimate
+      of the discounted reinforcement those states earn;
+    - ``graded-margin-capped`` (recipe ``law-start``): as ``graded-tracking``, with the
+      survived windows' outer capture-point margin (``margin_grade``: each window's
+      smallest frontal margin inside the feet's outer edges, graded up to MARGIN_CAP_M)
+      right after the windows survived.
 
-    Before ``critic_warmup_generations`` the critic's keys are 0 (ties).
+    Before ``critic_warmup_generations`` the critic's value is 0 (ties).
     """
     try:
-        fields = RANKINGS[cfg.ranking]
+        fields = RANKINGS[options.ranking]
     except KeyError:
-        raise ValueError(f"ranking must be one of {list(RANKINGS)}, got {cfg.ranking!r}") \
-            from None
-    genome = GenomeWindows(windows, agent, generation >= cfg.critic_warmup_generations,
-                           critic_score, push_grade)
+        raise ValueError(f"ranking must be one of {list(RANKINGS)}, got "
+                         f"{options.ranking!r}") from None
+    genome = GenomeWindows(windows, agent, generation >= options.critic_warmup_generations,
+                           critic_score)
     return tuple(getattr(genome, f) for f in fields)
 
 
@@ -195,14 +128,6 @@ def deciding_shares(keys: list[tuple], fields: tuple[str, ...]) -> dict[str, flo
     return {f: (n / pairs if pairs else 0.0) for f, n in counts.items()}
 
 
-def smooth_windows(windows: list, agent: str) -> int:
-    """Windows survived with the agent's plane chattering on at most SMOOTH_CHATTER_SHARE of
-    the control steps (``workers.evaluation.quality``)."""
-    key = f"chatter_{_plane(agent)}_share"
-    return sum(not w.fell and w.quality[key] <= SMOOTH_CHATTER_SHARE
-               for w in windows)
-
-
 def _plane(agent: str) -> str:
     """The plane an agent balances in ("x" for agent_x, "y" for agent_y)."""
     return PLANES[0] if agent == "agent_x" else PLANES[1]
@@ -211,7 +136,7 @@ def _plane(agent: str) -> str:
 def smoothness_grade(windows: list, agent: str) -> int:
     """Sum over the survived windows of the chatter levels (SMOOTH_GRADE_SHARES) that the
     share of steps chattering in the agent's plane stays at or under: 0 to 8 per window, 8
-    for a window that ``smooth_windows`` counts."""
+    for a window that chatters on at most SMOOTH_CHATTER_SHARE of its steps."""
     return _levels_met(windows, f"chatter_{_plane(agent)}_share", SMOOTH_GRADE_SHARES)
 
 
@@ -222,7 +147,7 @@ def tracking_grade(windows: list, agent: str) -> int:
     return _levels_met(windows, f"zmp_rms_{_plane(agent)}_m", TRACKING_GRADE_RMS_M)
 
 
-def margin_grade(windows: list, levels: tuple = MARGIN_GRADE_LEVELS_M) -> int:
+def margin_grade(windows: list, levels: tuple = MARGIN_CAPPED_LEVELS_M) -> int:
     """Sum over the survived windows of the margin ``levels`` (m) that the window's smallest
     outer capture-point margin reaches: 0 to len(levels) per window."""
     return sum(sum(w.quality["outer_margin_y_min_m"] >= level for level in levels)

@@ -41,10 +41,14 @@ timings.csv); information, not a result."""
 
 def changed_fields(saved: dict, result_affecting: dict) -> list[str]:
     """Sorted names of the fields in which a saved config differs from ``result_affecting``
-    (a field one of them lacks counts as a difference)."""
-    from biped_marl.workers.training.defaults import current_fields
+    (a field one of them lacks counts as a difference); both are read as what they compute
+    with (``records.resolved_fields``), so a record of an older version compares too."""
+    from biped_marl.workers.training.records import RecordError, resolved_fields
 
-    saved = current_fields(saved)
+    try:
+        saved = json.loads(json.dumps(resolved_fields(saved)))
+    except (RecordError, TypeError) as exc:
+        return [f"the record ({exc})"]
     wanted = json.loads(json.dumps(result_affecting))
     return sorted(k for k in set(saved) | set(wanted) if saved.get(k) != wanted.get(k))
 
@@ -231,9 +235,9 @@ class RunFolder:
             raise RunFolderError(f"--resume refused: the config differs from the stopped run "
                                  f"in {changed}; use the same options or a new --out")
         record = self.path / "config.json"
-        from biped_marl.workers.training.defaults import current_fields
+        from biped_marl.workers.training.records import resolved_fields
 
-        edited = (self.finished_config_differs(current_fields(saved_config))
+        edited = (self.finished_config_differs(resolved_fields(saved_config))
                   if record.exists() else [])
         if edited:
             raise RunFolderError(f"--resume refused: {record} differs from {path} in {edited} "
@@ -244,14 +248,11 @@ class RunFolder:
     def finished_config_differs(self, result_affecting: dict) -> list[str]:
         """The result-affecting fields in which the finished run of this folder (its
         config.json) differs from ``result_affecting``; [] when it is the same run."""
-        from biped_marl.workers.training.config import NON_RESULT_FIELDS
-
         try:
             saved = json.loads((self.path / "config.json").read_text())["config"]
         except (OSError, ValueError, KeyError, TypeError):
             return ["config.json (missing or unreadable)"]
-        return changed_fields({k: v for k, v in saved.items() if k in result_affecting
-                               or k not in NON_RESULT_FIELDS}, result_affecting)
+        return changed_fields(saved, result_affecting)
 
     def save_checkpoint(self, result_affecting: dict, state: dict) -> None:
         """Atomically write the checkpoint, with the config it belongs to."""
@@ -277,22 +278,18 @@ def load_run(path: str | Path, need_state: bool = False) -> tuple:
     """A run folder for readers: ``(TrainConfig, state)``, the config rebuilt from
     config.json and the checkpoint's state (None without a checkpoint, or RunFolderError
     naming the folder when ``need_state``). RunFolderError when config.json is missing or
-    names fields this version does not know."""
-    from dataclasses import fields
-
-    from biped_marl.workers.training.config import TrainConfig
-    from biped_marl.workers.training.defaults import current_fields
+    cannot be read as a recipe (``records.config_from_record``)."""
+    from biped_marl.workers.training.records import config_from_record
 
     folder = Path(path)
     try:
-        record = current_fields(json.loads((folder / "config.json").read_text())["config"])
+        record = json.loads((folder / "config.json").read_text())["config"]
     except (OSError, ValueError, KeyError) as exc:
         raise RunFolderError(f"{folder} is not a run folder (config.json: {exc})") from None
-    unknown = sorted(set(record) - {f.name for f in fields(TrainConfig)})
-    if unknown:
-        raise RunFolderError(f"{folder}/config.json has fields this version does not know: "
-                             f"{unknown}")
-    config = TrainConfig(**record)
+    try:
+        config = config_from_record(record)
+    except (ValueError, TypeError) as exc:
+        raise RunFolderError(f"{folder}/config.json: {exc}") from None
     state = None
     if (folder / CHECKPOINT).exists():
         state = from_data(json.loads((folder / CHECKPOINT).read_text())["state"])

@@ -38,6 +38,7 @@ from biped_marl.workers.training.progress import ProgressLine
 from biped_marl.workers.evaluation.artifacts import atomic_write
 from biped_marl.workers.training.run_folder import HELD_OUT_TIMING, RunFolder
 from biped_marl.workers.training.protocols import GenerationContext, get_protocol
+from biped_marl.workers.training.paper_protocol import FRL_LEARNING_RATE
 from biped_marl.workers.evaluation.seeds import ACTOR as _ACTOR, CHAMPION as _CHAMPION, CRITIC as _CRITIC, GA as _GA
 from biped_marl.workers.evaluation.seeds import SAM as _SAM, agent_rng, derived_seed
 
@@ -101,7 +102,7 @@ class Trainer:
             else:
                 actor = initial_actor(self.type, agent_rng(cfg.seed, _ACTOR, k))
                 state.learners[agent] = {"actor": actor.to_dict(), "critic": critic.to_dict(),
-                                         "learning_rate": cfg.frl_learning_rate}
+                                         "learning_rate": FRL_LEARNING_RATE}
                 state.champion[agent] = actor.genome()
         if cfg.protocol != "robust":
             state.curve = None
@@ -151,7 +152,7 @@ class Trainer:
         split = {"generations_s": 0.0, "checkpoint_io_s": 0.0, "held_out_s": 0.0}
         while (state.generation < cfg.max_generations
                and state.sim_seconds < cfg.max_sim_seconds
-               and not (cfg.stop_on_success and state.first_success is not None)):
+               and not (cfg.options.stop_on_success and state.first_success is not None)):
             t0 = time.perf_counter()
             if self.type.learning == "ga":
                 timing = self._ga_iteration(state)
@@ -278,7 +279,7 @@ class Trainer:
         """The genomes the run returns for a champion pair: the champion's, or under
         ``champion_shrink`` f < 1 the actors (1 − f)·start + f·champion
         (``agent_types.shrunk_toward_start``)."""
-        f = self.config.champion_shrink
+        f = getattr(self.config.options, "champion_shrink", 1.0)
         if f == 1:
             return {a: np.asarray(champion[a]) for a in AGENTS}
         start = start_genome(self.config.agent_spec.actor, self.config.start)

@@ -18,7 +18,6 @@ from biped_marl import fixed_order
 
 from biped_marl.env import AGENTS
 from biped_marl.workers.training.generation import GenerationContext, rollout_task
-from biped_marl.workers.training.push_validation import PUSH_SLACK
 from biped_marl.workers.pool.task_streams import IN_FLIGHT, SequentialStream
 from biped_marl.workers.evaluation.quality import SMOOTH_CHATTER_SHARE
 
@@ -69,23 +68,13 @@ class ValidationWalk:
                 self.zmp_rms_x_m, self.zmp_rms_y_m, self.chatter_x_share, self.chatter_y_share]
 
 
-QUALITY_RULES = ("smooth", "calm", "sturdy", "sufficient")
+QUALITY_RULES = ("smooth",)
 """Champion rules whose records keep the walks' quality figures and choose by tracking
-within SMOOTH_SLACK_SEEDS of the best record (``sturdy`` also within PUSH_SLACK of the best
-push score; ``sufficient`` counting tracking only down to a bar set by the start pair)."""
-SUFFICIENT_RMS_SHARE = 0.95
-"""champion "sufficient": each plane's mean RMS ZMP error on the validation seeds counts
-only down to this share of the start pair's (below it the candidates track alike), so the
-champion stops trading walks for tracking once it tracks 5 % better than its start."""
-
-
+within SMOOTH_SLACK_SEEDS of the best record (the robust protocol's)."""
 def successes_of(record: list, rule: str = "validated") -> int:
     """Validation seeds a cached record (a list of walk lists) counts as successes: walked
-    120 s; under ``calm`` also smooth, the measured ZMP chattering on at most
-    SMOOTH_CHATTER_SHARE of the walk's steps in each plane."""
-    if rule == "calm":
-        return sum(bool(w[1]) and len(w) > 7 and w[6] <= SMOOTH_CHATTER_SHARE
-                   and w[7] <= SMOOTH_CHATTER_SHARE for w in record)
+    120 s (under every rule)."""
+    del rule
     return sum(bool(w[1]) for w in record)
 
 
@@ -111,19 +100,6 @@ def plane_errors_m(walks: list[ValidationWalk]) -> tuple[float, float]:
     return means[0], means[1]
 
 
-def tracking_bar_m(start_record: list) -> tuple[float, float]:
-    """champion "sufficient": per plane, SUFFICIENT_RMS_SHARE of the start pair's mean RMS
-    error over the validation walks it has (m)."""
-    errors = plane_errors_m([ValidationWalk.from_list(w) for w in start_record])
-    return tuple(SUFFICIENT_RMS_SHARE * e for e in errors)
-
-
-def sufficient_error_m(walks: list[ValidationWalk], bar: tuple[float, float]) -> float:
-    """The tracking error the ``sufficient`` rule compares: the sum over both planes of the
-    mean RMS error, each counted no lower than its ``bar`` (m)."""
-    return fixed_order.fsum([max(e, b) for e, b in zip(plane_errors_m(walks), bar)])
-
-
 SMOOTH_SLACK_SEEDS = 1
 """champion "smooth": candidates within this many validation seeds of the best record the run
 has seen count as walking alike (1 of 16 lies well inside either's Wilson interval), and
@@ -143,58 +119,39 @@ def success_floor(records: list[list], rule: str, best_ever: int = 0) -> int:
 
 def choice_floor(records: list[list], rule: str, best_ever: int = 0,
                  start_floor: int = 0) -> int:
-    """The fewest successes a candidate of ``records`` may have and still be chosen (or, under
-    ``sturdy``, push-walked): ``success_floor``, raised to ``start_floor`` (the start pair's
-    successes, ``champion_floor`` "start") as far as some candidate here reaches it."""
+    """The fewest successes a candidate of ``records`` may have and still be chosen:
+    ``success_floor``, raised to ``start_floor`` (the start pair's successes,
+    ``champion_floor`` "start") as far as some candidate here reaches it."""
     most = max(successes_of(r, rule) for r in records)
     return max(success_floor(records, rule, best_ever), min(start_floor, most))
 
 
 def select_champion(records: list[list], rule: str = "validated", best_ever: int = 0,
-                    push_scores: list | None = None, best_push: int = 0,
-                    start_floor: int = 0, tracking_bar: tuple | None = None
-                    ) -> tuple[int, int, float]:
+                    start_floor: int = 0) -> tuple[int, int, float]:
     """The best candidate on validation; ``records[c]`` holds one walk list per validation
     seed (``ValidationWalk``'s list form).
 
     - ``validated``: most seeds succeeded, then the longest total walk, then the earliest in
       the list (the incumbent comes first);
-    - ``smooth``: of the candidates within SMOOTH_SLACK_SEEDS of the most seeds succeeded
-      (by any candidate here, or ``best_ever``, the best record of the run), the smallest
-      mean RMS ZMP tracking error of its walks (both planes), then the most seeds, then the
-      longest total walk, then the earliest;
-    - ``calm``: as ``smooth``, with a seed a success only when its walk is also smooth
-      (``successes_of``), so a walker that chatters cannot raise the bar;
-    - ``sturdy``: as ``smooth``, among the candidates whose push score (``push_scores[c]``,
-      ``workers.training.push_validation``; None for one not push-walked) is within PUSH_SLACK of
-      the bar (``sturdy_candidates``): ``best_push``, the best of the run, or, when no
-      candidate here that walks as well comes within PUSH_SLACK of that, the best of them;
-    - ``sufficient``: as ``smooth``, with each plane's tracking error counted no lower than
-      ``tracking_bar`` (``tracking_bar_m`` of the start pair's record), so candidates that
-      track better than the bar in both planes tie on tracking and the most seeds, then
-      the longest walk, then the incumbent decide.
+    - ``smooth`` (the robust protocol's): of the candidates within SMOOTH_SLACK_SEEDS of the
+      most seeds succeeded (by any candidate here, or ``best_ever``, the best record of the
+      run), the smallest mean RMS ZMP tracking error of its walks (both planes), then the
+      most seeds, then the longest total walk, then the earliest.
 
-    Under the quality rules, ``start_floor`` (the start pair's successes, ``champion_floor``
+    Under ``smooth``, ``start_floor`` (the start pair's successes, ``champion_floor``
     "start") raises the floor to at least that, as far as some candidate here reaches it.
 
     Returns (index, successes, total walk time in s)."""
     if not records:
         raise ValueError("select_champion needs at least one candidate")
-    if rule == "sufficient" and tracking_bar is None:
-        raise ValueError("the sufficient champion rule needs the tracking bar of its start")
     floor = choice_floor(records, rule, best_ever, start_floor)
     eligible = [n for n, r in enumerate(records)
                 if rule not in QUALITY_RULES or successes_of(r, rule) >= floor]
-    if rule == "sturdy":
-        eligible = sturdy_candidates(eligible, push_scores, best_push)
     keys = []
     for n in eligible:
         walks = [ValidationWalk.from_list(w) for w in records[n]]
         walked = total_walk_s(records[n])
-        if rule == "sufficient":
-            keys.append((-sufficient_error_m(walks, tracking_bar),
-                         successes_of(records[n], rule), walked, -n))
-        elif rule in QUALITY_RULES:
+        if rule in QUALITY_RULES:
             keys.append((-tracking_error_m(walks), successes_of(records[n], rule), walked, -n))
         else:
             keys.append((successes_of(records[n], rule), walked, -n))
@@ -206,22 +163,6 @@ def select_champion(records: list[list], rule: str = "validated", best_ever: int
 def total_walk_s(record: list) -> float:
     """Seconds walked over a record's walks (s), summed in a fixed order."""
     return fixed_order.fsum([ValidationWalk.from_list(w).walk_time_s for w in record])
-
-
-def sturdy_candidates(eligible: list[int], push_scores: list | None, best_push: int
-                      ) -> list[int]:
-    """Of the ``eligible`` candidates, those whose push score is within PUSH_SLACK of the
-    bar: ``best_push`` (the run's best), or the best eligible score when none comes within
-    PUSH_SLACK of that."""
-    if push_scores is None:
-        raise ValueError("the sturdy champion rule needs the candidates' push scores")
-    scored = [n for n in eligible if push_scores[n] is not None]
-    if not scored:
-        raise ValueError("the sturdy champion rule needs a push score for at least one "
-                         "candidate that walks as well as the best")
-    top = max(push_scores[n] for n in scored)
-    bar = best_push if top >= best_push - PUSH_SLACK else top
-    return [n for n in scored if push_scores[n] >= bar - PUSH_SLACK]
 
 
 def best_record(cache: dict, rule: str = "validated") -> int:
@@ -271,8 +212,8 @@ def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
     records = {k: [] for _, k in fresh}
     traces: dict = {}
     walks_all: list = []
-    margin = slack(ctx.config.champion)
-    rule = ctx.config.champion
+    rule = "smooth" if ctx.config.protocol == "robust" else "validated"
+    margin = slack(rule)
     floor = max([best_ever] + [successes_of(r, rule) for r in known])
     active = list(range(len(fresh)))
     done: dict = {}
@@ -302,7 +243,7 @@ def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
                 k = fresh[c][1]
                 if r == 0:
                     traces[k] = mine[0].trace
-                records[k] += [walk_record(w, ctx.config.champion) for w in mine]
+                records[k] += [walk_record(w, rule) for w in mine]
             left = len(seeds) - RACE_SEEDS * r - len(batch)
             floor = max([floor] + [successes_of(records[fresh[c][1]], rule) for c in active])
             active = [c for c in active
