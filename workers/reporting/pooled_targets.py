@@ -37,7 +37,7 @@ PLANES = ("x", "y")
 
 @dataclass(frozen=True)
 class PooledTargets:
-    """The thresholds of the pooled targets (the learning issue's, 2026-12-23)."""
+    """The thresholds of the pooled targets over run seeds, each against the law (3, 1)."""
 
     walks_slack: int = 8
     """How many fewer pooled walks than the law's are allowed."""
