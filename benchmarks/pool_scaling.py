@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import tempfile
 
-from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.training.config import train_config
 from biped_marl.workers.pool.ray_pool import WorkerPool
 from biped_marl.workers.training.trainer import Trainer
 
@@ -21,10 +21,9 @@ from biped_marl.workers.training.trainer import Trainer
 def one_generation(workers: int, population: int, window_s: float) -> dict:
     """Time generation 1 (after a warm-up generation 0) with ``workers`` actors."""
     with tempfile.TemporaryDirectory() as out:
-        config = TrainConfig(agent_type="gafrl-c", protocol="paper", seed=0, workers=workers,
-                             population=population,
-                             window_s=window_s, out=out, max_walk_time_s=2.0,
-                             critics_learn_from_champion=False)
+        config = train_config(agent_type="gafrl-c", protocol="paper", seed=0, workers=workers,
+                              population=population, window_s=window_s, out=out,
+                              max_walk_time_s=2.0)
         with WorkerPool(config.env_config_dict(), workers=workers) as pool:
             trainer = Trainer(config, pool, progress=False)
             state = trainer._initial_state()

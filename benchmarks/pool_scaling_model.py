@@ -36,7 +36,7 @@ import statistics
 import tempfile
 import time
 
-from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.training.config import TrainConfig, train_config
 from biped_marl.workers.pool.ray_pool import WorkerPool
 from biped_marl.workers.pool.task_streams import IN_FLIGHT, TaskQueue
 from biped_marl.workers.pool.scaling import sized_for
@@ -287,10 +287,10 @@ def main(argv: list[str] | None = None) -> list[dict]:
     if ns.size_for_workers is not None:
         ns.population, ns.scenarios = sized_for(ns.size_for_workers)
     with tempfile.TemporaryDirectory() as out:
-        config = TrainConfig(agent_type=ns.agent, seed=ns.seed, population=ns.population,
-                             scenarios=ns.scenarios, validation_seeds=ns.validation_seeds,
-                             window_s=ns.window_s, max_walk_time_s=ns.max_walk_time_s,
-                             out=out)
+        config = train_config(agent_type=ns.agent, seed=ns.seed, population=ns.population,
+                              scenarios=ns.scenarios, validation_seeds=ns.validation_seeds,
+                              window_s=ns.window_s, max_walk_time_s=ns.max_walk_time_s,
+                              out=out)
         measured = {}
         wall, results = measure(config, ns.generations, ns.record_workers, record=True)
         measured[ns.record_workers] = wall
@@ -308,8 +308,8 @@ def report(config: TrainConfig, generations: int, rows: list, measured: dict,
            recorded: int) -> None:
     """Print the predictions (module doc, step 3)."""
     base = rows[0]["generation_s"]
-    print(f"{config.agent_type}, population {config.population}, K {config.scenarios}, "
-          f"windows {config.window_s} s, {config.validation_seeds} validation seeds of "
+    print(f"{config.agent_type}, population {config.options.population}, K {config.options.scenarios}, "
+          f"windows {config.options.window_s} s, {config.options.validation_seeds} validation seeds of "
           f"{config.max_walk_time_s} s; mean of {generations} generation(s); task durations "
           f"recorded on {recorded} worker(s)")
     print("workers  generation s  speedup  efficiency   windows s  race s  driver s  "

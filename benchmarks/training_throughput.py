@@ -29,7 +29,7 @@ import pandas as pd
 from env_throughput import env_walk, replay_floor
 
 from biped_marl.env import EnvConfig
-from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.training.config import train_config
 from biped_marl.workers.pool.ray_pool import WorkerPool
 from biped_marl.workers.training.trainer import Trainer
 
@@ -51,9 +51,9 @@ def one_run(workers: int, generations: int, held_out: int, seed: int) -> dict:
     """Train the fixed config with ``workers`` actors; return its figures."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
-        config = TrainConfig(agent_type="gafrl-c", seed=seed, workers=workers, out=str(out),
-                             max_generations=generations, held_out_seeds=held_out,
-                             stop_on_success=False)
+        config = train_config(agent_type="gafrl-c", seed=seed, workers=workers, out=str(out),
+                              max_generations=generations, held_out_seeds=held_out,
+                              stop_on_success=False)
         with WorkerPool(config.env_config_dict(), workers=workers) as pool:
             trainer = Trainer(config, pool, progress=False)
             t0 = time.perf_counter()

@@ -159,7 +159,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
         label = f"{config.agent_type} run seed {config.seed}, generation 0"
     agent_type = get_agent_type(config.agent_type)
     walked_with = {a: run_critics[a] for a in AGENTS}
-    window_steps = int(round(config.window_s * config.control_hz))
+    window_steps = int(round(config.options.window_s * config.control_hz))
 
     def tasks(sets: list[list[int]], seconds: float, disturbances, keep: bool) -> list:
         out = []
@@ -178,13 +178,13 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
             for stream in range(ns.train_generations + 1)]  # the last one scores
     walk_seeds = [[derived_seed(config.seed, PURPOSE, 100, k) for k in range(ns.walks)]]
     with WorkerPool(config.env_config_dict(), workers=ns.workers) as pool:
-        windows = pool.map(tasks(sets, config.window_s, config.window_disturbances_dict(), True))
+        windows = pool.map(tasks(sets, config.options.window_s, config.window_disturbances_dict(), True))
         walks = pool.map(tasks(walk_seeds, ns.walk_s, None, False))
     population, n_sets, k = len(populations[AGENTS[0]]), len(sets), ns.windows
     simulated = sum(r.steps for r in windows + walks) / config.control_hz
     print(f"{label}: {population} genomes per agent, each with the other's champion; "
           f"{ns.train_generations} training sets and 1 scoring set of {k} windows of "
-          f"{config.window_s:g} s, {ns.walks} walks of {ns.walk_s:g} s "
+          f"{config.options.window_s:g} s, {ns.walks} walks of {ns.walk_s:g} s "
           f"({simulated:,.0f} simulated s)")
 
     per_agent = {}

@@ -30,7 +30,7 @@ import pandas as pd
 
 from biped_marl.agents.asn import expert_genome
 from biped_marl.agents.linear_law import REFERENCE_GAINS
-from biped_marl.workers.training.config import TrainConfig
+from biped_marl.workers.training.config import train_config
 from biped_marl.env import AGENTS
 from biped_marl.workers.evaluation.held_out import reference_policy
 from biped_marl.workers.pool.ray_pool import WorkerPool
@@ -86,7 +86,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
                    help="walk only the --run champions (run or replay folders) and the law "
                         "(3, 1)")
     ns = p.parse_args(argv)
-    config = TrainConfig(window_push_interval_s=ns.push_interval)
+    config = train_config(window_push_interval_s=ns.push_interval)
     dense = config.window_disturbances_dict()
     critics = reference_policy("linear", config.env_config_dict())["critics"]
     window_seeds = [derived_seed(PURPOSE, 0, k) for k in range(ns.seeds)]
@@ -97,8 +97,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     for scale in (float(s) for s in ns.push_scales.split(",") if s.strip()):
         if not scale > 0:
             raise SystemExit(f"--push-scales: each scale must be > 0, got {scale!r}")
-        scaled = TrainConfig(window_push_interval_s=ns.push_interval,
-                             window_push_scale=scale).window_disturbances_dict()
+        scaled = {**dense, "push_impulse_ns": tuple(scale * v for v in dense["push_impulse_ns"])}
         kinds.append((f"dense×{scale:g}", window_seeds, ns.window_s, scaled))
     if walk_seeds:
         kinds.append(("walk", walk_seeds, config.max_walk_time_s, None))

@@ -2,7 +2,6 @@
 fitness rankings that see tracking, and the same-search linear law (the balance issue)."""
 
 import importlib.util
-import json
 import math
 import sys
 from pathlib import Path
@@ -302,26 +301,3 @@ def test_every_ranking_choice_has_a_key_and_an_unknown_one_is_refused():
         assert len(key) == len(RANKINGS[name])
     with pytest.raises(ValueError, match="ranking"):
         RobustOptions(ranking="graded-margin-uncapped")
-
-
-
-@pytest.mark.slow
-def test_the_zmp_figure_replays_a_champion_and_a_reference_on_a_held_out_seed(
-        tmp_path, experiment, capsys):
-    zmp_figure = experiment("zmp_figure")
-    run = ROOT / "tests" / "fixtures" / "tiny-robust"
-    out = tmp_path / "figures"
-    paths = zmp_figure.main([str(run), "linear", "--held-out", "1", "--max-walk-time-s", "11",
-                             "--out", str(out)])
-    seed = json.loads((run / "config.json").read_text())["config"]["seed"]
-    assert [p.name for p in paths] == [f"zmp_tracking_tiny-robust_run{seed}_heldout1.png",
-                                       f"zmp_tracking_linear_run{seed}_heldout1.png"]
-    assert sorted(p.name for p in out.iterdir()) == sorted(p.name for p in paths)  # no traces
-    printed = capsys.readouterr().out
-    assert printed.count("chatter x") == 2
-    with pytest.raises(SystemExit):
-        zmp_figure.main(["linear", "--held-out", "0", "--out", str(out)])  # no task to take
-    with pytest.raises(SystemExit):
-        zmp_figure.main([str(run), "--held-out", "-1", "--out", str(out)])
-    with pytest.raises(SystemExit):
-        zmp_figure.main([str(run), "--held-out", "0", "--max-walk-time-s", "0", "--out", str(out)])

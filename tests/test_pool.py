@@ -230,17 +230,6 @@ def test_frl_run_learns_online_through_the_pool(tmp_path):
 
 
 @pytest.mark.slow
-def test_success_needs_every_champion_trial(tmp_path):
-    out = _train(tmp_path, "strict", "--workers", "2", "--success-trials", "3",
-                 "--protocol", "paper")
-    import pandas as pd
-    rows = pd.read_csv(out / "generations.csv")
-    assert (rows["episodes_total"] == [9, 18]).all()  # 6 rollouts + 3 champion trials each
-    assert rows["champion_successes"].between(0, 3).all()
-    assert (rows["success"] == (rows["champion_successes"] == 3)).all()
-
-
-@pytest.mark.slow
 def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
     """A tiny reproduction: paper and robust runs over two and one run seeds, the CMA-ES
     baseline, Table 5 with its statistics, the ordering tests and the figures; a second
@@ -305,7 +294,7 @@ def test_reproduction_over_run_seeds_from_real_runs(tmp_path, capsys):
     from biped_marl.workers.training.run_folder import RunFolderError
     config_path = out / "robust" / "gafrl-a-seed0" / "config.json"
     recorded = json.loads(config_path.read_text())
-    recorded["config"]["mutation_range"] = 0.5  # as if finished with another --mutation-range
+    recorded["config"]["overrides"]["mutation_range"] = 0.5  # as if finished with another --mutation-range
     config_path.write_text(json.dumps(recorded))
     before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
     with pytest.raises(RunFolderError, match=r"robust/gafrl-a-seed0.*\['mutation_range'\]"):

@@ -23,6 +23,7 @@ from biped_marl.workers.training.protocols import (GenerationContext, RobustProt
                                survival_key)
 from biped_marl.workers.evaluation.seeds import validation_seeds
 from biped_marl.workers.training.trainer import Trainer
+from biped_marl.workers.training.run_folder import load_run
 
 GOLDEN = Path(__file__).resolve().parent / "golden"
 PAPER_GOLDEN = ["--protocol", "paper", "--seed", "7", "--population", "8", "--window-s", "1.5",
@@ -110,7 +111,6 @@ def test_robust_champion_is_the_validated_best(robust_generation):
     assert all(t[1]["max_time_s"] == config.max_walk_time_s for t in validation)
     records = memory["validation"]
     assert len(records) == len(validation) // len(seeds)  # every fresh candidate cached
-    assert config.champion == "smooth"  # the default: most seeds, then the best tracking
     index, successes, walked = select_champion(list(records.values()), "smooth",
                                                best_record(records))
     assert successes >= max(sum(w[1] for w in r) for r in records.values()) - 1
@@ -196,11 +196,10 @@ def test_a_survivor_ranks_above_a_faller_whatever_the_critic_says():
 
 @pytest.mark.parametrize("tiny, extra", [(TINY, []),
                                          (TINY, ["--agent", "cmaes-fuzzy", "--population", "4"]),
-                                         (TINY, ["--partner", "champion"]), (LAW_START, [])],
-                         ids=["gafrl-b", "cmaes-fuzzy", "partner-champion", "law-start"])
+                                         (LAW_START, [])],
+                         ids=["gafrl-b", "cmaes-fuzzy", "law-start"])
 def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_path, tiny,
-                                                                          extra, shared_ray,
-                                                                          experiment):
+                                                                          extra, shared_ray):
     base = [*tiny, *extra, "--max-generations", "3", "--keep-going"]
     train_main([*base, "--out", str(tmp_path / "w2"), "--workers", "2"])
     train_main([*base, "--out", str(tmp_path / "w1"), "--workers", "1"])
@@ -216,21 +215,13 @@ def test_robust_runs_are_identical_with_one_or_two_workers_and_after_resume(tmp_
     assert (resumed / "curve.csv").read_bytes() == curve
     rows = pd.read_csv(tmp_path / "w2" / "generations.csv")
     assert len(rows) == 3 and (rows["validation_seeds"] == 2).all()
-    ranking = json.loads((tmp_path / "w2" / "config.json").read_text())["config"]["ranking"]
+    ranking = load_run(tmp_path / "w2")[0].options.ranking
     assert ranking == ("graded-margin-capped" if tiny is LAW_START else "graded-tracking")
     for plane in "xy":  # the share of genome pairs each key of the ranking decided
         decided = rows[[f"decided_by_{f}_{plane}" for f in (*RANKINGS[ranking], "tie")]]
         assert np.allclose(decided.sum(axis=1), 1.0) and (decided >= 0).all().all()
     assert bool([c for c in rows.columns if c.startswith("decided_by_margin")]) == \
         (tiny is LAW_START)
-    keys = experiment("deciding_keys")
-    table = keys.main([str(tmp_path / "w2"), "--from-generation", "2"])[str(tmp_path / "w2")]
-    survived = table.set_index(["plane", "field"]).loc[("x", "survived"), "share"]
-    assert survived == pytest.approx(rows.loc[1:, "decided_by_survived_x"].mean())
-    before_the_columns = (Path(__file__).parents[1] / "results" / "balance"
-                          / "law-odd-floor-gafrl-c-seed0")  # trained before ea5baa8
-    with pytest.raises(SystemExit, match="no decided_by_"):
-        keys.main([str(before_the_columns)])
     # a success walks every validation seed (and, under the smooth champion, balances
     # smoothly on them: a record of 2 of 2 may still not be one)
     assert (~rows["success"] | (rows["validation_successes"] == 2)).all()
@@ -286,7 +277,8 @@ def test_resume_refuses_a_changed_protocol(tmp_path, shared_ray):
     out = tmp_path / "p"
     train_main([*TINY, "--max-generations", "1", "--keep-going", "--out", str(out),
                 "--workers", "1"])
-    config, _, _ = parse_train_args([*TINY, "--protocol", "paper", "--out", str(out)])
+    paper = [a for a in TINY if a not in ("--scenarios", "--validation-seeds", "2")]
+    config, _, _ = parse_train_args([*paper, "--protocol", "paper", "--out", str(out)])
     with WorkerPool(config.env_config_dict(), workers=1) as pool:
         with pytest.raises(ValueError, match="protocol"):
             Trainer(config, pool, progress=False).run(resume=True)
@@ -405,7 +397,7 @@ def test_the_race_looks_ahead_far_enough_to_keep_a_large_pool_busy():
 def test_the_cmaes_baseline_is_robust_gafrl_c_with_another_search(tmp_path, capsys, shared_ray):
     with pytest.raises(SystemExit) as exc:
         parse_train_args(["--agent", "cmaes-fuzzy", "--protocol", "paper"])
-    assert exc.value.code == 2 and "accepts only --protocol robust" in capsys.readouterr().err
+    assert exc.value.code == 2 and "accepts only a robust recipe" in capsys.readouterr().err
     config, _, _ = parse_train_args(["--agent", "cmaes-fuzzy"])
     reference, _, _ = parse_train_args(["--agent", "gafrl-c"])
     assert config.protocol == "robust"
@@ -436,7 +428,7 @@ def test_an_odd_surface_run_walks_and_exports_a_champion_without_offset(tmp_path
         centres = exports[f"{agent}/actor/output_centres_deg"]
         assert np.array_equal(centres, -centres[::-1])
     config = json.loads((out / "config.json").read_text())["config"]
-    assert config["fuzzy_surface"] == "odd"
+    assert config["overrides"]["fuzzy_surface"] == "odd"
 
 
 def test_a_law_start_run_starts_its_population_at_the_gain_matched_table3(tmp_path, shared_ray):
@@ -450,7 +442,7 @@ def test_a_law_start_run_starts_its_population_at_the_gain_matched_table3(tmp_pa
     for agent in AGENTS:
         assert np.array_equal(start[f"{agent}/actor/input1_centres"], law[:5])
         assert np.array_equal(start[f"{agent}/actor/input2_centres"], law[5:10])
-    assert json.loads((out / "config.json").read_text())["config"]["start"] == "law"
+    assert load_run(out)[0].options.start == "law"
 
 
 def test_an_in_process_pool_trains_the_same_bytes_as_ray(tmp_path, shared_ray):

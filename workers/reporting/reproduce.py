@@ -26,11 +26,12 @@ from __future__ import annotations
 import json
 import time
 from contextlib import nullcontext
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from biped_marl.agents.agent_types import FRL_TYPES, GA_TYPES
 
-from biped_marl.workers.training.config import TrainConfig, changed, train_config
+from biped_marl.workers.training.config import TrainConfig, train_config
+from biped_marl.workers.training.config import changed as changed_config
 from biped_marl.workers.reporting.reproduce_report import ASSUMED_SIM_S_PER_WALL_S, held_out_sim_seconds
 
 CMAES_TYPE = "cmaes-fuzzy"
@@ -165,6 +166,15 @@ def train_or_read(config: TrainConfig, progress: bool = False) -> tuple[dict, st
     return summary, "resumed" if resume else "trained"
 
 
+def _applicable(config: TrainConfig, overrides: dict) -> dict:
+    """The ``overrides`` (fields and recipe options) that apply to ``config``: a recipe option
+    that the run's protocol does not have is left out (the paper runs of a smoke plan)."""
+    from biped_marl.workers.training.recipes import all_option_names, option_names
+
+    others = set(all_option_names()) - set(option_names(config.protocol))
+    return {k: v for k, v in overrides.items() if k not in others}
+
+
 def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
     """Run (or skip, or resume) every planned run, then write the tables and figures.
     ``overrides`` replaces TrainConfig fields of every run (small smoke runs in the tests).
@@ -174,7 +184,7 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
     from biped_marl.workers.training.run_folder import RunFolder, RunFolderError
     from biped_marl.workers.reporting.table5 import RunRecord
 
-    runs = [changed(c, **overrides) if overrides else c for c in plan(args)]
+    runs = [changed_config(c, **_applicable(c, overrides)) if overrides else c for c in plan(args)]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stale = {}  # run folder -> the fields in which a finished run differs from the plan

@@ -59,14 +59,19 @@ def flat_fields(record: dict) -> dict:
 
 def config_from_record(record: dict) -> TrainConfig:
     """The TrainConfig a config.json ``config`` records, of this version or older."""
+    known = {f.name for f in fields(TrainConfig)}
     if is_recipe_record(record):
-        return TrainConfig(**record)
+        named = {RENAMED_FIELDS.get(k, k): v for k, v in record.items()}
+        unknown = sorted(set(named) - known)
+        if unknown:
+            raise RecordError(f"the record has fields this version does not know: "
+                              f"{', '.join(unknown)}")
+        return TrainConfig(**named)
     flat = flat_fields(record)
     protocol = flat.pop("protocol", None) or "robust"
     names = set(option_names(protocol))
     options = {k: flat.pop(k) for k in list(flat) if k in names}
     recipe, overrides = closest_recipe(protocol, options)
-    known = {f.name for f in fields(TrainConfig)}
     unknown = sorted(set(flat) - known)
     if unknown:
         raise RecordError(f"the record has fields this version does not know: "
@@ -77,6 +82,4 @@ def config_from_record(record: dict) -> TrainConfig:
 def resolved_fields(record: dict) -> dict:
     """What a record (a config.json ``config`` or a checkpoint's) computes with, as
     ``TrainConfig.result_affecting`` gives it: comparable across versions."""
-    if is_recipe_record(record):
-        return TrainConfig(**record).result_affecting()
     return config_from_record(record).result_affecting()
