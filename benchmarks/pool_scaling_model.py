@@ -150,8 +150,34 @@ class SimulatedPool:
     def stream(self) -> "SimulatedStream":
         return SimulatedStream(self)
 
+    def beside(self, work) -> "_SimulatedBeside":
+        """The driver's work beside the pool (the critics' TD updates beside the race): run
+        now, its real time kept off the clock, and counted at ``join()`` only where it
+        outlasts what the pool did meanwhile."""
+        self.enter()
+        started = self.clock
+        t0 = time.perf_counter()
+        work()
+        duration = time.perf_counter() - t0
+        self.leave()
+        return _SimulatedBeside(self, started, duration)
+
     def worker_platforms(self) -> list:
         return []
+
+
+class _SimulatedBeside:
+    def __init__(self, pool: SimulatedPool, started: float, duration: float) -> None:
+        self.pool, self.started, self.duration = pool, started, duration
+
+    def join(self) -> float:
+        self.pool.enter()
+        end = self.started + self.duration
+        if end > self.pool.clock:  # the driver's work outlasted the pool's
+            self.pool.split["driver_s"] += end - self.pool.clock
+            self.pool.clock = end
+        self.pool.leave()
+        return self.duration
 
 
 class SimulatedStream(TaskQueue):

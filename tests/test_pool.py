@@ -382,3 +382,26 @@ def test_a_cluster_that_never_answers_is_named(monkeypatch):
                                               "'127.0.0.1:6379' in 3 tries"):
         pool_module._join_cluster("127.0.0.1:6379")
     assert len(calls) == pool_module.JOIN_ATTEMPTS
+
+
+def test_the_progress_line_says_how_busy_the_pool_was():
+    from biped_marl.workers.training.progress import busy_share
+
+    timing = {"rollout_compute_s": 3.0, "champion_compute_s": 1.0, "total_s": 4.0}
+    assert busy_share(timing, 2) == pytest.approx(0.5)
+    assert busy_share(timing, 1) == pytest.approx(1.0)
+    assert busy_share({"total_s": 1.0}, 2) is None  # a timing without compute times
+
+
+def test_work_beside_the_pool_runs_joins_and_hands_back_its_error():
+    from biped_marl.workers.training.generation import run_beside
+
+    seen = []
+    handle = run_beside(lambda: seen.append(sum(range(1000))))
+    assert handle.join() >= 0.0 and seen == [499500]
+
+    def fails():
+        raise ValueError("critic diverged")
+
+    with pytest.raises(ValueError, match="critic diverged"):
+        run_beside(fails).join()

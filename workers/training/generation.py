@@ -36,6 +36,50 @@ class GenerationContext:
     workers: int = 1
     """Workers of the pool: how far ahead the validation race queues its walks (it changes
     no result, only how busy the workers are kept)."""
+    beside: object = None
+    """``beside(work)``: start the driver's ``work()`` (no argument, no result) beside the
+    pool's tasks and return a handle whose ``join()`` waits for it and gives its duration
+    (s); None: ``run_beside``, a thread."""
+
+    def run_beside(self, work) -> "BesideWork":
+        """``work`` started through ``beside`` (a thread when it is None)."""
+        return (self.beside or run_beside)(work)
+
+
+class BesideWork:
+    """Driver work running in a thread beside the pool's tasks (``run_beside``)."""
+
+    def __init__(self, work) -> None:
+        import threading
+
+        self.error: BaseException | None = None
+        self.duration_s = 0.0
+        self._thread = threading.Thread(target=self._run, args=(work,), daemon=True)
+        self._thread.start()
+
+    def _run(self, work) -> None:
+        import time
+
+        t0 = time.perf_counter()
+        try:
+            work()
+        except BaseException as error:  # handed to join(), on the caller's thread
+            self.error = error
+        self.duration_s = time.perf_counter() - t0
+
+    def join(self) -> float:
+        """Wait for the work; its duration (s); its exception re-raised here."""
+        self._thread.join()
+        if self.error is not None:
+            raise self.error
+        return self.duration_s
+
+
+def run_beside(work) -> BesideWork:
+    """Run ``work()`` in a thread beside the pool's tasks. The work must touch nothing the
+    caller touches until ``join()`` (the robust protocol's TD updates use the critics, the
+    race only their frozen copies), so results never depend on the interleaving."""
+    return BesideWork(work)
 
 
 @dataclass

@@ -24,9 +24,9 @@ class Logger(Protocol):
 
 
 class ProgressLine:
-    """One self-rewriting line on stderr: progress, best fitness, the champion's walk, the
-    pool's health (workers alive; a node that left, a worker restarted, on lines of their
-    own) and an upper bound on the time left."""
+    """One self-rewriting line on stderr: progress, best fitness, the champion's walk, how
+    busy the pool was (``busy_share``), the pool's health (workers alive; a node that left,
+    a worker restarted, on lines of their own) and an upper bound on the time left."""
 
     WIDTH = 20
     """Characters of the bar."""
@@ -53,6 +53,9 @@ class ProgressLine:
                     state.sim_seconds / config.max_sim_seconds)
         filled = int(self.WIDTH * min(share, 1.0))
         health = self.pool.health() if hasattr(self.pool, "health") else ""
+        busy = busy_share(state.timings[-1] if state.timings else {},
+                          getattr(self.pool, "size", 1))
+        health = (f"pool busy {busy:.0%}  " if busy is not None else "") + health
         events = getattr(self.pool, "events", [])
         for event in events:  # a node left, an actor restarted: say so on its own line
             print(f"\n{event}", file=self.stream, flush=True)
@@ -65,3 +68,15 @@ class ProgressLine:
 
     def finish(self) -> None:
         print(file=self.stream)
+
+
+def busy_share(timing: dict, workers: int) -> float | None:
+    """The share of a generation's wall time that the pool's ``workers`` spent computing:
+    its rollouts' and validation walks' compute time over workers × the generation's time
+    (None when the timing lacks them, as under the paper protocol's first builds)."""
+    try:
+        compute = timing["rollout_compute_s"] + timing["champion_compute_s"]
+        total = timing["total_s"]
+    except KeyError:
+        return None
+    return compute / (max(workers, 1) * total) if total > 0 else None

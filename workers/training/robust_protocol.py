@@ -8,7 +8,8 @@ A generation, in four steps:
    coevolution, Potter & De Jong 1994: the best genome of the previous generation);
 2. **reduce**: one fitness per genome per agent (``workers.training.ranking``: windows
    survived, then the chatter and tracking grades of the agent's plane, then time survived,
-   then the agent's critic's value), and the critics learn from their own agent's windows;
+   then the agent's critic's value); the critics then learn from their own agent's windows
+   on the driver, beside step 3 (which walks their frozen copies);
 3. **candidates**: the incumbent and the generation's best pair walk the M fixed validation
    seeds (``workers.training.validation``), and the ``smooth`` champion rule chooses: of those
    within one seed of the most walked, the closest ZMP tracking;
@@ -120,13 +121,17 @@ class RobustProtocol:
         results = ctx.map(tasks)
         rollout_s = time.perf_counter() - t0
         scores = self._reduce(ctx, jobs, results, pops[AGENTS[0]].shape[0])
+        def learn() -> None:  # the critics' TD updates, in task order
+            for (agent, _, _, _), r in zip(jobs, results):
+                ctx.learn(critics[agent], r.agents[agent].transitions)
+
+        learning = ctx.run_beside(learn)  # beside the race, which walks the frozen critics
         t0 = time.perf_counter()
-        for (agent, _, _, _), r in zip(jobs, results):  # in task order
-            ctx.learn(critics[agent], r.agents[agent].transitions)
-        critic_s = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        chosen = self._candidates(ctx, pops, partner, scores, frozen)
-        validation_s = time.perf_counter() - t0
+        try:
+            chosen = self._candidates(ctx, pops, partner, scores, frozen)
+        finally:
+            validation_s = time.perf_counter() - t0
+            critic_s = learning.join()
         row = self._row(ctx, scores, chosen)
         return GenerationOutcome(
             fitness=scores.fitness, champion=chosen.champion, row=row, success=row["success"],

@@ -202,7 +202,8 @@ class Trainer:
                                 actor_kind=self.actor_kind, map=self._map,
                                 incumbent={a: np.asarray(state.champion[a]) for a in AGENTS},
                                 memory=state.memory, learn=self._learn,
-                                stream=self.pool.stream, workers=self.pool.size)
+                                stream=self.pool.stream, workers=self.pool.size,
+                                beside=getattr(self.pool, "beside", None))
         outcome = self.protocol.generation(ctx, pops, critics)
         t0 = time.perf_counter()
         for a in AGENTS:
