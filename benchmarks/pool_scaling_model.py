@@ -97,6 +97,17 @@ class _RecordingStream:
         self.tasks[key] = task
         self.stream.put(key, task)
 
+    def put_background(self, key, task: tuple) -> None:
+        self.tasks[key] = task
+        self.stream.put_background(key, task)
+
+    @property
+    def background_results(self) -> dict:
+        out = self.stream.background_results
+        for key, result in out.items():
+            self.results[task_key(self.tasks[key])] = result
+        return out
+
     def drop(self, unwanted) -> int:
         return self.stream.drop(unwanted)
 
@@ -170,6 +181,11 @@ class _SimulatedBeside:
     def __init__(self, pool: SimulatedPool, started: float, duration: float) -> None:
         self.pool, self.started, self.duration = pool, started, duration
 
+    @property
+    def done(self) -> bool:
+        """Whether the work has ended by the virtual clock."""
+        return self.pool.clock >= self.started + self.duration
+
     def join(self) -> float:
         self.pool.enter()
         end = self.started + self.duration
@@ -187,7 +203,9 @@ class SimulatedStream(TaskQueue):
     def __init__(self, pool: SimulatedPool) -> None:
         self.pool = pool
         self.queue: list = []
-        self.running: list = []  # (finish, order, actor, key, task)
+        self.background: list = []
+        self.background_results: dict = {}
+        self.running: list = []  # (finish, order, actor, key, task, background)
         self.actor_free = [0.0] * pool.size
         self.load = [0] * pool.size
         self.started_at = None
@@ -202,16 +220,20 @@ class SimulatedStream(TaskQueue):
 
     def __exit__(self, *exc) -> None:
         self.pool.enter()
-        self.queue = []
-        if self.running:  # close() waits for what is running
+        self.queue, self.background = [], []
+        if self.running:  # close() waits for what is running, keeping background results
             self.pool.clock = max(self.pool.clock, max(r[0] for r in self.running))
+            for *_, key, task, background in self.running:
+                result = self.pool.results.get(task_key(task))
+                if background and result is not None:
+                    self.background_results[key] = _with_index(result, task)
         self.pool.split["race_s"] += self.pool.clock - self.started_at
         self.running = []
         self.pool.leave()
 
     @property
     def pending(self) -> int:
-        return len(self.queue) + len(self.running)
+        return len(self.queue) + sum(not r[5] for r in self.running)
 
     def put(self, key, task: tuple) -> None:
         self.pool.enter()
@@ -229,29 +251,42 @@ class SimulatedStream(TaskQueue):
 
     def _fill(self) -> None:
         now = self.pool.clock
-        for level in range(IN_FLIGHT):  # as TaskStream._fill: idle actors first
-            for actor in range(self.pool.size):
-                if self.queue and self.load[actor] <= level:
-                    key, task = self.queue.pop(0)
-                    start = max(now, self.actor_free[actor])
-                    self.actor_free[actor] = start + self._duration(task)
-                    self._order += 1
-                    self.running.append((self.actor_free[actor], self._order, actor, key,
-                                         task))
-                    self.load[actor] += 1
+        for queue, background in ((self.queue, False), (self.background, True)):
+            for level in range(IN_FLIGHT):  # as TaskStream._fill: idle actors first
+                for actor in range(self.pool.size):
+                    if queue and self.load[actor] <= level:
+                        key, task = queue.pop(0)
+                        start = max(now, self.actor_free[actor])
+                        self.actor_free[actor] = start + self._duration(task)
+                        self._order += 1
+                        self.running.append((self.actor_free[actor], self._order, actor,
+                                             key, task, background))
+                        self.load[actor] += 1
+
+    def put_background(self, key, task: tuple) -> None:
+        self.pool.enter()
+        self.background.append((key, task))
+        self._fill()
+        self.pool.leave()
 
     def next(self) -> tuple:
         self.pool.enter()
-        if not self.running:
+        if not self.pending:
             raise RuntimeError("SimulatedStream.next() with no task queued or running")
-        self.running.sort(key=lambda r: (r[0], r[1]))
-        finish, _, actor, key, task = self.running.pop(0)
-        self.pool.clock = max(self.pool.clock, finish)
-        self.load[actor] -= 1
-        self._fill()
-        result = self.pool.results.get(task_key(task))
+        while True:
+            self.running.sort(key=lambda r: (r[0], r[1]))
+            finish, _, actor, key, task, background = self.running.pop(0)
+            self.pool.clock = max(self.pool.clock, finish)
+            self.load[actor] -= 1
+            self._fill()
+            result = self.pool.results.get(task_key(task))
+            result = None if result is None else _with_index(result, task)
+            if not background:
+                break
+            if result is not None:
+                self.background_results[key] = result
         self.pool.leave()
-        return key, (None if result is None else _with_index(result, task))
+        return key, result
 
 
 def generation_times(config: TrainConfig, pool, generations: int, clock=None) -> list:
@@ -313,10 +348,11 @@ def main(argv: list[str] | None = None) -> list[dict]:
     if ns.size_for_workers is not None:
         ns.population, ns.scenarios = sized_for(ns.size_for_workers)
     with tempfile.TemporaryDirectory() as out:
-        config = train_config(agent_type=ns.agent, seed=ns.seed, population=ns.population,
-                              scenarios=ns.scenarios, validation_seeds=ns.validation_seeds,
-                              window_s=ns.window_s, max_walk_time_s=ns.max_walk_time_s,
-                              out=out)
+        options = {"population": ns.population, "scenarios": ns.scenarios,
+                   "validation_seeds": ns.validation_seeds, "window_s": ns.window_s}
+        config = train_config(agent_type=ns.agent, seed=ns.seed,
+                              max_walk_time_s=ns.max_walk_time_s, out=out,
+                              **{k: v for k, v in options.items() if v is not None})
         measured = {}
         wall, results = measure(config, ns.generations, ns.record_workers, record=True)
         measured[ns.record_workers] = wall

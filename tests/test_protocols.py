@@ -457,6 +457,26 @@ def test_an_in_process_pool_trains_the_same_bytes_as_ray(tmp_path, shared_ray):
         (tmp_path / "ray" / "generations.csv").read_bytes()
 
 
+def test_the_next_generations_windows_run_during_the_race_and_change_no_byte(tmp_path,
+                                                                             shared_ray):
+    """On Ray, generation g + 1's windows fill the actors the validation race leaves idle;
+    the next generation takes those results instead of walking them again. Without actors
+    (InProcessPool) nothing runs ahead, and both runs write the same generations.csv."""
+    argv = [*TINY, "--max-generations", "3", "--keep-going", "--validation-seeds", "6"]
+    train_main([*argv, "--workers", "2", "--out", str(tmp_path / "ray")])
+    timings = pd.read_csv(tmp_path / "ray" / "timings.csv")
+    assert timings["tasks_ahead"].iloc[0] == 0  # nothing ran ahead of the first generation
+    assert timings["tasks_ahead"].iloc[1:].sum() > 0  # the race left actors idle
+    config, _, _ = parse_train_args([*argv, "--out", str(tmp_path / "here")])
+    with InProcessPool(config.env_config_dict()) as pool:
+        Trainer(config, pool, progress=False).run()
+    assert (pd.read_csv(tmp_path / "here" / "timings.csv")["tasks_ahead"] == 0).all()
+    assert (tmp_path / "here" / "generations.csv").read_bytes() == \
+        (tmp_path / "ray" / "generations.csv").read_bytes()
+    assert (tmp_path / "here" / "curve.csv").read_bytes() == \
+        (tmp_path / "ray" / "curve.csv").read_bytes()
+
+
 @pytest.mark.slow
 def test_loggers_see_every_generation_and_the_end_and_change_nothing(tmp_path):
     """The Trainer's logger hooks: called after each generation with the state so far and

@@ -4,6 +4,9 @@
 
 from __future__ import annotations
 
+import hashlib
+import pickle
+
 
 def make_rollout_task(actor_kind, genomes: dict, critics: dict, seed: int, max_time_s: float,
                       index: int, record: bool = False, disturbances: dict | None = None,
@@ -19,3 +22,9 @@ def make_rollout_task(actor_kind, genomes: dict, critics: dict, seed: int, max_t
     if not keep_transitions:  # a walk no critic learns from: do not ship its transitions
         kwargs["keep_transitions"] = False
     return ("rollout", kwargs)
+
+
+def task_key(task: tuple) -> bytes:
+    """A task's identity (its function, every argument and its index): two tasks with the
+    same key give the same result, so a result computed ahead stands for a later task."""
+    return hashlib.sha256(pickle.dumps(task, protocol=4)).digest()

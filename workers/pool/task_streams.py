@@ -75,9 +75,24 @@ def _unavailable_errors() -> tuple:
 
 
 class TaskQueue:
-    """The queue both streams share: (key, task) pairs, first in first out."""
+    """The queue both streams share: (key, task) pairs, first in first out; and the
+    background queue, served only when the queue is empty."""
 
     queue: list
+    background: list
+    """Background (key, task) pairs: work for later that fills idle actors (the next
+    generation's windows during the race). Their results never come out of ``next``; they
+    land in ``background_results`` (key -> result) as they finish, and on a normal exit
+    those still running are waited for and kept, those not started dropped."""
+    background_results: dict
+
+    def put_background(self, key, task: tuple[str, dict]) -> None:
+        """Queue one background task under ``key`` (the class doc)."""
+        self.background.append((key, task))
+        self._fill()
+
+    def _fill(self) -> None:
+        """Hand out queued tasks (a stream without actors runs them on ``next``)."""
 
     def drop(self, unwanted) -> int:
         """Remove the queued tasks whose key satisfies ``unwanted(key)``; return how many."""
@@ -100,7 +115,9 @@ class TaskStream(TaskQueue):
     def __init__(self, actors: list) -> None:
         self.actors = list(actors)
         self.queue: list = []  # (key, task), first in first out
-        self.running: dict = {}  # ray ref -> (key, actor, task, times handed out again)
+        self.background: list = []  # (key, task), served when the queue is empty
+        self.background_results: dict = {}
+        self.running: dict = {}  # ray ref -> (key, actor, task, times handed out again, bg)
         self.load = {id(a): 0 for a in self.actors}
 
     def __enter__(self) -> "TaskStream":
@@ -110,7 +127,7 @@ class TaskStream(TaskQueue):
         if exc_type is None:
             self.close()
         else:  # an error or Ctrl-C: wait for nothing; the pool's close kills the actors
-            self.queue, self.running = [], {}
+            self.queue, self.background, self.running = [], [], {}
 
     def put(self, key, task: tuple[str, dict]) -> None:
         """Queue one (function name, kwargs) task under ``key``."""
@@ -119,18 +136,26 @@ class TaskStream(TaskQueue):
 
     @property
     def pending(self) -> int:
-        """Tasks queued or running."""
-        return len(self.queue) + len(self.running)
+        """Tasks queued or running (background ones not counted)."""
+        return len(self.queue) + sum(not r[4] for r in self.running.values())
 
     def next(self) -> tuple:
         """Wait for the next finished task; return (key, result)."""
-        import ray
-
-        if not self.running:
+        if not self.pending:
             raise RuntimeError("TaskStream.next() with no task queued or running")
         while True:
+            key, result, background = self._take()
+            if not background:
+                return key, result
+            self.background_results[key] = result
+
+    def _take(self) -> tuple:
+        """The next finished task, of either queue: (key, result, whether background)."""
+        import ray
+
+        while True:
             ready = _wait_one(list(self.running))
-            key, actor, task, tries = self.running.pop(ready[0])
+            key, actor, task, tries, background = self.running.pop(ready[0])
             try:
                 result = ray.get(ready[0])[0]
                 break
@@ -140,28 +165,40 @@ class TaskStream(TaskQueue):
                                        f"actors; last error: {error}") from error
                 import time
                 time.sleep(RESUBMIT_PAUSE_S)
-                self.running[actor.run.remote([task])] = (key, actor, task, tries + 1)
+                self.running[actor.run.remote([task])] = (key, actor, task, tries + 1,
+                                                          background)
         self.load[id(actor)] -= 1
         self._fill()
-        return key, result
+        return key, result, background
 
     def _fill(self) -> None:
         """Hand queued tasks out: first one to every idle actor, then the second slots (so
         tasks put one at a time spread over the pool instead of filling the first actor)."""
-        for level in range(IN_FLIGHT):
-            for actor in self.actors:
-                if self.queue and self.load[id(actor)] <= level:
-                    key, task = self.queue.pop(0)
-                    self.running[actor.run.remote([task])] = (key, actor, task, 0)
-                    self.load[id(actor)] += 1
+        for queue, background in ((self.queue, False), (self.background, True)):
+            for level in range(IN_FLIGHT):
+                for actor in self.actors:
+                    if queue and self.load[id(actor)] <= level:
+                        key, task = queue.pop(0)
+                        self.running[actor.run.remote([task])] = (key, actor, task, 0,
+                                                                  background)
+                        self.load[id(actor)] += 1
 
     def close(self) -> None:
-        """Drop what is queued and wait for what is running."""
+        """Drop what is queued and wait for what is running, keeping the background
+        results (one whose actor was lost is left for its owner to compute again)."""
         import ray
 
-        self.queue = []
+        self.queue, self.background = [], []
         if self.running:
-            ray.wait(list(self.running), num_returns=len(self.running))
+            refs = list(self.running)
+            ray.wait(refs, num_returns=len(refs))
+            for ref in refs:
+                key, _, _, _, background = self.running[ref]
+                if background:
+                    try:
+                        self.background_results[key] = ray.get(ref)[0]
+                    except _unavailable_errors():
+                        pass
             self.running = {}
 
 
@@ -172,16 +209,21 @@ class SequentialStream(TaskQueue):
     def __init__(self, run_tasks) -> None:
         self.run_tasks = run_tasks
         self.queue: list = []  # (key, task), first in first out
+        self.background: list = []  # never run: without actors nothing is idle
+        self.background_results: dict = {}
 
     def __enter__(self) -> "SequentialStream":
         return self
 
     def __exit__(self, *exc) -> None:
-        self.queue = []
+        self.queue, self.background = [], []
 
     def put(self, key, task: tuple[str, dict]) -> None:
         """Queue one (function name, kwargs) task under ``key``."""
         self.queue.append((key, task))
+
+    def _fill(self) -> None:
+        """Nothing to hand out: tasks run one at a time on ``next``."""
 
     @property
     def pending(self) -> int:

@@ -36,6 +36,9 @@ class GenerationContext:
     workers: int = 1
     """Workers of the pool: how far ahead the validation race queues its walks (it changes
     no result, only how busy the workers are kept)."""
+    next_population: object = None
+    """``next_population(fitness)``: the populations (agent -> array) the searches will ask
+    for next generation once told ``fitness``, for work ahead; None: no next generation."""
     beside: object = None
     """``beside(work)``: start the driver's ``work()`` (no argument, no result) beside the
     pool's tasks and return a handle whose ``join()`` waits for it and gives its duration
@@ -66,6 +69,11 @@ class BesideWork:
         except BaseException as error:  # handed to join(), on the caller's thread
             self.error = error
         self.duration_s = time.perf_counter() - t0
+
+    @property
+    def done(self) -> bool:
+        """Whether the work has finished (``join`` then returns at once)."""
+        return not self._thread.is_alive()
 
     def join(self) -> float:
         """Wait for the work; its duration (s); its exception re-raised here."""
@@ -102,6 +110,9 @@ class GenerationOutcome:
     """A ZMP trace of the champion, if one was recorded."""
     timings: dict = field(default_factory=dict)
     """Wall-time split (s)."""
+    ahead: dict = field(default_factory=dict)
+    """Results of the next generation's tasks computed ahead (``tasks.task_key`` ->
+    result); the loop's next ``map`` takes them instead of running those tasks again."""
 
 
 class FitnessProtocol(Protocol):

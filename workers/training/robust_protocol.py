@@ -19,7 +19,7 @@ A generation, in four steps:
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -28,6 +28,7 @@ from biped_marl import fixed_order
 from biped_marl.env import AGENTS
 
 from biped_marl.workers.evaluation.rollouts import FITNESS_EPSILON
+from biped_marl.workers.evaluation.tasks import task_key
 from biped_marl.workers.training.generation import GenerationContext, GenerationOutcome, rollout_task
 from biped_marl.workers.evaluation.quality import PLANES
 from biped_marl.workers.training.ranking import KEY_FIELDS, RANKINGS, deciding_shares, ranking_key, ranks
@@ -100,6 +101,39 @@ class Validation:
     trace: dict | None
 
 
+class _NextWindows:
+    """The next generation's window rollouts, offered to the race's idle actors once the
+    critics have learned (their partners are this generation's best genomes, known before
+    the race; the race walks the frozen critics, so nothing here changes a result)."""
+
+    def __init__(self, protocol, ctx: GenerationContext, learning, critics: dict,
+                 fitness: dict) -> None:
+        self.protocol, self.ctx, self.learning = protocol, ctx, learning
+        self.critics, self.fitness = critics, fitness
+        self.tasks_ahead: list = []
+        self.results: dict = {}
+
+    def tasks(self) -> list | None:
+        """The tasks ahead as (key, task); None while the critics still learn."""
+        if not self.learning.done:
+            return None
+        ctx = self.ctx
+        pops = ctx.next_population(self.fitness) if ctx.next_population else None
+        if pops is None or "partner" not in ctx.memory:
+            return []
+        self.learning.join()  # done: re-raises its error, if any
+        frozen = {a: self.critics[a].to_dict() for a in AGENTS}
+        following = replace(ctx, generation=ctx.generation + 1)
+        jobs = self.protocol._plan(following, pops, ctx.memory["partner"])
+        self.tasks_ahead = self.protocol._window_tasks(following, jobs, frozen)
+        return [(("ahead", n), task) for n, task in enumerate(self.tasks_ahead)]
+
+    def collect(self, results: dict) -> None:
+        """Keep what finished, by ``task_key``."""
+        self.results = {task_key(task): results[("ahead", n)]
+                        for n, task in enumerate(self.tasks_ahead) if ("ahead", n) in results}
+
+
 class RobustProtocol:
     """Common scenarios, survival first, coevolution, validated champion (module doc)."""
 
@@ -113,10 +147,7 @@ class RobustProtocol:
         frozen = {a: critics[a].to_dict() for a in AGENTS}
         partner = self._partner(ctx)
         jobs = self._plan(ctx, pops, partner)
-        window_ranges = ctx.config.window_disturbances_dict()
-        tasks = [rollout_task(ctx, genomes, frozen, seed, ctx.config.options.window_s, n,
-                              disturbances=window_ranges)
-                 for n, (_, _, genomes, seed) in enumerate(jobs)]
+        tasks = self._window_tasks(ctx, jobs, frozen)
         t0 = time.perf_counter()
         results = ctx.map(tasks)
         rollout_s = time.perf_counter() - t0
@@ -126,9 +157,10 @@ class RobustProtocol:
                 ctx.learn(critics[agent], r.agents[agent].transitions)
 
         learning = ctx.run_beside(learn)  # beside the race, which walks the frozen critics
+        ahead = _NextWindows(self, ctx, learning, critics, scores.fitness)
         t0 = time.perf_counter()
         try:
-            chosen = self._candidates(ctx, pops, partner, scores, frozen)
+            chosen = self._candidates(ctx, pops, partner, scores, frozen, ahead)
         finally:
             validation_s = time.perf_counter() - t0
             critic_s = learning.join()
@@ -136,13 +168,21 @@ class RobustProtocol:
         return GenerationOutcome(
             fitness=scores.fitness, champion=chosen.champion, row=row, success=row["success"],
             steps=sum(r.steps for r in results) + sum(w.steps for w in chosen.walks),
-            episodes=len(results) + len(chosen.walks), trace=chosen.trace,
+            episodes=len(results) + len(chosen.walks), trace=chosen.trace, ahead=ahead.results,
             timings={"rollout_s": rollout_s,
                      "rollout_compute_s": sum(r.compute_s for r in results),
                      "critic_update_s": critic_s, "champion_s": validation_s,
                      "champion_compute_s": sum(w.compute_s for w in chosen.walks)})
 
     # ------------------------------------------------------------------ 1. plan
+    @staticmethod
+    def _window_tasks(ctx: GenerationContext, jobs: list, frozen: dict) -> list:
+        """The pool tasks of the window rollouts ``jobs`` with the ``frozen`` critics."""
+        window_ranges = ctx.config.window_disturbances_dict()
+        return [rollout_task(ctx, genomes, frozen, seed, ctx.config.options.window_s, n,
+                             disturbances=window_ranges)
+                for n, (_, _, genomes, seed) in enumerate(jobs)]
+
     @staticmethod
     def _partner(ctx: GenerationContext) -> dict:
         """Whom each genome walks with: the other agent's best genome of last generation."""
@@ -185,7 +225,7 @@ class RobustProtocol:
 
     # ------------------------------------------------------------------ 3. candidates
     def _candidates(self, ctx: GenerationContext, pops: dict, partner: dict,
-                    scores: Scores, frozen: dict) -> Validation:
+                    scores: Scores, frozen: dict, ahead=None) -> Validation:
         """Validate the candidates (cached walks are not walked again) and choose."""
         cfg = ctx.config
         best = {a: pops[a][scores.order[a][0]] for a in AGENTS}
@@ -202,7 +242,7 @@ class RobustProtocol:
         fresh = [(genomes, k) for _, genomes, k in unique if k not in cache]
         walks, traces = self._race(ctx, fresh, seeds, frozen,
                                    [cache[k] for _, _, k in unique if k in cache],
-                                   best_record(cache, RULE))
+                                   best_record(cache, RULE), ahead)
         for _, k in fresh:
             cache[k] = traces[k][1]
         index, successes, walked = select_champion(

@@ -36,6 +36,7 @@ from biped_marl.workers.evaluation.held_out import REFERENCES, evaluate_policy, 
 from biped_marl.workers.pool.ray_pool import WorkerPool
 from biped_marl.workers.training.progress import ProgressLine
 from biped_marl.workers.evaluation.artifacts import atomic_write
+from biped_marl.workers.evaluation.tasks import task_key
 from biped_marl.workers.training.run_folder import HELD_OUT_TIMING, RunFolder
 from biped_marl.workers.training.protocols import GenerationContext, get_protocol
 from biped_marl.workers.training.paper_protocol import FRL_LEARNING_RATE
@@ -84,6 +85,8 @@ class Trainer:
         self.loggers = list(loggers or []) + ([ProgressLine(pool)] if progress else [])
         self.control_hz = config.control_hz
         self.protocol = get_protocol(config.protocol)
+        self._ahead: dict = {}  # the last generation's results of the next one's tasks
+        self._used_ahead = 0  # tasks of this generation that the last one computed ahead
         self.wall_split: dict = {}
         """Wall time (s) of this process's run: generations, checkpoint and tables, final
         held-out evaluation (for benchmarks/training_throughput.py; never written)."""
@@ -203,7 +206,11 @@ class Trainer:
                                 incumbent={a: np.asarray(state.champion[a]) for a in AGENTS},
                                 memory=state.memory, learn=self._learn,
                                 stream=self.pool.stream, workers=self.pool.size,
-                                beside=getattr(self.pool, "beside", None))
+                                beside=getattr(self.pool, "beside", None),
+                                next_population=(self._next_population(gas)
+                                                 if state.generation + 1 < cfg.max_generations
+                                                 else None))
+        self._used_ahead = 0
         outcome = self.protocol.generation(ctx, pops, critics)
         t0 = time.perf_counter()
         for a in AGENTS:
@@ -215,10 +222,32 @@ class Trainer:
         state.sim_seconds += outcome.steps / self.control_hz
         state.episodes += outcome.episodes
         self._log_row(state, outcome.row, outcome.trace)
-        return {**outcome.timings, "ga_s": ga_s}
+        self._ahead = outcome.ahead
+        return {**outcome.timings, "ga_s": ga_s, "tasks_ahead": self._used_ahead}
+
+    def _next_population(self, gas: dict):
+        """``next_population(fitness)`` for work ahead: copies of this generation's searches
+        told ``fitness`` and asked, as the next generation's own will be."""
+        cfg = self.config
+
+        def ask_next(fitness: dict) -> dict:
+            out = {}
+            for a in AGENTS:
+                search = search_from_dict(self.type, cfg.ga_config(), gas[a].to_dict())
+                search.tell(fitness[a])
+                out[a] = search.ask()
+            return out
+        return ask_next
 
     def _map(self, tasks: list) -> list:
-        results = self.pool.map(tasks)
+        """The pool's results of ``tasks`` in order; those the last generation computed
+        ahead (``GenerationOutcome.ahead``, matched by ``task_key``) are not run again."""
+        ahead, self._ahead = self._ahead, {}
+        keys = [task_key(t) for t in tasks] if ahead else [None] * len(tasks)
+        todo = [t for t, k in zip(tasks, keys) if k not in ahead]
+        ran = iter(self.pool.map(todo) if todo else [])
+        results = [ahead[k] if k in ahead else next(ran) for k in keys]
+        self._used_ahead += len(tasks) - len(todo)
         if [r.index for r in results] != [t[1]["index"] for t in tasks]:
             raise RuntimeError("pool returned results out of order")
         return results

@@ -195,7 +195,7 @@ def lookahead(workers: int, candidates: int) -> int:
 
 
 def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
-          known: list, best_ever: int = 0) -> tuple[list, dict]:
+          known: list, best_ever: int = 0, background=None) -> tuple[list, dict]:
     """Walk the fresh candidates on the validation seeds, RACE_SEEDS at a time, and drop
     a candidate as soon as it cannot win: its successes plus the seeds left fall short of
     the successes some candidate already has (or ``best_ever``), less the rule's slack.
@@ -206,7 +206,11 @@ def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
     rounds, enough to keep every worker busy), so no worker idles at a round's end;
     decisions use complete rounds only, so the records, the walks counted and their order
     are those of a round-by-round race whatever the pool, and a queued walk of a dropped
-    candidate is discarded (wasted work, never counted). Returns the walks and, per
+    candidate is discarded (wasted work, never counted). ``background`` (optional) offers
+    work for idle actors: ``background.tasks()`` is asked after every walk until it gives
+    a list of (key, task), which goes on the stream's background queue, and
+    ``background.collect(results)`` gets what finished of it (key -> result) at the end;
+    the race never waits for it and decides nothing by it. Returns the walks and, per
     candidate key, (trace of its first walk, its record)."""
     rounds = [seeds[s:s + RACE_SEEDS] for s in range(0, len(seeds), RACE_SEEDS)]
     records = {k: [] for _, k in fresh}
@@ -226,10 +230,19 @@ def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
                         len(done) + stream.pending, record=r == 0 and m == 0,
                         keep_transitions=False))
 
+        offered = background is None
+
+        def offer() -> bool:
+            tasks = background.tasks()
+            for key, task in tasks or ():
+                stream.put_background(key, task)
+            return tasks is not None
+
         queued = 0
         while queued < min(lookahead(ctx.workers, len(active)), len(rounds)):
             queue_round(queued)
             queued += 1
+        offered = offered or offer()
         for r, batch in enumerate(rounds):
             if not active:
                 break
@@ -237,6 +250,7 @@ def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
             while any(key not in done for key in need):
                 key, result = stream.next()
                 done[key] = result
+                offered = offered or offer()
             for c in active:
                 mine = [done[(c, r, m)] for m in range(len(batch))]
                 walks_all += mine
@@ -254,4 +268,6 @@ def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
                                           len(rounds)):
                 queue_round(queued)
                 queued += 1
+    if background is not None:  # what was not offered or not run, its owner computes
+        background.collect(stream.background_results)
     return walks_all, {k: (traces.get(k), records[k]) for _, k in fresh}
