@@ -64,10 +64,11 @@ def one_run(workers: int, generations: int, held_out: int, seed: int) -> dict:
         generations_csv = (out / "generations.csv").read_bytes()
     t = timings.sum()
     split = trainer.wall_split
-    parts = {"rollouts": t["rollout_s"], "validation": t["champion_s"],
-             "critic updates": t["critic_update_s"], "GA": t["ga_s"],
+    parts = {"rollouts": t["rollout_s"], "validation": t["champion_s"], "GA": t["ga_s"],
              "checkpoint+tables": split["checkpoint_io_s"], "held-out": split["held_out_s"]}
     parts["rest"] = wall - sum(parts.values())
+    # the critics' TD updates run beside the validation race: shown, not added to the wall
+    parts["critic updates (beside the validation)"] = t["critic_update_s"]
     compute = t["rollout_compute_s"] + t["champion_compute_s"]
     return {"workers": workers, "wall_s": wall, "parts": parts,
             "sim_s": summary["sim_seconds_total"] + held_out_sim,
