@@ -25,6 +25,7 @@ import numpy as np
 from . import asn, nn_actor
 from .asn import FuzzyActionNetwork, OddFuzzyActionNetwork
 from .linear_law import REFERENCE_GAINS, LinearLaw, local_gains
+from .mlp_actor import MlpActor
 from .paper import SWING_LIMIT_DEG
 from .critics import AHCCritic, FuzzyCritic
 from .ga import GAConfig
@@ -80,7 +81,7 @@ def get_agent_type(name: str) -> AgentType:
 
 
 ACTORS = {"fuzzy": FuzzyActionNetwork, "fuzzy-odd": OddFuzzyActionNetwork, "nn": NeuralActor,
-          "linear": LinearLaw}
+          "linear": LinearLaw, "mlp": MlpActor}
 """The actor kinds by name: each class decodes a genome (``from_genome``). A new actor is one
 module with its class plus one entry here."""
 SURFACES = {"free": {}, "odd": {"fuzzy": "fuzzy-odd"}}

@@ -21,6 +21,11 @@ class GenomePolicy:
         """Plain arrays, for checkpoints and shipping to workers."""
         return {"kind": self.kind, "genome": self.genome()}
 
+    def action(self, obs) -> np.ndarray:
+        """The env action for one observation: θ (degrees) from its first two values, as
+        the float32 array of shape (1,) that the swing action takes."""
+        return np.array([self.act(float(obs[0]), float(obs[1]))], np.float32)
+
     @classmethod
     def from_dict(cls, data: dict):
         """Inverse of :meth:`to_dict`."""

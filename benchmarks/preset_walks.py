@@ -23,7 +23,7 @@ from pathlib import Path
 from biped_marl.tasks import PRESETS
 from biped_marl.workers.evaluation import quality
 from biped_marl.workers.training.config import TrainConfig
-from biped_marl.workers.evaluation.controllers import controller_policy
+from biped_marl.workers.evaluation.controllers import by_interface, controller_policy
 from biped_marl.workers.evaluation.held_out import evaluate_policy
 from biped_marl.workers.pool.ray_pool import WorkerPool
 from biped_marl.workers.evaluation.statistics import discordant, mcnemar_exact, wilson_interval
@@ -76,18 +76,19 @@ def main(argv: list[str] | None = None) -> dict:
     import pandas as pd
 
     walks, summary, walked = [], [], {}
-    with WorkerPool(env, workers=ns.workers) as pool:
-        for label, policy in controllers:
-            rows = evaluate_policy(pool, policy, ns.run_seed, ns.seeds, ns.max_walk_s)
-            rows = [{k: v for k, v in r.items() if k != "trace"} for r in rows]
-            walks += [{"controller": label, **r} for r in rows]
-            walked[label] = [bool(r["success"]) for r in rows]
-            summary.append(summary_row(label, rows))
-            s = summary[-1]
-            print(f"{label}: walks {s['walks']}/{s['seeds']} [{s['wilson_low']:.2f}, "
-                  f"{s['wilson_high']:.2f}]  chatter {s['chatter_x_share']:.2f} / "
-                  f"{s['chatter_y_share']:.2f}  RMS {100 * s['zmp_rms_x_m']:.2f} / "
-                  f"{100 * s['zmp_rms_y_m']:.2f} cm", flush=True)
+    for interface, group in by_interface(controllers):
+        with WorkerPool(interface, workers=ns.workers) as pool:
+            for label, policy in group:
+                rows = evaluate_policy(pool, policy, ns.run_seed, ns.seeds, ns.max_walk_s)
+                rows = [{k: v for k, v in r.items() if k != "trace"} for r in rows]
+                walks += [{"controller": label, **r} for r in rows]
+                walked[label] = [bool(r["success"]) for r in rows]
+                summary.append(summary_row(label, rows))
+                s = summary[-1]
+                print(f"{label}: walks {s['walks']}/{s['seeds']} [{s['wilson_low']:.2f}, "
+                      f"{s['wilson_high']:.2f}]  chatter {s['chatter_x_share']:.2f} / "
+                      f"{s['chatter_y_share']:.2f}  RMS {100 * s['zmp_rms_x_m']:.2f} / "
+                      f"{100 * s['zmp_rms_y_m']:.2f} cm", flush=True)
     pairs = mcnemar_rows(walked)
     for r in pairs:
         print(f"{r['first']} vs {r['second']}: only the first {r['only_first']}, only the "

@@ -12,7 +12,11 @@ comes from a bootstrap over the (seed, phase) scenarios, the sampling unit of th
 
 The bound: ankle strategy alone, standing, absorbs at most J_max = m·ω·d (Hof et al. 2005),
 with m the robot's mass, ω = √(g/z) at its CoM height z and d the half foot (length in x,
-width in y). Printed per plane and drawn on the curves.
+width in y). Printed per plane and drawn on the curves. Beside it, the ankle-and-hip bound:
+the flywheel model of the capture point (Pratt et al. 2006) with the trunk swung by both
+hips within the joints action's ±10° offsets, and within the 40° tilt of a fall
+(``workers.evaluation.pushes.hip_strategy_gain``). Only a controller that moves the hips
+(``action_mode="joints"``) can pass the ankle's bound.
 
 Run: ``python benchmarks/push_recovery.py --controller linear --controller expert
 --controller results/paper/robust/gafrl-c-seed0`` (any of ``expert``, ``linear``,
@@ -29,17 +33,19 @@ from pathlib import Path
 
 import numpy as np
 
+from biped_marl.env import JOINT_OFFSET_LIMIT_DEG
 from biped_marl.geometry import DEFAULT_GEOMETRY, GRAVITY_M_S2
 from biped_marl.tasks import PRESETS
 from biped_marl.workers.training.config import TrainConfig
-from biped_marl.workers.evaluation.controllers import controller_policy
+from biped_marl.workers.evaluation.controllers import by_interface, controller_policy
 from biped_marl.env import AGENTS
 from biped_marl.workers.pool.ray_pool import WorkerPool
 from biped_marl.workers.evaluation.seeds import held_out_seeds
 from biped_marl.workers.evaluation.statistics import percentile_censored
 from biped_marl.workers.evaluation.tasks import make_rollout_task
-from biped_marl.workers.evaluation.pushes import (DIRECTIONS_DEG, capture_point_bound, gait_facts, j50,
-                                       scenario_survival, single_push_ranges)
+from biped_marl.workers.evaluation.pushes import (DIRECTIONS_DEG, capture_point_bound,
+                                                 gait_facts, hip_strategy_gain, j50,
+                                                 scenario_survival, single_push_ranges)
 
 PUSH_RUN_SEED = 7
 """Run seed whose held-out seeds the grid walks (no training run uses 7)."""
@@ -153,6 +159,22 @@ def save_palette_png(fig, path: Path, dpi: int = 110) -> None:
         image.convert("RGB").quantize(colors=256).save(path, format="PNG", optimize=True)
 
 
+def hip_bound_text(com_height_m: float, bound: dict) -> str:
+    """The ankle-and-hip bound per plane: the trunk swung by both hips' servos within the
+    joints action's offsets (±JOINT_OFFSET_LIMIT_DEG), and within the 40° tilt of a fall."""
+    servo = DEFAULT_GEOMETRY.limits["hip_pitch"]
+    torque, speed = 2 * servo.effort_nm, servo.velocity_rad_s
+    parts = []
+    for label, angle_deg in (("joints action", JOINT_OFFSET_LIMIT_DEG), ("fall tilt", 40.0)):
+        gains = {p: hip_strategy_gain(com_height_m, math.radians(angle_deg), torque, speed, p)
+                 for p in ("x", "y")}
+        parts.append(f"{label} ±{angle_deg:g}°: sagittal {bound['x'] + gains['x']:.2f} "
+                     f"(+{gains['x']:.2f}), frontal {bound['y'] + gains['y']:.2f} "
+                     f"(+{gains['y']:.2f})")
+    return (f"ankle + hip bound (flywheel model, both hips {torque:g} N·m, {speed:g} rad/s), "
+            f"N·s: " + "; ".join(parts))
+
+
 def main(argv: list[str] | None = None) -> dict:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--controller", action="append", required=True,
@@ -182,18 +204,20 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"capture-point bound m·ω·d (m = {DEFAULT_GEOMETRY.total_mass_kg:.2f} kg, z = "
           f"{com_height_m:.3f} m, ω = {math.sqrt(GRAVITY_M_S2 / com_height_m):.2f} 1/s): "
           f"sagittal {bound['x']:.2f} N·s, frontal {bound['y']:.2f} N·s")
+    print(hip_bound_text(com_height_m, bound))
     import pandas as pd
 
     walks, curves, summary = [], {}, []
-    with WorkerPool(env, workers=ns.workers) as pool:
-        for label, policy in controllers:
-            rows = walk_grid(pool, policy, grid, cycle_s)
-            walks += [{"controller": label, **r} for r in rows]
-            curves[label] = j50_table(rows, impulses)
-            summary += [{"controller": label, **r} for r in curves[label]]
-            text = "  ".join(f"{r['direction']} {r['j50_ns']:.2f} [{r['j50_low_ns']:.2f}, "
-                             f"{r['j50_high_ns']:.2f}]" for r in curves[label])
-            print(f"{label}: J50 (N·s, 95 % bootstrap) {text}", flush=True)
+    for interface, group in by_interface(controllers):
+        with WorkerPool(interface, workers=ns.workers) as pool:
+            for label, policy in group:
+                rows = walk_grid(pool, policy, grid, cycle_s)
+                walks += [{"controller": label, **r} for r in rows]
+                curves[label] = j50_table(rows, impulses)
+                summary += [{"controller": label, **r} for r in curves[label]]
+                text = "  ".join(f"{r['direction']} {r['j50_ns']:.2f} [{r['j50_low_ns']:.2f}, "
+                                 f"{r['j50_high_ns']:.2f}]" for r in curves[label])
+                print(f"{label}: J50 (N·s, 95 % bootstrap) {text}", flush=True)
     pd.DataFrame(walks).to_csv(out / "push_recovery.csv", index=False)
     table = pd.DataFrame(summary)
     table.to_csv(out / "push_recovery_j50.csv", index=False)

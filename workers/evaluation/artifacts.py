@@ -55,22 +55,30 @@ def git_commit() -> str | None:
     return out.stdout.strip() or None
 
 
-def code_fingerprint() -> str:
-    """A hash of the source that shapes a walk (the env, the learners, the rollout) and of
-    the URDF: equal fingerprints walk alike."""
-    import hashlib
+WALK_SOURCES = {"biped_marl": "*.py",
+                "biped_marl.agents": ("asn.py", "linear_law.py", "paper.py", "policy.py"),
+                "biped_marl.workers.evaluation": ("rollouts.py", "quality.py")}
+"""The sources that shape a reference walk and its row (package -> file pattern or names):
+the whole env, the two references' actors (Table 3's fuzzy network and the linear law), the
+rollout and its quality meter. The learners (GA, CMA-ES, critics, SAM, the other actors)
+shape training, not a reference's walk: the golden runs guard them."""
 
-    from biped_marl import agents
-    import biped_marl
+
+def code_fingerprint() -> str:
+    """A hash of the sources that shape a reference walk (``WALK_SOURCES``) and of the URDF:
+    equal fingerprints walk the references alike, so their cached walks stand."""
+    import hashlib
+    import importlib
+
     from biped_marl.robot import urdf_path
 
-    from biped_marl.workers.evaluation import rollouts
-
-    files = [(p.name, p) for p in sorted(Path(biped_marl.__file__).parent.glob("*.py"))]
-    files += [(p.name, p) for p in sorted(Path(agents.__file__).parent.glob("*.py"))]
-    # the rollouts under the name they had when the committed caches were keyed
-    files += [("evaluation.py", Path(rollouts.__file__)), (Path(urdf_path()).name,
-                                                           Path(urdf_path()))]
+    files = []
+    for package, names in WALK_SOURCES.items():
+        folder = Path(importlib.import_module(package).__file__).parent
+        paths = sorted(folder.glob(names)) if isinstance(names, str) else \
+            [folder / n for n in names]
+        files += [(f"{package}/{p.name}", p) for p in paths]
+    files.append((Path(urdf_path()).name, Path(urdf_path())))
     digest = hashlib.sha256()
     for name, path in files:
         digest.update(name.encode())

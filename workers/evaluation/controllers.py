@@ -18,6 +18,10 @@ from biped_marl.agents.linear_law import REFERENCE_GAINS
 
 from biped_marl.env import AGENTS
 
+INTERFACE_KEYS = ("obs_mode", "action_mode")
+"""Env keys of a controller's interface, not of the task: a policy file keeps them when it
+meets another task, and the references walk without them (the paper's observation and the
+swing action)."""
 REFERENCES = ("expert", "linear")
 """The reference controllers: Table 3 untrained, and θ = −(3·x1 + 1·x2)."""
 
@@ -58,7 +62,8 @@ def reference_policy(name: str, env_config: dict) -> dict:
 def controller_policy(spec: str, env_config: dict) -> tuple[str, dict]:
     """(label, policy) for ``spec``: ``expert``, ``linear``, ``linear:K1,K2``, a run folder
     holding a policy.json, or a policy.json file. A file's own env is replaced by
-    ``env_config``, so that every controller meets the same task. ValueError naming the
+    ``env_config``, so that every controller meets the same task, except for its interface
+    (``INTERFACE_KEYS``: what it observes and how it acts). ValueError naming the
     spec and what was expected otherwise."""
     if spec in REFERENCES:
         return spec, reference_policy(spec, env_config)
@@ -75,7 +80,8 @@ def controller_policy(spec: str, env_config: dict) -> tuple[str, dict]:
         raise ValueError(f"controller {spec!r}: expected 'expert', 'linear', 'linear:K1,K2', "
                          f"a run folder with a policy.json or a policy.json file")
     policy = dict(load_policy(file))
-    policy["env"] = env_config
+    interface = {k: policy["env"][k] for k in INTERFACE_KEYS if k in policy["env"]}
+    policy["env"] = {**env_config, **interface}
     label = path.name if path.is_dir() else f"{path.parent.name}/{path.name}"
     return label, policy
 
@@ -104,3 +110,17 @@ def load_policy(path: Path) -> dict:
         reason = f"missing key {exc}" if isinstance(exc, KeyError) else str(exc)
         raise ValueError(f"{path} is not a valid policy: {reason}") from None
     return policy
+
+
+def by_interface(controllers: list[tuple[str, dict]]) -> list[tuple[dict, list]]:
+    """``(label, policy)`` pairs grouped by their env, in first-seen order: a pool walks
+    one env, so controllers of another interface (``INTERFACE_KEYS``) need their own."""
+    groups: list[tuple[dict, list]] = []
+    for label, policy in controllers:
+        for env, members in groups:
+            if env == policy["env"]:
+                members.append((label, policy))
+                break
+        else:
+            groups.append((policy["env"], [(label, policy)]))
+    return groups

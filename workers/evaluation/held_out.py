@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from math import nan
 from pathlib import Path
 
 import numpy as np
@@ -50,7 +51,8 @@ def evaluate_policy(pool, policy: dict, run_seed: int, count: int, max_time_s: f
 def summarise(name: str, rows: list[dict], policy: dict) -> dict:
     """One controller's held-out figures: successes with a Wilson interval, walk times, the
     balance quality pooled over every step (``workers.evaluation.quality.pooled``: chatter, RMS ZMP
-    tracking error and smoothness per plane) and the local gains at the origin."""
+    tracking error and smoothness per plane) and the local gains at the origin (NaN for a
+    policy of more than the paper's two inputs)."""
     successes = sum(bool(r["success"]) for r in rows)
     low, high = wilson_interval(successes, len(rows))
     out = {"controller": name, "successes": successes, "seeds": len(rows),
@@ -59,7 +61,8 @@ def summarise(name: str, rows: list[dict], policy: dict) -> dict:
            **quality.pooled(rows)}
     for agent, plane in zip(AGENTS, ("x", "y")):
         actor = actor_from_genome(policy["actor_kind"], policy["agents"][agent]["genome"])
-        g1, g2 = local_gains(actor)
+        # a law of the paper's two inputs has gains; a policy of the full observation none
+        g1, g2 = local_gains(actor) if getattr(actor, "input_size", 2) == 2 else (nan, nan)
         out[f"gain1_{plane}"], out[f"gain2_{plane}"] = g1, g2
     return out
 

@@ -35,6 +35,40 @@ def capture_point_bound(com_height_m: float) -> dict:
     return {plane: geo.total_mass_kg * omega * d for plane, d in half.items()}
 
 
+def hip_strategy_gain(com_height_m: float, trunk_angle_rad: float,
+                      torque_nm: float, speed_rad_s: float, plane: str = "x") -> float:
+    """The impulse (N·s) that swinging the trunk at the hips adds to the ankle's bound, by
+    the flywheel model of the capture point (Pratt et al. 2006).
+
+    A hip torque τ shifts the effective centre of pressure by τ/(m·g) while it acts. The
+    trunk (inertia J about the hip axis) turns at most ``trunk_angle_rad`` and at most
+    ``speed_rad_s``; the torque ``torque_nm`` (both hips) speeds it up, may coast, then
+    stops it: τ(s) = +τ for T_a, 0 for T_c, −τ for T_a. A standing robot then captures
+    capture points Δ = (1/(m·g)) ∫ ω·e^{−ωs}·τ(s) ds farther out, an impulse of m·ω·Δ.
+    ``plane`` "x" pitches the trunk (sagittal pushes), "y" rolls it (frontal pushes).
+    """
+    geo = DEFAULT_GEOMETRY
+    if min(trunk_angle_rad, torque_nm, speed_rad_s) < 0 or com_height_m <= 0:
+        raise ValueError("hip_strategy_gain: the CoM height must be > 0 (m) and the angle "
+                         "(rad), torque (N·m) and speed (rad/s) >= 0")
+    if plane not in ("x", "y"):
+        raise ValueError(f"hip_strategy_gain: plane must be 'x' or 'y', got {plane!r}")
+    length, width, height = geo.trunk_size_m
+    side = length if plane == "x" else width  # the trunk's extent across the turning axis
+    inertia = geo.trunk_mass_kg * ((side ** 2 + height ** 2) / 12
+                                   + geo.hip_below_trunk_centre_m ** 2)
+    if trunk_angle_rad == 0 or torque_nm == 0 or speed_rad_s == 0:
+        return 0.0
+    accel = torque_nm / inertia
+    t_a = min(math.sqrt(trunk_angle_rad / accel), speed_rad_s / accel)
+    t_c = (trunk_angle_rad - accel * t_a * t_a) / (accel * t_a)  # coasting at the top speed
+    omega = math.sqrt(GRAVITY_M_S2 / com_height_m)
+    e = lambda t: math.exp(-omega * t)  # noqa: E731
+    shift = (1 - e(t_a)) - (e(t_a + t_c) - e(2 * t_a + t_c))
+    m = geo.total_mass_kg
+    return m * omega * torque_nm / (m * GRAVITY_M_S2) * shift
+
+
 @lru_cache(maxsize=1)
 def gait_facts() -> tuple[float, float]:
     """(gait cycle in s, CoM height of the nominal walk in m) of the default env, from its

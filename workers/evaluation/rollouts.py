@@ -104,8 +104,11 @@ def rollout(env, actor_kind: str | dict, genomes: dict, critics: dict, seed: int
     """Run one pair from ``reset(seed)`` for at most ``max_time_s`` (s) with frozen critics.
 
     ``genomes`` and ``critics`` are keyed by agent; critics are ``to_dict()`` forms;
-    ``actor_kind`` is one kind for both agents or a dict of kinds by agent. The fitness is
-    taken over the whole walk. ``disturbances`` (a DisturbanceConfig dict), if
+    ``actor_kind`` is one kind for both agents or a dict of kinds by agent; each actor maps
+    its agent's whole observation to the env action (``action(obs)``), while the critics and
+    the transitions see the paper's two inputs, the first two of any observation. In
+    ``action_mode="joints"`` the quality meter's command is the agent's first joint offset.
+    The fitness is taken over the whole walk. ``disturbances`` (a DisturbanceConfig dict), if
     given, replaces the env's disturbance ranges for this walk only. Without
     ``keep_transitions`` the transitions come back empty (walks no critic learns from).
     """
@@ -126,13 +129,12 @@ def rollout(env, actor_kind: str | dict, genomes: dict, critics: dict, seed: int
     fell = False
     meter = QualityMeter(infos)
     while env.agents and steps < steps_limit:
-        actions = {a: np.array([actors[a].act(float(obs[a][0]), float(obs[a][1]))], np.float32)
-                   for a in AGENTS}
+        actions = {a: actors[a].action(obs[a]) for a in AGENTS}
         next_obs, rewards, terms, _, infos = env.step(actions)
         fell = any(terms.values())
         meter.step(infos, (actions["agent_x"][0], actions["agent_y"][0]))
         for a in AGENTS:
-            x, x_next = obs[a], next_obs[a]
+            x, x_next = obs[a][:2], next_obs[a][:2]  # the critics see the paper's inputs
             value_x = frozen[a].value(x)  # once: for r̂ and for the value ranking
             r_hat = frozen[a].td_error(x, rewards[a], x_next, start=False, failed=fell,
                                        value_x=value_x)

@@ -26,12 +26,19 @@ def law_rows(run: Path, name: str = "linear"):
     (the newest ``reference_<name>_*.csv`` with exactly those seeds), as a DataFrame indexed
     by seed; None when the cache holds none. Files cached under other code count: the walks'
     seeds are what is matched, not the source fingerprint."""
-    import pandas as pd
-
     config, _ = load_run(run)
     cache = recorded_path(run, config.reference_cache) if config.reference_cache else run
-    seeds = held_out_seeds(config.seed, config.held_out_seeds)
-    found = [p for p in sorted(cache.glob(f"reference_{name}_*.csv"),
+    return cached_walks(cache, name, config.seed, config.held_out_seeds)
+
+
+def cached_walks(cache: Path, name: str, run_seed: int, count: int):
+    """A reference's walks of run seed ``run_seed``'s first ``count`` held-out seeds from the
+    reference cache folder ``cache`` (the newest file with exactly those seeds), as a
+    DataFrame indexed by seed; None when it holds none."""
+    import pandas as pd
+
+    seeds = held_out_seeds(run_seed, count)
+    found = [p for p in sorted(Path(cache).glob(f"reference_{name}_*.csv"),
                                key=lambda p: p.stat().st_mtime)
              if [int(s) for s in pd.read_csv(p)["seed"]] == seeds]
     return pd.read_csv(found[-1]).set_index("seed") if found else None

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from biped_marl.workers.reporting.balance_targets import cached_walks
 from biped_marl.workers.training.curve import CURVE_FILE
 from biped_marl.workers.evaluation.statistics import iqm, stratified_bootstrap
 
@@ -31,33 +32,49 @@ LEARNER_ORDER = ("gafrl-c", "gafrl-b", "gafrl-a", "garl", "cmaes-fuzzy", "ga-lin
 """The learners in the order the tables list them (the paper's IV, III, II, I first)."""
 
 
-def load_curves(runs_dir: Path):
-    """Every run folder under ``runs_dir`` holding a curve.csv: one row per (run, point),
-    with the agent, run seed and the law's and expert's walks of the same seeds."""
+def load_curves(runs_dirs: Path | list[Path]):
+    """Every run folder under ``runs_dirs`` (one folder of run folders, or several) holding
+    a curve.csv: one row per (run, point), with the learner, run seed and the law's and
+    expert's walks of the same seeds."""
     import pandas as pd
 
-    from biped_marl.workers.reporting.balance_targets import law_rows
-    from biped_marl.workers.training.run_folder import load_run
-
+    dirs = [runs_dirs] if isinstance(runs_dirs, (str, Path)) else list(runs_dirs)
     frames = []
-    for folder in sorted(p.parent for p in Path(runs_dir).glob(f"*/{CURVE_FILE}")):
-        config, _ = load_run(folder)
+    for folder in [f for d in dirs
+                   for f in sorted(p.parent for p in Path(d).glob(f"*/{CURVE_FILE}"))]:
+        who = _identity(folder)
         curve = pd.read_csv(folder / CURVE_FILE)
         count = int(curve["seeds"].iloc[-1])
         refs = {}
         for name in ("linear", "expert"):
-            rows = law_rows(folder, name)
+            rows = cached_walks(who["reference_cache"], name, who["seed"], who["held_out_seeds"])
             if rows is None:
                 raise ValueError(f"{folder}: its reference cache holds no {name} walks of its "
                                  f"held-out seeds; run the folder's command again to walk them")
             refs[name] = float(rows["success"].head(count).astype(bool).mean())
-        curve = curve.assign(agent=config.agent_type, seed=config.seed, run=folder.name,
+        curve = curve.assign(agent=who["learner"], seed=who["seed"], run=folder.name,
                              rate=curve["successes"] / curve["seeds"],
                              law_rate=refs["linear"], expert_rate=refs["expert"])
         frames.append(curve)
     if not frames:
-        raise ValueError(f"{runs_dir}: no run folder with a {CURVE_FILE}")
+        raise ValueError(f"{', '.join(map(str, dirs))}: no run folder with a {CURVE_FILE}")
     return pd.concat(frames, ignore_index=True)
+
+
+def _identity(folder: Path) -> dict:
+    """The learner, run seed, reference cache and held-out count of a run folder: a
+    gafrl-train run's config.json, or an outside learner's run.json
+    (``workers.reporting.outside_runs``)."""
+    from biped_marl.workers.reporting.outside_runs import curve_identity
+    from biped_marl.workers.training.run_folder import load_run, recorded_path
+
+    outside = curve_identity(folder)
+    if outside is not None:
+        return outside
+    config, _ = load_run(folder)
+    cache = recorded_path(folder, config.reference_cache) if config.reference_cache else folder
+    return {"learner": config.agent_type, "seed": config.seed, "reference_cache": cache,
+            "held_out_seeds": config.held_out_seeds}
 
 
 def _point_order(curves) -> list[float]:
@@ -174,11 +191,12 @@ def plot(rows: list[dict], path: Path) -> Path:
     return Path(path)
 
 
-def write_report(runs_dir: Path, out: Path) -> dict:
-    """learning_curves.csv, learning_curves.md and learning_curves.png in ``out``."""
+def write_report(runs_dirs: Path | list[Path], out: Path) -> dict:
+    """learning_curves.csv, learning_curves.md and learning_curves.png in ``out``, from the
+    run folders under ``runs_dirs``."""
     import pandas as pd
 
-    curves = load_curves(runs_dir)
+    curves = load_curves(runs_dirs)
     rng = np.random.default_rng(np.random.SeedSequence(REPORT_SEED))
     rows = aggregate(curves, rng)
     efficiency = sample_efficiency(curves, rng)
@@ -193,12 +211,13 @@ def write_report(runs_dir: Path, out: Path) -> dict:
 def main(argv: list[str] | None = None) -> int:
     """Console entry point of ``gafrl-curves``."""
     p = argparse.ArgumentParser(prog="gafrl-curves", description=__doc__.splitlines()[0])
-    p.add_argument("runs", nargs="?", default="results/paper/robust",
-                   help="folder of run folders (default: results/paper/robust)")
+    p.add_argument("runs", nargs="*", default=["results/paper/robust"],
+                   help="folders of run folders (default: results/paper/robust); outside "
+                        "learners' folders (workers/reporting/outside_runs.py) count too")
     p.add_argument("--out", default="results/paper", help="where the report goes")
     ns = p.parse_args(argv)
     try:
-        report = write_report(Path(ns.runs), Path(ns.out))
+        report = write_report([Path(r) for r in ns.runs], Path(ns.out))
     except ValueError as exc:
         p.error(str(exc))
     print(markdown(report["rows"], report["efficiency"]), end="")
