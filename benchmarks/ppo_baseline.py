@@ -59,6 +59,8 @@ CURVE_POINTS_S = (0.0, 7000.0, 14000.0, 28000.0, 42000.0)
 CONTROL_HZ = 60
 """The env's default control rate: one env step is 1/60 simulated second."""
 AGENTS = ("agent_x", "agent_y")
+RESTORE_TIMEOUT_S = 120.0
+"""How long a resume waits for the env runners to take the restored weights (s)."""
 
 
 @dataclass(frozen=True)
@@ -225,8 +227,9 @@ def iteration_row(result: dict, iteration: int, sim_seconds: float, wall_s: floa
     """One line of progress.csv from an RLlib result."""
     runners = result.get("env_runners", {})
     length = runners.get("episode_len_mean", math.nan)
+    episodes = runners.get("num_episodes", 0)  # NaN in an iteration where none ended
     return {"iteration": iteration, "sim_seconds": sim_seconds, "wall_s": wall_s,
-            "episodes": int(runners.get("num_episodes", 0) or 0),
+            "episodes": int(episodes) if math.isfinite(episodes or 0) else 0,
             "episode_return_mean": float(runners.get("episode_return_mean", math.nan)),
             "episode_walk_s_mean": float(length) / CONTROL_HZ}
 
@@ -288,10 +291,26 @@ def restore(algo, out: Path) -> tuple[dict, list[dict]]:
 
     state, progress = load_state(out / "state")
     algo.set_state({"learner_group": state["learner_group"]})
+    # wait for the env runners: a sync without a timeout is fire-and-forget
     algo.env_runner_group.sync_weights(from_worker_or_learner_group=algo.learner_group,
-                                       inference_only=True)
+                                       inference_only=True, timeout_seconds=RESTORE_TIMEOUT_S)
+    check_runner_weights(algo, state)
     rows = pd.read_csv(out / "progress.csv").to_dict("records")
     return progress, [r for r in rows if r["iteration"] <= progress["iteration"]]
+
+
+def check_runner_weights(algo, state: dict) -> None:
+    """RuntimeError unless every env runner samples with the restored policy heads."""
+    modules = state["learner_group"]["learner"]["rl_module"]
+    key = "pi.net.mlp.0.weight"
+    heads = algo.env_runner_group.foreach_env_runner(
+        lambda runner: {a: runner.module[a].get_state()[key] for a in AGENTS},
+        local_env_runner=False)
+    for index, head in enumerate(heads):
+        for a in AGENTS:
+            if not np.array_equal(np.asarray(head[a]), modules[a][key]):
+                raise RuntimeError(f"env runner {index + 1} did not take the restored "
+                                   f"weights of {a}; the run cannot resume")
 
 
 def iterate(algo, run: PpoRun, out: Path, progress: dict, rows: list[dict],
