@@ -100,10 +100,11 @@ class PpoRun:
     """The reward of the step that falls: "absorbing" (the fall is a state of −1 at every
     later step, as the project's fitness counts it: −1/(1 − γ) at once) or "once" (the
     env's own −1, which makes an early fall cheap whenever walking earns less than 0)."""
-    raw_actions: bool = False
+    raw_actions: bool = True
     """Learn in the box's own units (degrees; ``normalize_actions=False`` and clipping)
-    instead of RLlib's default normalised actions: the initial exploration noise is then
-    1° instead of the box's half width, 10°."""
+    instead of RLlib's default normalised actions (``--normalized-actions``): the initial
+    exploration noise is then 1° instead of the box's half width, 10°, under which every
+    walk falls within seconds (docs/experiments/ppo.md, the trials on run seed 0)."""
 
 
 def fall_reward_env(env, fall: float | None):
@@ -369,6 +370,8 @@ def command(run: PpoRun) -> str:
         value = getattr(run, f.name)
         if value != getattr(default, f.name):
             flag = "--" + f.name.rstrip("_").replace("_", "-")
+            if f.name == "raw_actions":
+                flag = "--normalized-actions"
             parts += [flag] if f.type in ("bool", bool) else \
                 [flag, ",".join(map(str, value)) if isinstance(value, tuple) else str(value)]
     return " ".join(parts)
@@ -380,7 +383,10 @@ def parse(argv: list[str] | None = None) -> tuple[PpoRun, argparse.Namespace]:
     d = PpoRun()
     for f in dataclasses.fields(PpoRun):
         flag = "--" + f.name.rstrip("_").replace("_", "-")
-        if f.type in ("bool", bool):
+        if f.name == "raw_actions":
+            p.add_argument("--normalized-actions", dest=f.name, action="store_false",
+                           help="learn on RLlib's normalised actions (its default)")
+        elif f.type in ("bool", bool):
             p.add_argument(flag, dest=f.name, action="store_true")
         elif f.name == "hidden":
             p.add_argument(flag, dest=f.name, default=",".join(map(str, d.hidden)),

@@ -15,6 +15,7 @@ from biped_marl.workers.training.config import TrainConfig
 from biped_marl.workers.training.recipes import get_recipe
 from biped_marl.workers.evaluation.rollouts import AGENTS, rollout
 from biped_marl.workers.pool.ray_pool import InProcessPool, WorkerPool
+from biped_marl.workers.pool.task_streams import SequentialStream
 from biped_marl.workers.training.validation import (best_record, choice_floor, lookahead, pair_key,
                                            successes_of)
 from biped_marl.workers.training.ranking import RANKINGS
@@ -513,3 +514,34 @@ def test_loggers_see_every_generation_and_the_end_and_change_nothing(tmp_path):
 def _walks(successes: list[bool]) -> list[list]:
     return [ValidationWalk(120.0 if s else 3.0, s, 1.0, 1.0, 0.03, 0.04, 0.1, 0.1).to_list()
             for s in successes]
+
+class _EagerBackground(SequentialStream):
+    """A stream whose background tasks run at once when queued: every piece of work ahead
+    finishes before the race goes on (the schedule of an idle pool, without its timing)."""
+
+    def put_background(self, key, task) -> None:
+        self.background_results[key] = self.run_tasks([task])[0]
+
+
+class _EagerPool(InProcessPool):
+    def stream(self):
+        return _EagerBackground(self.map)
+
+
+@pytest.mark.slow
+def test_the_next_race_walks_ahead_when_the_pool_is_idle_and_changes_no_byte(tmp_path):
+    """With work ahead run at once, the next generation takes its windows and its best
+    pair's validation walks from the last one; its records are those of walking them."""
+    argv = [*TINY, "--max-generations", "5", "--keep-going", "--validation-seeds", "6"]
+    runs = {}
+    for name, pool_class in (("eager", _EagerPool), ("here", InProcessPool)):
+        config, _, _ = parse_train_args([*argv, "--out", str(tmp_path / name)])
+        with pool_class(config.env_config_dict()) as pool:
+            Trainer(config, pool, progress=False).run()
+        runs[name] = pd.read_csv(tmp_path / name / "timings.csv")["tasks_ahead"]
+    windows = 2 * 3 * 2  # agents × population × scenarios
+    assert runs["eager"].iloc[0] == 0 and (runs["eager"].iloc[1:] >= windows).all()
+    assert (runs["eager"] > windows).any()  # a race took walks of the last generation
+    assert (runs["here"] == 0).all()
+    for name in ("generations.csv", "curve.csv", "held_out.csv"):
+        assert (tmp_path / "eager" / name).read_bytes() == (tmp_path / "here" / name).read_bytes()

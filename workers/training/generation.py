@@ -43,6 +43,9 @@ class GenerationContext:
     """``beside(work)``: start the driver's ``work()`` (no argument, no result) beside the
     pool's tasks and return a handle whose ``join()`` waits for it and gives its duration
     (s); None: ``run_beside``, a thread."""
+    ahead: dict = field(default_factory=dict)
+    """Results of this generation's tasks that the last one computed ahead
+    (``tasks.task_key`` -> result); whoever runs such a task takes (pops) its result here."""
 
     def run_beside(self, work) -> "BesideWork":
         """``work`` started through ``beside`` (a thread when it is None)."""

@@ -101,37 +101,77 @@ class Validation:
     trace: dict | None
 
 
-class _NextWindows:
-    """The next generation's window rollouts, offered to the race's idle actors once the
-    critics have learned (their partners are this generation's best genomes, known before
-    the race; the race walks the frozen critics, so nothing here changes a result)."""
+class _WorkAhead:
+    """The next generation's work, offered to the race's idle actors: first its window
+    rollouts, once the critics have learned (their partners are this generation's best
+    genomes, known before the race; the race walks the frozen critics); then, once those
+    windows are all in, the validation walks of the next generation's best pair (its ranking
+    needs only those windows and the learned critics), when that pair is one the next race
+    will walk. Nothing here changes a result: the next generation takes what finished,
+    matched by ``task_key``, instead of running it again."""
 
     def __init__(self, protocol, ctx: GenerationContext, learning, critics: dict,
-                 fitness: dict) -> None:
+                 fitness: dict, best: dict) -> None:
         self.protocol, self.ctx, self.learning = protocol, ctx, learning
-        self.critics, self.fitness = critics, fitness
-        self.tasks_ahead: list = []
+        self.critics, self.fitness, self.best = critics, fitness, best
+        self.window_tasks: list = []
+        self.walk_tasks: list = []
+        self.stage = 0  # 0: critics learning, 1: windows offered, 2: walks offered or none
         self.results: dict = {}
 
-    def tasks(self) -> list | None:
-        """The tasks ahead as (key, task); None while the critics still learn."""
-        if not self.learning.done:
-            return None
+    def tasks(self, finished: dict) -> list | None:
+        """The tasks to offer now, as (key, task), given the background results
+        ``finished`` so far; None once nothing more will come."""
+        if self.stage == 0:
+            if not self.learning.done:
+                return []
+            self.stage = 1
+            return self._windows()
+        if self.stage == 1 and all(("ahead", n) in finished
+                                   for n in range(len(self.window_tasks))):
+            self.stage = 2
+            return self._walks([finished[("ahead", n)] for n in range(len(self.window_tasks))])
+        return None if self.stage == 2 else []
+
+    def _windows(self) -> list:
         ctx = self.ctx
-        pops = ctx.next_population(self.fitness) if ctx.next_population else None
-        if pops is None or "partner" not in ctx.memory:
+        self.pops = ctx.next_population(self.fitness) if ctx.next_population else None
+        if self.pops is None or "partner" not in ctx.memory:
+            self.stage = 2
             return []
         self.learning.join()  # done: re-raises its error, if any
-        frozen = {a: self.critics[a].to_dict() for a in AGENTS}
-        following = replace(ctx, generation=ctx.generation + 1)
-        jobs = self.protocol._plan(following, pops, ctx.memory["partner"])
-        self.tasks_ahead = self.protocol._window_tasks(following, jobs, frozen)
-        return [(("ahead", n), task) for n, task in enumerate(self.tasks_ahead)]
+        self.frozen = {a: self.critics[a].to_dict() for a in AGENTS}
+        self.following = replace(ctx, generation=ctx.generation + 1)
+        self.jobs = self.protocol._plan(self.following, self.pops, ctx.memory["partner"])
+        self.window_tasks = self.protocol._window_tasks(self.following, self.jobs, self.frozen)
+        return [(("ahead", n), task) for n, task in enumerate(self.window_tasks)]
+
+    def _walks(self, results: list) -> list:
+        """The next race's walks of the next best pair, if it will be its one fresh
+        candidate: not this race's incumbent or best, nor a pair walked before. With one
+        fresh candidate the race numbers its walks in seed order."""
+        following = self.following
+        scores = self.protocol._reduce(following, self.jobs, results,
+                                       self.pops[AGENTS[0]].shape[0])
+        best = {a: self.pops[a][scores.order[a][0]] for a in AGENTS}
+        key = pair_key(best)
+        known = set(following.memory.get("validation", {})) | {
+            pair_key(self.ctx.incumbent), pair_key(self.best)}
+        if key in known:
+            return []
+        seeds = validation_seeds(following.config.seed, following.config.options.validation_seeds)
+        self.walk_tasks = [rollout_task(following, best, self.frozen, seed,
+                                        following.config.max_walk_time_s, n, record=n == 0,
+                                        keep_transitions=False)
+                           for n, seed in enumerate(seeds)]
+        return [(("walk", n), task) for n, task in enumerate(self.walk_tasks)]
 
     def collect(self, results: dict) -> None:
         """Keep what finished, by ``task_key``."""
-        self.results = {task_key(task): results[("ahead", n)]
-                        for n, task in enumerate(self.tasks_ahead) if ("ahead", n) in results}
+        named = [(("ahead", n), t) for n, t in enumerate(self.window_tasks)]
+        named += [(("walk", n), t) for n, t in enumerate(self.walk_tasks)]
+        self.results = {task_key(task): results[name] for name, task in named
+                        if name in results}
 
 
 class RobustProtocol:
@@ -157,7 +197,8 @@ class RobustProtocol:
                 ctx.learn(critics[agent], r.agents[agent].transitions)
 
         learning = ctx.run_beside(learn)  # beside the race, which walks the frozen critics
-        ahead = _NextWindows(self, ctx, learning, critics, scores.fitness)
+        best = {a: pops[a][scores.order[a][0]] for a in AGENTS}
+        ahead = _WorkAhead(self, ctx, learning, critics, scores.fitness, best)
         t0 = time.perf_counter()
         try:
             chosen = self._candidates(ctx, pops, partner, scores, frozen, ahead)

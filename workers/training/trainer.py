@@ -207,11 +207,13 @@ class Trainer:
                                 memory=state.memory, learn=self._learn,
                                 stream=self.pool.stream, workers=self.pool.size,
                                 beside=getattr(self.pool, "beside", None),
+                                ahead=self._ahead,
                                 next_population=(self._next_population(gas)
                                                  if state.generation + 1 < cfg.max_generations
                                                  else None))
-        self._used_ahead = 0
+        offered = len(self._ahead)
         outcome = self.protocol.generation(ctx, pops, critics)
+        self._used_ahead = offered - len(self._ahead)  # taken (popped) by the map or the race
         t0 = time.perf_counter()
         for a in AGENTS:
             gas[a].tell(outcome.fitness[a])
@@ -242,12 +244,11 @@ class Trainer:
     def _map(self, tasks: list) -> list:
         """The pool's results of ``tasks`` in order; those the last generation computed
         ahead (``GenerationOutcome.ahead``, matched by ``task_key``) are not run again."""
-        ahead, self._ahead = self._ahead, {}
+        ahead = self._ahead  # the generation's ctx.ahead: what is taken here is popped
         keys = [task_key(t) for t in tasks] if ahead else [None] * len(tasks)
         todo = [t for t, k in zip(tasks, keys) if k not in ahead]
         ran = iter(self.pool.map(todo) if todo else [])
-        results = [ahead[k] if k in ahead else next(ran) for k in keys]
-        self._used_ahead += len(tasks) - len(todo)
+        results = [ahead.pop(k) if k in ahead else next(ran) for k in keys]
         if [r.index for r in results] != [t[1]["index"] for t in tasks]:
             raise RuntimeError("pool returned results out of order")
         return results

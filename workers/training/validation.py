@@ -17,6 +17,7 @@ import numpy as np
 from biped_marl import fixed_order
 
 from biped_marl.env import AGENTS
+from biped_marl.workers.evaluation.tasks import task_key
 from biped_marl.workers.training.generation import GenerationContext, rollout_task
 from biped_marl.workers.pool.task_streams import IN_FLIGHT, SequentialStream
 from biped_marl.workers.evaluation.quality import SMOOTH_CHATTER_SHARE
@@ -207,11 +208,13 @@ def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
     decisions use complete rounds only, so the records, the walks counted and their order
     are those of a round-by-round race whatever the pool, and a queued walk of a dropped
     candidate is discarded (wasted work, never counted). ``background`` (optional) offers
-    work for idle actors: ``background.tasks()`` is asked after every walk until it gives
-    a list of (key, task), which goes on the stream's background queue, and
-    ``background.collect(results)`` gets what finished of it (key -> result) at the end;
-    the race never waits for it and decides nothing by it. Returns the walks and, per
-    candidate key, (trace of its first walk, its record)."""
+    work for idle actors: ``background.tasks(finished)`` is asked after every walk, with the
+    background results so far, until it gives None; each (key, task) it gives goes on the
+    stream's background queue, and ``background.collect(results)`` gets what finished of it
+    (key -> result) at the end; the race never waits for it and decides nothing by it. A
+    walk whose result the last generation computed ahead (``ctx.ahead``, by ``task_key``)
+    is taken from there. Returns the walks and, per candidate key, (trace of its first
+    walk, its record)."""
     rounds = [seeds[s:s + RACE_SEEDS] for s in range(0, len(seeds), RACE_SEEDS)]
     records = {k: [] for _, k in fresh}
     traces: dict = {}
@@ -225,18 +228,23 @@ def race(ctx: GenerationContext, fresh: list, seeds: list, critics: dict,
         def queue_round(r: int) -> None:
             for c in active:
                 for m, seed in enumerate(rounds[r]):
-                    stream.put((c, r, m), rollout_task(
+                    task = rollout_task(
                         ctx, fresh[c][0], critics, seed, ctx.config.max_walk_time_s,
                         len(done) + stream.pending, record=r == 0 and m == 0,
-                        keep_transitions=False))
+                        keep_transitions=False)
+                    known = ctx.ahead.pop(task_key(task), None) if ctx.ahead else None
+                    if known is not None:
+                        done[(c, r, m)] = known
+                    else:
+                        stream.put((c, r, m), task)
 
         offered = background is None
 
         def offer() -> bool:
-            tasks = background.tasks()
+            tasks = background.tasks(stream.background_results)
             for key, task in tasks or ():
                 stream.put_background(key, task)
-            return tasks is not None
+            return tasks is None
 
         queued = 0
         while queued < min(lookahead(ctx.workers, len(active)), len(rounds)):
