@@ -401,6 +401,9 @@ def parse(argv: list[str] | None = None) -> tuple[PpoRun, argparse.Namespace]:
     p.add_argument("--evaluate-only", action="store_true",
                    help="walk a finished folder's snapshots; train nothing")
     p.add_argument("--workers", type=int, default=2, help="walkers of the evaluation")
+    p.add_argument("--reference-cache", default=None,
+                   help="where the expert's and the law's walks are cached (default: the "
+                        "run folder; the robust runs use results/paper/references)")
     p.add_argument("--quiet", action="store_true")
     ns = p.parse_args(argv)
     values = {f.name: getattr(ns, f.name) for f in dataclasses.fields(PpoRun)}
@@ -421,7 +424,7 @@ def main(argv: list[str] | None = None) -> int:
     if ns.evaluate or ns.evaluate_only:
         from biped_marl.workers.reporting.outside_runs import evaluate_snapshots
 
-        evaluate_snapshots(out, workers=ns.workers)
+        evaluate_snapshots(out, workers=ns.workers, reference_cache=ns.reference_cache)
     return 0
 
 

@@ -242,10 +242,16 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
     plot_figures(out)
     if list((out / "robust").glob("*/curve.csv")):
         from biped_marl.workers.reporting.learning_report import write_report
-        write_report(out / "robust", out)  # learning_curves.csv, .md and .png
+        # learning_curves.csv, .md and .png; outside learners' walked runs (ppo/) beside
+        folders = [out / "robust"] + [out / d for d in OUTSIDE_RUNS
+                                      if list((out / d).glob("*/curve.csv"))]
+        write_report(folders, out)
     return records
 
 
+OUTSIDE_RUNS = ("ppo",)
+"""Folders of ``--out`` whose runs an outside learner trained (``benchmarks/ppo_baseline.py
+--out <out>/ppo/<run> --evaluate``); the learning curves report them beside the robust runs."""
 FLAGS = {"frl": "--no-frl", "cmaes": "--no-cmaes", "report_only": "--report-only",
          "quick": "--quick"}
 """Boolean options: the first two switch a default-on part off, the others switch on."""
