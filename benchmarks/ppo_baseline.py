@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rllib_io import check_export, export_actor, load_state, save_state
+from rllib_io import export_mlp_policy, fall_reward_env, load_state, save_state
 
 SETTINGS = {"paper": {"obs_mode": "paper", "action_mode": "swing"},
             "full": {"obs_mode": "full", "action_mode": "joints"}}
@@ -105,21 +105,6 @@ class PpoRun:
     instead of RLlib's default normalised actions (``--normalized-actions``): the initial
     exploration noise is then 1° instead of the box's half width, 10°, under which every
     walk falls within seconds (docs/experiments/ppo.md, the trials on run seed 0)."""
-
-
-def fall_reward_env(env, fall: float | None):
-    """``env`` (a ParallelEnv) with the reward of a falling step replaced by ``fall`` (None:
-    the env's own); everything else passes through. Truncation is never a fall."""
-    from pettingzoo.utils.wrappers import BaseParallelWrapper
-
-    class FallReward(BaseParallelWrapper):
-        def step(self, actions):
-            obs, rewards, terminations, truncations, infos = self.env.step(actions)
-            if fall is not None:
-                rewards = {a: fall if terminations[a] else r for a, r in rewards.items()}
-            return obs, rewards, terminations, truncations, infos
-
-    return FallReward(env)
 
 
 def env_config(run: PpoRun) -> dict:
@@ -187,25 +172,10 @@ def build_algorithm(run: PpoRun):
 def export_policy(algo, run: PpoRun, path: Path) -> None:
     """Both agents' mean-action policies as a policy.json (actor kind ``mlp``)."""
     from biped_marl import biped_walk_v1
-    from biped_marl.workers.evaluation import artifacts
-    from biped_marl.workers.evaluation.controllers import reference_critic
 
-    env = biped_walk_v1.parallel_env(**env_config(run))
-    genomes = {}
-    for a in AGENTS:
-        module = algo.get_module(a)
-        actor = export_actor(module, env.action_space(a), run.raw_actions)
-        gap = check_export(module, actor, env.observation_space(a),
-                           np.random.default_rng(np.random.SeedSequence([run.seed, 51])))
-        if gap > 1e-5:
-            raise RuntimeError(f"{a}: the exported actor's mean differs from the torch "
-                               f"module's by {gap:.2e}")
-        genomes[a] = actor.genome()
-    critic = reference_critic()
-    artifacts.write_policy(path, {"actor_kind": "mlp",
-                                  "agents": {a: {"genome": genomes[a]} for a in AGENTS},
-                                  "critics": {a: critic for a in AGENTS},
-                                  "env": policy_env(run)})
+    export_mlp_policy(algo, biped_walk_v1.parallel_env(**env_config(run)), run.raw_actions,
+                      np.random.default_rng(np.random.SeedSequence([run.seed, 51])),
+                      policy_env(run), path)
 
 
 def policy_env(run: PpoRun) -> dict:

@@ -1,5 +1,6 @@
-"""RLlib without pickles: a learner's state as npz and JSON, and a module's mean action as
-the project's numpy MLP actor (``biped_marl.agents.mlp_actor``).
+"""RLlib on biped_walk_v1 without pickles: a learner's state as npz and JSON, a module's
+mean action as the project's numpy MLP actor (``biped_marl.agents.mlp_actor``) in a
+policy.json, and the env wrapper that makes a fall an absorbing state.
 
 Used by ``benchmarks/ppo_baseline.py``; any RLlib run on biped_walk_v1 can export so.
 """
@@ -108,3 +109,42 @@ def check_export(module, actor, observation_space, rng: np.random.Generator) -> 
         out = module.forward_inference({Columns.OBS: torch.from_numpy(obs)})
     means = out[Columns.ACTION_DIST_INPUTS].double().numpy()[:, :actor.output_size]
     return float(max(np.max(np.abs(actor.mean(o) - m)) for o, m in zip(obs, means)))
+
+
+def export_mlp_policy(algo, env, raw_actions: bool, rng: np.random.Generator,
+                      env_dict: dict, path: Path) -> None:
+    """Every agent's mean-action policy of ``algo`` (module ids = ``env``'s agents) as a
+    policy.json of actor kind ``mlp`` recording ``env_dict``; RuntimeError when an
+    exported mean differs from its torch module's by more than 1e-5 (``check_export``)."""
+    from biped_marl.workers.evaluation import artifacts
+    from biped_marl.workers.evaluation.controllers import reference_critic
+
+    genomes = {}
+    for a in env.possible_agents:
+        module = algo.get_module(a)
+        actor = export_actor(module, env.action_space(a), raw_actions)
+        gap = check_export(module, actor, env.observation_space(a), rng)
+        if gap > 1e-5:
+            raise RuntimeError(f"{a}: the exported actor's mean differs from the torch "
+                               f"module's by {gap:.2e}")
+        genomes[a] = actor.genome()
+    critic = reference_critic()
+    artifacts.write_policy(path, {"actor_kind": "mlp",
+                                  "agents": {a: {"genome": g} for a, g in genomes.items()},
+                                  "critics": {a: critic for a in genomes},
+                                  "env": env_dict})
+
+
+def fall_reward_env(env, fall: float | None):
+    """``env`` (a ParallelEnv) with the reward of a falling step replaced by ``fall`` (None:
+    the env's own); everything else passes through. Truncation is never a fall."""
+    from pettingzoo.utils.wrappers import BaseParallelWrapper
+
+    class FallReward(BaseParallelWrapper):
+        def step(self, actions):
+            obs, rewards, terminations, truncations, infos = self.env.step(actions)
+            if fall is not None:
+                rewards = {a: fall if terminations[a] else r for a, r in rewards.items()}
+            return obs, rewards, terminations, truncations, infos
+
+    return FallReward(env)
