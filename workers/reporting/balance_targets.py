@@ -23,8 +23,8 @@ PAIRED_SEED = 20261218
 
 def law_rows(run: Path, name: str = "linear"):
     """A reference's walks on the run's held-out seeds, read from the run's reference cache
-    (the newest ``reference_<name>_*.csv`` with exactly those seeds), as a DataFrame indexed
-    by seed; None when the cache holds none. Files cached under other code count: the walks'
+    (``cached_walks``: a ``reference_<name>_*.csv`` with exactly those seeds), as a
+    DataFrame indexed by seed; None when the cache holds none. Files cached under other code count: the walks'
     seeds are what is matched, not the source fingerprint."""
     config, _ = load_run(run)
     cache = recorded_path(run, config.reference_cache) if config.reference_cache else run
@@ -33,15 +33,19 @@ def law_rows(run: Path, name: str = "linear"):
 
 def cached_walks(cache: Path, name: str, run_seed: int, count: int):
     """A reference's walks of run seed ``run_seed``'s first ``count`` held-out seeds from the
-    reference cache folder ``cache`` (the newest file with exactly those seeds), as a
-    DataFrame indexed by seed; None when it holds none."""
+    reference cache folder ``cache``, as a DataFrame indexed by seed; None when it holds
+    none. Of the files with exactly those seeds (walked under different code keys, the
+    same walks) the one with the most columns wins, then the last by name: the choice
+    depends on the files alone, not on when a checkout wrote them."""
     import pandas as pd
 
     seeds = held_out_seeds(run_seed, count)
-    found = [p for p in sorted(Path(cache).glob(f"reference_{name}_*.csv"),
-                               key=lambda p: p.stat().st_mtime)
-             if [int(s) for s in pd.read_csv(p)["seed"]] == seeds]
-    return pd.read_csv(found[-1]).set_index("seed") if found else None
+    found = []
+    for path in sorted(Path(cache).glob(f"reference_{name}_*.csv")):
+        frame = pd.read_csv(path)
+        if [int(s) for s in frame["seed"]] == seeds:
+            found.append((len(frame.columns), path.name, frame))
+    return max(found, key=lambda f: f[:2])[2].set_index("seed") if found else None
 
 
 def read_j50(folder: Path) -> dict[str, float] | None:
