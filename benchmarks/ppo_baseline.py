@@ -365,7 +365,9 @@ def parse(argv: list[str] | None = None) -> tuple[PpoRun, argparse.Namespace]:
             kind = type(getattr(d, f.name))
             p.add_argument(flag, dest=f.name, type=kind, default=getattr(d, f.name))
     p.add_argument("--out", required=True, help="the run folder")
-    p.add_argument("--resume", action="store_true", help="continue a killed run")
+    p.add_argument("--resume", action="store_true",
+                   help="continue a killed run (a new folder starts one, so that a loop of runs "
+                        "can be started again as it is)")
     p.add_argument("--evaluate", action="store_true",
                    help="after training, walk the snapshots on the held-out seeds")
     p.add_argument("--evaluate-only", action="store_true",
