@@ -124,9 +124,8 @@ def check(run: PpoRun) -> None:
         raise ValueError(f"feedback must be 'fuzzy' or 'crisp', got {run.feedback!r}")
     if not (run.sim_seconds > 0 and math.isfinite(run.sim_seconds)):
         raise ValueError(f"sim_seconds must be a finite number > 0 (s), got {run.sim_seconds!r}")
-    for name in ("seed",):
-        if getattr(run, name) < 0:
-            raise ValueError(f"{name} must be >= 0, got {getattr(run, name)!r}")
+    if run.seed < 0:
+        raise ValueError(f"seed must be >= 0, got {run.seed!r}")
     for name in ("env_runners", "train_batch", "minibatch", "epochs"):
         if getattr(run, name) < 1:
             raise ValueError(f"{name} must be >= 1, got {getattr(run, name)!r}")
