@@ -74,3 +74,41 @@ def test_sample_efficiency_is_the_first_point_within_five_points_of_the_law():
 def test_a_folder_without_curves_is_named():
     with pytest.raises(ValueError, match="no run folder with a curve.csv"):
         learning_report.load_curves(learning_report.Path("tests"))
+
+
+def _selection_run(folder, validation, held_out, generations=(2, 4, 6)):
+    """A run folder with a curve (start + three points) and the champion's validation record
+    of each generation."""
+    folder.mkdir()
+    points = [0, 7000, 42000, 56000]
+    pd.DataFrame({"point_s": points, "generation": [0, *generations], "sim_seconds": points,
+                  "successes": [1, *held_out], "seeds": 20}).to_csv(folder / "curve.csv",
+                                                                    index=False)
+    rows = range(1, max(generations) + 1)
+    record = {g: v for g, v in zip(generations, validation)}
+    pd.DataFrame({"generation": list(rows),
+                  "validation_successes": [record.get(g, 0) for g in rows],
+                  "validation_seeds": 16}).to_csv(folder / "generations.csv", index=False)
+
+
+def test_champion_selection_pairs_each_curve_point_with_its_validation_record(
+        tmp_path, experiment):
+    selection = experiment("champion_selection")
+    _selection_run(tmp_path / "a-seed0", validation=(8, 12, 14), held_out=(10, 14, 16))
+    _selection_run(tmp_path / "b-seed0", validation=(8, 12, 14), held_out=(10, 14, 16))
+    _selection_run(tmp_path / "c-seed1", validation=(10, 15, 16), held_out=(12, 18, 17))
+    kept = selection.distinct_runs(sorted(tmp_path.iterdir()))
+    # b's curve is a's bytes: one run
+    assert [k.name for k in kept] == ["a-seed0", "c-seed1"]
+    points = pd.concat([selection.curve_points(k) for k in kept])
+    assert points["validation_successes"].tolist() == [8, 12, 14, 10, 15, 16]
+    assert points["held_out_successes"].tolist() == [10, 14, 16, 12, 18, 17]
+    expected = np.corrcoef([8, 12, 14, 10, 15, 16], [10, 14, 16, 12, 18, 17])[0, 1]
+    assert selection.correlation(points) == pytest.approx(expected)
+    # a ends on more walks than at 42,000 s, c on fewer
+    assert selection.end_against(points, 42000.0) == {"fewer": 1, "as many": 0, "more": 1}
+    text = selection.report(points, top=13, compare_s=42000.0, runs=len(kept))
+    assert "2 distinct runs, 6 curve points" in text
+    assert "validation >= 13 (3)" in text
+    with pytest.raises(SystemExit, match="no run folder"):
+        selection.main([str(tmp_path / "none-*")])
