@@ -180,24 +180,13 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
     ``overrides`` replaces TrainConfig fields of every run (small smoke runs in the tests).
     Returns the RunRecords."""
     from biped_marl.workers.pool.ray_pool import shared_local_ray
-    from biped_marl.workers.reporting.reproduce_report import run_cost, write_costs, write_tables
-    from biped_marl.workers.training.run_folder import RunFolder, RunFolderError
+    from biped_marl.workers.reporting.reproduce_report import run_cost
     from biped_marl.workers.reporting.table5 import RunRecord
 
     runs = [changed_config(c, **_applicable(c, overrides)) if overrides else c for c in plan(args)]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    stale = {}  # run folder -> the fields in which a finished run differs from the plan
-    for config in runs:  # before any training: a finished run must be this plan's
-        run_dir = Path(config.out)
-        if (run_dir / "summary.json").exists():
-            changed = RunFolder(run_dir).finished_config_differs(config.result_affecting())
-            if changed and not args.report_only:
-                raise RunFolderError(
-                    f"{run_dir} holds a finished run of another config (it differs in "
-                    f"{changed}); move it away or use another --out")
-            if changed:
-                stale[config.out] = changed
+    stale = stale_runs(runs, args.report_only)
     remaining = plan_worst_case(runs)
     print(f"{len(runs)} runs, at most {remaining:,.0f} simulated s in all, about "
           f"{remaining / ASSUMED_SIM_S_PER_WALL_S / 3600:.1f} h at "
@@ -237,16 +226,42 @@ def run_all(args: ReproduceArgs, overrides: dict | None = None) -> list:
     if not records:
         print("no finished run to tabulate")
         return records
-    write_tables(out, records, write_costs(out, costs))
+    write_reports(out, records, costs)
+    return records
+
+
+def stale_runs(runs: list, report_only: bool) -> dict:
+    """Run folder -> the fields in which its finished run differs from the plan, checked
+    before any training; RunFolderError for such a folder unless ``report_only``."""
+    from biped_marl.workers.training.run_folder import RunFolder, RunFolderError
+
+    stale = {}
+    for config in runs:
+        run_dir = Path(config.out)
+        if (run_dir / "summary.json").exists():
+            changed = RunFolder(run_dir).finished_config_differs(config.result_affecting())
+            if changed and not report_only:
+                raise RunFolderError(
+                    f"{run_dir} holds a finished run of another config (it differs in "
+                    f"{changed}); move it away or use another --out")
+            if changed:
+                stale[config.out] = changed
+    return stale
+
+
+def write_reports(out: Path, records: list, costs: list) -> None:
+    """Table 5, the cost tables, the figures and, when robust runs have curves, the
+    learning-curve report (outside learners' walked runs, ``OUTSIDE_RUNS``, beside)."""
     from biped_marl.workers.reporting.figures import plot_figures
+    from biped_marl.workers.reporting.reproduce_report import write_costs, write_tables
+
+    write_tables(out, records, write_costs(out, costs))
     plot_figures(out)
     if list((out / "robust").glob("*/curve.csv")):
         from biped_marl.workers.reporting.learning_report import write_report
-        # learning_curves.csv, .md and .png; outside learners' walked runs (ppo/) beside
         folders = [out / "robust"] + [out / d for d in OUTSIDE_RUNS
                                       if list((out / d).glob("*/curve.csv"))]
         write_report(folders, out)
-    return records
 
 
 OUTSIDE_RUNS = ("ppo",)
