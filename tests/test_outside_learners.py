@@ -124,6 +124,30 @@ def test_a_full_observation_mlp_walks_through_the_evaluator_and_keeps_its_interf
     assert math.isnan(summary["gain1_x"]) and summary["seeds"] == 2
 
 
+def test_gafrl_eval_records_a_full_observation_mlp_as_it_walks(tmp_path):
+    """``gafrl-eval --record`` drives each actor with its whole observation, as the
+    evaluator does: a joints-action MLP walks in the GIF too."""
+    from PIL import Image
+
+    from biped_marl.env import BipedWalkEnv
+    from biped_marl.workers.cli import eval_main
+    from biped_marl.workers.evaluation import artifacts
+    from biped_marl.workers.pool.envs import env_config_from_dict
+
+    env_dict = full_env_dict(max_walk_time_s=1.0)
+    env = BipedWalkEnv(env_config_from_dict(env_dict))
+    run = tmp_path / "run"
+    run.mkdir()
+    artifacts.write_policy(run / "policy.json", {**mlp_policy(env, [8]), "env": env_dict})
+    gif = tmp_path / "walk.gif"
+    rows = eval_main(["--policy", str(run), "--seeds", "1", "--max-walk-time-s", "1",
+                      "--out", str(tmp_path / "eval"), "--record", str(gif),
+                      "--record-seconds", "0.5"])
+    assert len(rows) == 1 and rows[0]["steps"] > 0
+    with Image.open(gif) as image:
+        assert image.n_frames == 1 + 30 // 4  # 0.5 s at 60 Hz, a frame every 4 steps
+
+
 def test_an_outside_run_folder_is_walked_and_joins_the_learning_report(tmp_path):
     from biped_marl.env import BipedWalkEnv
     from biped_marl.workers.evaluation import artifacts

@@ -206,23 +206,15 @@ def train_main(argv: list[str] | None = None) -> dict:
     return summary
 
 
-def _write_gif(frames: list, path: Path, fps: int) -> None:
-    from PIL import Image
-
-    images = [Image.fromarray(f) for f in frames]
-    images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps),
-                   loop=0)
-
-
 def eval_main(argv: list[str] | None = None) -> list[dict]:
     """Replay a trained policy (or the untrained expert) on N seeds; return one row each."""
     from biped_marl.env import BipedWalkEnv
 
     from biped_marl.workers.evaluation import artifacts, quality
     from biped_marl.workers.pool.envs import env_config_from_dict
-    from biped_marl.workers.evaluation.controllers import controller_policy, load_policy
     from biped_marl.env import AGENTS
 
+    from biped_marl.workers.evaluation.recording import walk_frames, write_gif
     from biped_marl.workers.evaluation.rollouts import rollout
     from biped_marl.workers.evaluation.seeds import held_out_seeds
 
@@ -241,24 +233,7 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
     ns = p.parse_args(argv)
     if ns.seeds < 1:
         p.error(f"--seeds must be >= 1, got {ns.seeds}")
-    if ns.policy == "expert" or ns.policy == "linear" or ns.policy.startswith("linear:"):
-        try:
-            _, policy = controller_policy(ns.policy, TrainConfig(agent_type="gafrl-b")
-                                          .env_config_dict())
-        except ValueError as exc:
-            p.error(str(exc))
-        out = Path(ns.out or f"results/{ns.policy.replace(':', '_').replace(',', '_')}_eval")
-    else:
-        path = Path(ns.policy) / "policy.json"
-        if not path.is_file():
-            p.error(f"--policy {ns.policy!r} has no policy.json")
-        try:
-            policy = load_policy(path)
-        except ValueError as exc:
-            p.error(str(exc))
-        out = Path(ns.out or Path("results") / "eval" / Path(ns.policy).resolve().name)
-        if out.resolve() == Path(ns.policy).resolve():
-            p.error("--out must not be the --policy folder that is read")
+    policy, out = _eval_policy_and_out(p, ns)
     out.mkdir(parents=True, exist_ok=True)
     env_dict = dict(policy["env"])
     env_dict["max_walk_time_s"] = ns.max_walk_time_s
@@ -268,8 +243,8 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
         render = "rgb_array" if ns.record and k == 0 else None
         env = BipedWalkEnv(env_config, render_mode=render)
         if render:
-            frames = _record(env, policy, seed, min(ns.record_seconds, ns.max_walk_time_s))
-            _write_gif(frames, Path(ns.record), fps=15)
+            frames = walk_frames(env, policy, seed, min(ns.record_seconds, ns.max_walk_time_s))
+            write_gif(frames, Path(ns.record), fps=15)
         genomes = {a: np.asarray(policy["agents"][a]["genome"]) for a in AGENTS}
         r = rollout(env, policy["actor_kind"], genomes, policy["critics"], seed,
                     ns.max_walk_time_s, index=k, record=True)
@@ -290,22 +265,31 @@ def eval_main(argv: list[str] | None = None) -> list[dict]:
     return rows
 
 
-def _record(env, policy: dict, seed: int, max_time_s: float, every: int = 4) -> list:
-    from biped_marl.agents.agent_types import actor_from_genome
+def _eval_policy_and_out(p: argparse.ArgumentParser, ns: argparse.Namespace
+                         ) -> tuple[dict, Path]:
+    """gafrl-eval's policy (a reference by name, or a run folder's policy.json) and where its
+    traces go; a parser error naming the bad argument otherwise."""
+    from biped_marl.workers.evaluation.controllers import controller_policy, load_policy
 
-    from biped_marl.env import AGENTS
-
-    actors = {a: actor_from_genome(policy["actor_kind"], policy["agents"][a]["genome"])
-              for a in AGENTS}
-    obs, _ = env.reset(seed=int(seed))
-    frames, k = [env.render()], 0
-    while env.agents and k < max_time_s * env.config.control_hz:
-        obs, *_ = env.step({a: np.array([actors[a].act(*map(float, obs[a]))], np.float32)
-                            for a in actors})
-        k += 1
-        if k % every == 0:
-            frames.append(env.render())
-    return frames
+    if ns.policy == "expert" or ns.policy == "linear" or ns.policy.startswith("linear:"):
+        try:
+            _, policy = controller_policy(ns.policy, TrainConfig(agent_type="gafrl-b")
+                                          .env_config_dict())
+        except ValueError as exc:
+            p.error(str(exc))
+        return policy, Path(ns.out or
+                            f"results/{ns.policy.replace(':', '_').replace(',', '_')}_eval")
+    path = Path(ns.policy) / "policy.json"
+    if not path.is_file():
+        p.error(f"--policy {ns.policy!r} has no policy.json")
+    try:
+        policy = load_policy(path)
+    except ValueError as exc:
+        p.error(str(exc))
+    out = Path(ns.out or Path("results") / "eval" / Path(ns.policy).resolve().name)
+    if out.resolve() == Path(ns.policy).resolve():
+        p.error("--out must not be the --policy folder that is read")
+    return policy, out
 
 
 def train_cli() -> int:

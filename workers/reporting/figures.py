@@ -134,12 +134,12 @@ def plot_figures(out: Path, protocols: tuple[str, ...] = ("paper", "robust")) ->
 
     for agent, name, label in (("gafrl-b", "fig13_zmp_type_b.png", "type B, crisp feedback"),
                                ("gafrl-c", "fig14_zmp_type_c.png", "type C, fuzzy feedback")):
-        folders = run_folders(out, "robust", agent)
-        if not folders or not (folders[0] / "zmp_last.csv").exists():
+        traced = [f for f in run_folders(out, "robust", agent) if (f / "zmp_last.csv").exists()]
+        if not traced:  # the curated tree keeps a trace of one run seed per type
             continue
         written.append(plot_zmp_tracking(
-            folders[0] / "zmp_last.csv", out / name,
-            f"Sagittal ZMP tracking, robust {label} champion ({folders[0].name})"))
+            traced[0] / "zmp_last.csv", out / name,
+            f"Sagittal ZMP tracking, robust {label} champion ({traced[0].name})"))
     return written
 
 
