@@ -28,265 +28,22 @@ Run on a machine with nothing else running (the measurement is wall time):
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import hashlib
-import heapq
-import pickle
-import statistics
 import tempfile
 import time
 
 from biped_marl.workers.training.config import TrainConfig, train_config
 from biped_marl.workers.pool.ray_pool import WorkerPool
-from biped_marl.workers.pool.task_streams import IN_FLIGHT, TaskQueue
 from biped_marl.workers.pool.scaling import sized_for
+from biped_marl.workers.pool.simulated import RecordingPool, SimulatedPool, task_key  # noqa: F401
 from biped_marl.workers.training.trainer import Trainer
 
 WORKER_COUNTS = (1, 2, 4, 8, 16, 32, 64)
 """The pool sizes the model predicts."""
-EFFICIENCY_GOALS = {16: 0.8, 64: 0.6}
-"""Goal: predicted efficiency (speedup over workers) at these pool sizes."""
+EFFICIENCY_GOALS = {"default": {16: 0.8}, "sized": {64: 0.7}}
+"""Goal: predicted efficiency (speedup over workers) at these pool sizes, for the default
+search and for ``--size-for-workers``."""
 TOLERANCE = 0.10
 """Goal: the predicted 1- and 2-worker generation times within this share of the measured."""
-
-
-def task_key(task: tuple) -> bytes:
-    """A task's identity without its ``index`` (a race task's index counts the tasks still
-    pending, which depends on the pool; its result does not)."""
-    name, kwargs = task
-    rest = {k: v for k, v in kwargs.items() if k != "index"}
-    return hashlib.sha256(pickle.dumps((name, sorted(rest.items())))).digest()
-
-
-def _with_index(result, task: tuple):
-    return dataclasses.replace(result, index=task[1]["index"])
-
-
-class RecordingPool:
-    """A real pool that keeps every result by :func:`task_key` (in memory only)."""
-
-    def __init__(self, pool) -> None:
-        self.pool, self.results = pool, {}
-        self.size, self.events = pool.size, pool.events
-
-    def map(self, tasks: list) -> list:
-        results = self.pool.map(tasks)
-        for task, result in zip(tasks, results):
-            self.results[task_key(task)] = result
-        return results
-
-    def stream(self):
-        return _RecordingStream(self.pool.stream(), self.results)
-
-    def worker_platforms(self) -> list:
-        return self.pool.worker_platforms()
-
-
-class _RecordingStream:
-    def __init__(self, stream, results: dict) -> None:
-        self.stream, self.results, self.tasks = stream, results, {}
-
-    def __enter__(self):
-        self.stream.__enter__()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.stream.__exit__(*exc)
-
-    def put(self, key, task: tuple) -> None:
-        self.tasks[key] = task
-        self.stream.put(key, task)
-
-    def put_background(self, key, task: tuple) -> None:
-        self.tasks[key] = task
-        self.stream.put_background(key, task)
-
-    @property
-    def background_results(self) -> dict:
-        out = self.stream.background_results
-        for key, result in out.items():
-            self.results[task_key(self.tasks[key])] = result
-        return out
-
-    def drop(self, unwanted) -> int:
-        return self.stream.drop(unwanted)
-
-    @property
-    def pending(self) -> int:
-        return self.stream.pending
-
-    def next(self) -> tuple:
-        key, result = self.stream.next()
-        self.results[task_key(self.tasks[key])] = result
-        return key, result
-
-
-class SimulatedPool:
-    """N virtual workers serving recorded results on a virtual clock (module doc, step 2).
-
-    ``clock`` is virtual seconds: the driver's real time between pool calls plus the
-    simulated time of each call; ``split`` says where it went."""
-
-    def __init__(self, workers: int, results: dict) -> None:
-        self.size, self.results, self.events = workers, results, []
-        self.clock = 0.0
-        self.split = {"windows_s": 0.0, "race_s": 0.0, "driver_s": 0.0}
-        self.estimated_walks = 0
-        self._left = time.perf_counter()
-
-    def enter(self) -> None:
-        """Count the driver's real time since the last pool call."""
-        driver = time.perf_counter() - self._left
-        self.clock += driver
-        self.split["driver_s"] += driver
-
-    def leave(self) -> None:
-        self._left = time.perf_counter()
-
-    def map(self, tasks: list) -> list:
-        self.enter()
-        n = len(tasks)
-        per_call = max(1, n // (IN_FLIGHT * 4 * self.size))
-        free = [0.0] * self.size
-        results = [_with_index(self.results[task_key(t)], t) for t in tasks]
-        for start in range(0, n, per_call):  # on demand: the first free worker takes it
-            chunk = results[start:start + per_call]
-            heapq.heappush(free, heapq.heappop(free) + sum(r.compute_s for r in chunk))
-        makespan = max(free)
-        self.clock += makespan
-        self.split["windows_s"] += makespan
-        self.leave()
-        return results
-
-    def stream(self) -> "SimulatedStream":
-        return SimulatedStream(self)
-
-    def beside(self, work) -> "_SimulatedBeside":
-        """The driver's work beside the pool (the critics' TD updates beside the race): run
-        now, its real time kept off the clock, and counted at ``join()`` only where it
-        outlasts what the pool did meanwhile."""
-        self.enter()
-        started = self.clock
-        t0 = time.perf_counter()
-        work()
-        duration = time.perf_counter() - t0
-        self.leave()
-        return _SimulatedBeside(self, started, duration)
-
-    def worker_platforms(self) -> list:
-        return []
-
-
-class _SimulatedBeside:
-    def __init__(self, pool: SimulatedPool, started: float, duration: float) -> None:
-        self.pool, self.started, self.duration = pool, started, duration
-
-    @property
-    def done(self) -> bool:
-        """Whether the work has ended by the virtual clock."""
-        return self.pool.clock >= self.started + self.duration
-
-    def join(self) -> float:
-        self.pool.enter()
-        end = self.started + self.duration
-        if end > self.pool.clock:  # the driver's work outlasted the pool's
-            self.pool.split["driver_s"] += end - self.pool.clock
-            self.pool.clock = end
-        self.pool.leave()
-        return self.duration
-
-
-class SimulatedStream(TaskQueue):
-    """The TaskStream's scheduling on the pool's virtual clock: each actor holds at most
-    IN_FLIGHT tasks and runs them in order; ``next`` returns the first to finish."""
-
-    def __init__(self, pool: SimulatedPool) -> None:
-        self.pool = pool
-        self.queue: list = []
-        self.background: list = []
-        self.background_results: dict = {}
-        self.running: list = []  # (finish, order, actor, key, task, background)
-        self.actor_free = [0.0] * pool.size
-        self.load = [0] * pool.size
-        self.started_at = None
-        self._order = 0
-        self._seen: list = []
-
-    def __enter__(self) -> "SimulatedStream":
-        self.pool.enter()
-        self.started_at = self.pool.clock
-        self.pool.leave()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.pool.enter()
-        self.queue, self.background = [], []
-        if self.running:  # close() waits for what is running, keeping background results
-            self.pool.clock = max(self.pool.clock, max(r[0] for r in self.running))
-            for *_, key, task, background in self.running:
-                result = self.pool.results.get(task_key(task))
-                if background and result is not None:
-                    self.background_results[key] = _with_index(result, task)
-        self.pool.split["race_s"] += self.pool.clock - self.started_at
-        self.running = []
-        self.pool.leave()
-
-    @property
-    def pending(self) -> int:
-        return len(self.queue) + sum(not r[5] for r in self.running)
-
-    def put(self, key, task: tuple) -> None:
-        self.pool.enter()
-        self.queue.append((key, task))
-        self._fill()
-        self.pool.leave()
-
-    def _duration(self, task: tuple) -> float:
-        result = self.pool.results.get(task_key(task))
-        if result is not None:
-            self._seen.append(result.compute_s)
-            return result.compute_s
-        self.pool.estimated_walks += 1
-        return statistics.median(self._seen) if self._seen else 0.0
-
-    def _fill(self) -> None:
-        now = self.pool.clock
-        for queue, background in ((self.queue, False), (self.background, True)):
-            for level in range(IN_FLIGHT):  # as TaskStream._fill: idle actors first
-                for actor in range(self.pool.size):
-                    if queue and self.load[actor] <= level:
-                        key, task = queue.pop(0)
-                        start = max(now, self.actor_free[actor])
-                        self.actor_free[actor] = start + self._duration(task)
-                        self._order += 1
-                        self.running.append((self.actor_free[actor], self._order, actor,
-                                             key, task, background))
-                        self.load[actor] += 1
-
-    def put_background(self, key, task: tuple) -> None:
-        self.pool.enter()
-        self.background.append((key, task))
-        self._fill()
-        self.pool.leave()
-
-    def next(self) -> tuple:
-        self.pool.enter()
-        if not self.pending:
-            raise RuntimeError("SimulatedStream.next() with no task queued or running")
-        while True:
-            self.running.sort(key=lambda r: (r[0], r[1]))
-            finish, _, actor, key, task, background = self.running.pop(0)
-            self.pool.clock = max(self.pool.clock, finish)
-            self.load[actor] -= 1
-            self._fill()
-            result = self.pool.results.get(task_key(task))
-            result = None if result is None else _with_index(result, task)
-            if not background:
-                break
-            if result is not None:
-                self.background_results[key] = result
-        self.pool.leave()
-        return key, result
 
 
 def generation_times(config: TrainConfig, pool, generations: int, clock=None) -> list:
@@ -362,12 +119,13 @@ def main(argv: list[str] | None = None) -> list[dict]:
                     measured[workers], _ = measure(config, ns.generations, workers,
                                                    record=False)
         rows = [simulate(config, results, ns.generations, n) for n in WORKER_COUNTS]
-    report(config, ns.generations, rows, measured, ns.record_workers)
+    report(config, ns.generations, rows, measured, ns.record_workers,
+           "sized" if ns.size_for_workers is not None else "default")
     return rows
 
 
 def report(config: TrainConfig, generations: int, rows: list, measured: dict,
-           recorded: int) -> None:
+           recorded: int, search: str = "default") -> None:
     """Print the predictions (module doc, step 3)."""
     base = rows[0]["generation_s"]
     print(f"{config.agent_type}, population {config.options.population}, K {config.options.scenarios}, "
@@ -381,7 +139,7 @@ def report(config: TrainConfig, generations: int, rows: list, measured: dict,
         print(f"{r['workers']:7d}  {r['generation_s']:12.2f}  {speedup:7.2f}  "
               f"{speedup / r['workers']:10.2f}  {r['windows_s']:10.2f}  {r['race_s']:6.2f}  "
               f"{r['driver_s']:8.2f}  {r['estimated_walks']:15.1f}")
-    for n, goal in EFFICIENCY_GOALS.items():
+    for n, goal in EFFICIENCY_GOALS[search].items():
         row = next(r for r in rows if r["workers"] == n)
         efficiency = base / row["generation_s"] / n
         print(f"efficiency at {n} workers: {efficiency:.2f} (goal >= {goal}: "

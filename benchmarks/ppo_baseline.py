@@ -47,7 +47,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rllib_io import export_mlp_policy, fall_reward_env, load_state, save_state
+from rllib_io import (check_runner_weights, export_mlp_policy, fall_reward_env, load_state,
+                      save_state)
 
 SETTINGS = {"paper": {"obs_mode": "paper", "action_mode": "swing"},
             "full": {"obs_mode": "full", "action_mode": "joints"}}
@@ -264,23 +265,9 @@ def restore(algo, out: Path) -> tuple[dict, list[dict]]:
     # wait for the env runners: a sync without a timeout is fire-and-forget
     algo.env_runner_group.sync_weights(from_worker_or_learner_group=algo.learner_group,
                                        inference_only=True, timeout_seconds=RESTORE_TIMEOUT_S)
-    check_runner_weights(algo, state)
+    check_runner_weights(algo, state, AGENTS)
     rows = pd.read_csv(out / "progress.csv").to_dict("records")
     return progress, [r for r in rows if r["iteration"] <= progress["iteration"]]
-
-
-def check_runner_weights(algo, state: dict) -> None:
-    """RuntimeError unless every env runner samples with the restored policy heads."""
-    modules = state["learner_group"]["learner"]["rl_module"]
-    key = "pi.net.mlp.0.weight"
-    heads = algo.env_runner_group.foreach_env_runner(
-        lambda runner: {a: runner.module[a].get_state()[key] for a in AGENTS},
-        local_env_runner=False)
-    for index, head in enumerate(heads):
-        for a in AGENTS:
-            if not np.array_equal(np.asarray(head[a]), modules[a][key]):
-                raise RuntimeError(f"env runner {index + 1} did not take the restored "
-                                   f"weights of {a}; the run cannot resume")
 
 
 def iterate(algo, run: PpoRun, out: Path, progress: dict, rows: list[dict],

@@ -148,3 +148,18 @@ def fall_reward_env(env, fall: float | None):
             return obs, rewards, terminations, truncations, infos
 
     return FallReward(env)
+
+
+def check_runner_weights(algo, state: dict, agents: tuple[str, ...]) -> None:
+    """RuntimeError unless every env runner of ``algo`` samples with the policy heads of
+    the restored ``state`` (its learner group's modules, one per agent id)."""
+    modules = state["learner_group"]["learner"]["rl_module"]
+    key = "pi.net.mlp.0.weight"
+    heads = algo.env_runner_group.foreach_env_runner(
+        lambda runner: {a: runner.module[a].get_state()[key] for a in agents},
+        local_env_runner=False)
+    for index, head in enumerate(heads):
+        for a in agents:
+            if not np.array_equal(np.asarray(head[a]), modules[a][key]):
+                raise RuntimeError(f"env runner {index + 1} did not take the restored "
+                                   f"weights of {a}; the run cannot resume")

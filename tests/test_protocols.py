@@ -533,15 +533,63 @@ def test_the_next_race_walks_ahead_when_the_pool_is_idle_and_changes_no_byte(tmp
     """With work ahead run at once, the next generation takes its windows and its best
     pair's validation walks from the last one; its records are those of walking them."""
     argv = [*TINY, "--max-generations", "5", "--keep-going", "--validation-seeds", "6"]
-    runs = {}
+    runs, learned = {}, {}
     for name, pool_class in (("eager", _EagerPool), ("here", InProcessPool)):
         config, _, _ = parse_train_args([*argv, "--out", str(tmp_path / name)])
         with pool_class(config.env_config_dict()) as pool:
             Trainer(config, pool, progress=False).run()
-        runs[name] = pd.read_csv(tmp_path / name / "timings.csv")["tasks_ahead"]
+        timings = pd.read_csv(tmp_path / name / "timings.csv")
+        runs[name], learned[name] = timings["tasks_ahead"], timings["windows_learned_ahead"]
     windows = 2 * 3 * 2  # agents × population × scenarios
+    # the critics learned each later generation's windows as they came in, during the race
+    assert learned["eager"].tolist() == [0] + [windows] * 4
+    assert (learned["here"] == 0).all()
     assert runs["eager"].iloc[0] == 0 and (runs["eager"].iloc[1:] >= windows).all()
     assert (runs["eager"] > windows).any()  # a race took walks of the last generation
     assert (runs["here"] == 0).all()
     for name in ("generations.csv", "curve.csv", "held_out.csv"):
         assert (tmp_path / "eager" / name).read_bytes() == (tmp_path / "here" / name).read_bytes()
+
+
+class _Result:
+    """A window result as the learner reads it: per agent, its transitions."""
+
+    def __init__(self, agent, value):
+        from types import SimpleNamespace
+
+        self.agents = {agent: SimpleNamespace(transitions=value)}
+
+
+def test_the_streaming_learner_learns_in_task_order_whatever_the_order_of_arrival():
+    from biped_marl.workers.training.learning_ahead import Adopted, StreamingLearner
+
+    agents = ["agent_x", "agent_y", "agent_x", "agent_x", "agent_y"]
+    copies = {"agent_x": [], "agent_y": []}
+    learner = StreamingLearner(lambda critic, t: critic.append(t), copies, agents,
+                               [b"k%d" % n for n in range(5)])
+    for n in (3, 1, 4, 0, 3, 2):  # out of order, one twice
+        learner.feed(n, _Result(agents[n], n))
+    theirs = {"agent_x": ["old"], "agent_y": ["old"]}
+    adopted = Adopted(learner, theirs)
+    assert adopted.join() >= 0 and adopted.done and learner.fed == 5
+    assert theirs == {"agent_x": [0, 2, 3], "agent_y": [1, 4]}
+    assert learner.keys == (b"k0", b"k1", b"k2", b"k3", b"k4")
+
+
+def test_a_cancelled_or_failing_streaming_learner_says_so_on_join():
+    from biped_marl.workers.training.learning_ahead import StreamingLearner
+
+    learner = StreamingLearner(lambda critic, t: None, {"agent_x": []}, ["agent_x"] * 3,
+                               [b"a", b"b", b"c"])
+    learner.feed(0, _Result("agent_x", 0))
+    learner.cancel()
+    with pytest.raises(RuntimeError, match="after cancel"):
+        learner.join()
+
+    def broken(critic, transitions):
+        raise ValueError("TD update failed")
+
+    failing = StreamingLearner(broken, {"agent_x": []}, ["agent_x"], [b"a"])
+    failing.feed(0, _Result("agent_x", 0))
+    with pytest.raises(ValueError, match="TD update failed"):
+        failing.join()

@@ -83,3 +83,32 @@ def test_the_virtual_pool_estimates_a_walk_it_never_saw():
         key, result = stream.next()
     assert key == "b" and result is None and pool.estimated_walks == 1
     assert pool.split["race_s"] == pytest.approx(4.0, abs=0.05)  # 2 s + the median, 2 s
+
+
+def test_the_virtual_pool_learns_windows_as_they_come_and_ends_on_its_clock():
+    """The virtual learner learns each window when it is fed, in task order, and its
+    updates end on the virtual clock one after the other from when the window came."""
+    import time
+    from types import SimpleNamespace
+
+    from biped_marl.workers.pool.simulated import SimulatedPool
+
+    def learn(critic, transitions):
+        time.sleep(0.02)
+        critic.append(transitions)
+
+    pool = SimulatedPool(1, {})
+    critics = {"agent_x": []}
+    learner = pool.learner(learn, critics, ["agent_x"] * 3, [b"a", b"b", b"c"])
+    window = [SimpleNamespace(agents={"agent_x": SimpleNamespace(transitions=n)})
+              for n in range(3)]
+    learner.feed(1, window[1])  # waits for window 0
+    assert critics["agent_x"] == [] and learner.fed == 1
+    learner.feed(0, window[0])
+    learner.feed(2, window[2])
+    assert critics["agent_x"] == [0, 1, 2] and not learner.done  # the clock has not moved
+    clock = pool.clock
+    assert learner.join() == pytest.approx(0.06, abs=0.03)
+    # the learning's real time was kept off the clock until the join, which waited for it
+    assert pool.clock == pytest.approx(clock + 0.06, abs=0.03) and learner.done
+    assert pool.split["driver_s"] >= 0.04

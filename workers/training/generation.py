@@ -46,10 +46,22 @@ class GenerationContext:
     ahead: dict = field(default_factory=dict)
     """Results of this generation's tasks that the last one computed ahead
     (``tasks.task_key`` -> result); whoever runs such a task takes (pops) its result here."""
+    learner: object = None
+    """``learner(learn, critics, agents, keys)``: TD updates of windows that run as the
+    windows come in (``learning_ahead.StreamingLearner``'s interface); None: that class."""
+    learning_ahead: object = None
+    """The last generation's learner of this generation's windows, if it started one."""
 
     def run_beside(self, work) -> "BesideWork":
         """``work`` started through ``beside`` (a thread when it is None)."""
         return (self.beside or run_beside)(work)
+
+    def stream_learning(self, critics: dict, agents: list[str], keys: list):
+        """A learner (``learner``, or a StreamingLearner thread) of windows ``keys`` on
+        ``critics`` with the run's TD update; ``agents[n]`` learns from window n."""
+        from biped_marl.workers.training.learning_ahead import StreamingLearner
+
+        return (self.learner or StreamingLearner)(self.learn, critics, agents, keys)
 
 
 class BesideWork:
@@ -116,6 +128,8 @@ class GenerationOutcome:
     ahead: dict = field(default_factory=dict)
     """Results of the next generation's tasks computed ahead (``tasks.task_key`` ->
     result); the loop's next ``map`` takes them instead of running those tasks again."""
+    learning_ahead: object = None
+    """A learner of the next generation's windows (``GenerationContext.learning_ahead``)."""
 
 
 class FitnessProtocol(Protocol):

@@ -27,9 +27,12 @@ from biped_marl import fixed_order
 
 from biped_marl.env import AGENTS
 
+from biped_marl.agents.critics import critic_from_dict
+
 from biped_marl.workers.evaluation.rollouts import FITNESS_EPSILON
 from biped_marl.workers.evaluation.tasks import task_key
 from biped_marl.workers.training.generation import GenerationContext, GenerationOutcome, rollout_task
+from biped_marl.workers.training.learning_ahead import Adopted
 from biped_marl.workers.evaluation.quality import PLANES
 from biped_marl.workers.training.ranking import KEY_FIELDS, RANKINGS, deciding_shares, ranking_key, ranks
 from biped_marl.workers.evaluation.seeds import scenario_seeds, validation_seeds
@@ -118,6 +121,8 @@ class _WorkAhead:
         self.walk_tasks: list = []
         self.stage = 0  # 0: critics learning, 1: windows offered, 2: walks offered or none
         self.results: dict = {}
+        self.learner = None  # the next generation's TD updates, as its windows come in
+        self._fed = 0  # windows handed to the learner, a prefix in task order
 
     def tasks(self, finished: dict) -> list | None:
         """The tasks to offer now, as (key, task), given the background results
@@ -127,11 +132,19 @@ class _WorkAhead:
                 return []
             self.stage = 1
             return self._windows()
-        if self.stage == 1 and all(("ahead", n) in finished
-                                   for n in range(len(self.window_tasks))):
-            self.stage = 2
-            return self._walks([finished[("ahead", n)] for n in range(len(self.window_tasks))])
+        if self.stage == 1:
+            self._feed(finished)
+            if self._fed == len(self.window_tasks):
+                self.stage = 2
+                return self._walks([finished[("ahead", n)]
+                                    for n in range(len(self.window_tasks))])
         return None if self.stage == 2 else []
+
+    def _feed(self, finished: dict) -> None:
+        """Hand the learner the windows finished so far, in task order."""
+        while self._fed < len(self.window_tasks) and ("ahead", self._fed) in finished:
+            self.learner.feed(self._fed, finished[("ahead", self._fed)])
+            self._fed += 1
 
     def _windows(self) -> list:
         ctx = self.ctx
@@ -144,6 +157,9 @@ class _WorkAhead:
         self.following = replace(ctx, generation=ctx.generation + 1)
         self.jobs = self.protocol._plan(self.following, self.pops, ctx.memory["partner"])
         self.window_tasks = self.protocol._window_tasks(self.following, self.jobs, self.frozen)
+        self.learner = ctx.stream_learning({a: critic_from_dict(self.frozen[a]) for a in AGENTS},
+                                           [job[0] for job in self.jobs],
+                                           [task_key(t) for t in self.window_tasks])
         return [(("ahead", n), task) for n, task in enumerate(self.window_tasks)]
 
     def _walks(self, results: list) -> list:
@@ -168,6 +184,8 @@ class _WorkAhead:
 
     def collect(self, results: dict) -> None:
         """Keep what finished, by ``task_key``."""
+        if self.learner is not None:
+            self._feed(results)
         named = [(("ahead", n), t) for n, t in enumerate(self.window_tasks)]
         named += [(("walk", n), t) for n, t in enumerate(self.walk_tasks)]
         self.results = {task_key(task): results[name] for name, task in named
@@ -192,11 +210,7 @@ class RobustProtocol:
         results = ctx.map(tasks)
         rollout_s = time.perf_counter() - t0
         scores = self._reduce(ctx, jobs, results, pops[AGENTS[0]].shape[0])
-        def learn() -> None:  # the critics' TD updates, in task order
-            for (agent, _, _, _), r in zip(jobs, results):
-                ctx.learn(critics[agent], r.agents[agent].transitions)
-
-        learning = ctx.run_beside(learn)  # beside the race, which walks the frozen critics
+        learning, learned_ahead = self._learning(ctx, jobs, tasks, results, critics)
         best = {a: pops[a][scores.order[a][0]] for a in AGENTS}
         ahead = _WorkAhead(self, ctx, learning, critics, scores.fitness, best)
         t0 = time.perf_counter()
@@ -210,10 +224,34 @@ class RobustProtocol:
             fitness=scores.fitness, champion=chosen.champion, row=row, success=row["success"],
             steps=sum(r.steps for r in results) + sum(w.steps for w in chosen.walks),
             episodes=len(results) + len(chosen.walks), trace=chosen.trace, ahead=ahead.results,
+            learning_ahead=ahead.learner,
             timings={"rollout_s": rollout_s,
                      "rollout_compute_s": sum(r.compute_s for r in results),
-                     "critic_update_s": critic_s, "champion_s": validation_s,
+                     "critic_update_s": critic_s, "windows_learned_ahead": learned_ahead,
+                     "champion_s": validation_s,
                      "champion_compute_s": sum(w.compute_s for w in chosen.walks)})
+
+    @staticmethod
+    def _learning(ctx: GenerationContext, jobs: list, tasks: list, results: list,
+                  critics: dict):
+        """The critics' TD updates on the windows, in task order, beside the race (which
+        walks the frozen critics): the last generation's learner of these very windows,
+        adopted (``learning_ahead``), or a fresh run of them. Returns the handle to join
+        and how many windows the learner had been handed before this generation began."""
+        prior = ctx.learning_ahead
+        if prior is not None:
+            if prior.keys == tuple(task_key(t) for t in tasks):
+                handed = prior.fed
+                for n, result in enumerate(results):
+                    prior.feed(n, result)
+                return Adopted(prior, critics), handed
+            prior.cancel()
+
+        def learn() -> None:
+            for (agent, _, _, _), r in zip(jobs, results):
+                ctx.learn(critics[agent], r.agents[agent].transitions)
+
+        return ctx.run_beside(learn), 0
 
     # ------------------------------------------------------------------ 1. plan
     @staticmethod

@@ -86,6 +86,7 @@ class Trainer:
         self.control_hz = config.control_hz
         self.protocol = get_protocol(config.protocol)
         self._ahead: dict = {}  # the last generation's results of the next one's tasks
+        self._learning_ahead = None  # the last generation's learner of the next one's windows
         self._used_ahead = 0  # tasks of this generation that the last one computed ahead
         self.wall_split: dict = {}
         """Wall time (s) of this process's run: generations, checkpoint and tables, final
@@ -139,6 +140,9 @@ class Trainer:
         try:
             return self._run(folder, saved)
         finally:
+            if self._learning_ahead is not None:  # the run ended before a generation took it
+                self._learning_ahead.cancel()
+                self._learning_ahead = None
             folder.close()
 
     def _run(self, folder: RunFolder, saved: dict | None) -> dict:
@@ -207,7 +211,8 @@ class Trainer:
                                 memory=state.memory, learn=self._learn,
                                 stream=self.pool.stream, workers=self.pool.size,
                                 beside=getattr(self.pool, "beside", None),
-                                ahead=self._ahead,
+                                ahead=self._ahead, learning_ahead=self._learning_ahead,
+                                learner=getattr(self.pool, "learner", None),
                                 next_population=(self._next_population(gas)
                                                  if state.generation + 1 < cfg.max_generations
                                                  else None))
@@ -224,7 +229,7 @@ class Trainer:
         state.sim_seconds += outcome.steps / self.control_hz
         state.episodes += outcome.episodes
         self._log_row(state, outcome.row, outcome.trace)
-        self._ahead = outcome.ahead
+        self._ahead, self._learning_ahead = outcome.ahead, outcome.learning_ahead
         return {**outcome.timings, "ga_s": ga_s, "tasks_ahead": self._used_ahead}
 
     def _next_population(self, gas: dict):
