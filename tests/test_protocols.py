@@ -56,9 +56,9 @@ class _Recorder:
     def __init__(self, pool):
         self.pool, self.calls = pool, []
 
-    def __call__(self, tasks):
+    def __call__(self, tasks, on_result=None):
         self.calls.append(tasks)
-        return self.pool.map(tasks)
+        return self.pool.map(tasks, on_result=on_result)
 
 
 @pytest.fixture(scope="module")

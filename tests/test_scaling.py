@@ -112,3 +112,39 @@ def test_the_virtual_pool_learns_windows_as_they_come_and_ends_on_its_clock():
     # the learning's real time was kept off the clock until the join, which waited for it
     assert pool.clock == pytest.approx(clock + 0.06, abs=0.03) and learner.done
     assert pool.split["driver_s"] >= 0.04
+
+
+def test_the_virtual_map_hands_each_result_over_when_its_chunk_finishes():
+    """A map's on_result is told each window at its chunk's virtual finish: a learner fed
+    there has learned the first windows long before the map ends."""
+    from types import SimpleNamespace
+
+    from biped_marl.workers.pool.simulated import SimulatedPool, task_key
+
+    @dataclass
+    class Window:
+        index: int
+        compute_s: float
+        agents: dict
+
+    tasks = [("rollout", {"seed": k, "index": k}) for k in range(4)]
+    results = {task_key(t): Window(99, d, {"agent_x": SimpleNamespace(transitions=k)})
+               for k, (t, d) in enumerate(zip(tasks, [1.0, 1.0, 1.0, 5.0]))}
+    pool = SimulatedPool(2, results)
+    seen = []
+    learner = pool.learner(lambda critic, t: critic.append(t), {"agent_x": seen},
+                           ["agent_x"] * 4, [task_key(t) for t in tasks])
+    arrivals = []
+
+    def told(n, result):
+        arrivals.append((n, pool.arrival))
+        learner.feed(n, result)
+
+    pool.map(tasks, on_result=told)
+    # chunks of one task on 2 workers: 0 (0-1 s), 1 (0-1 s), 2 (1-2 s), 3 (1-6 s)
+    assert [n for n, _ in arrivals] == [0, 1, 2, 3]
+    assert [round(a - arrivals[0][1] + 1.0, 2) for _, a in arrivals] == [1.0, 1.0, 2.0, 6.0]
+    assert seen == [0, 1, 2, 3] and pool.arrival is None
+    clock = pool.clock  # the map's end: the last window came in then, and took a moment
+    learner.join()
+    assert learner.done and pool.clock == pytest.approx(clock, abs=0.01)

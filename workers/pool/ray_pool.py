@@ -238,13 +238,16 @@ class WorkerPool:
                 seen.append(info)
         return seen
 
-    def map(self, tasks: list[tuple[str, dict]], chunk: int | None = None) -> list:
+    def map(self, tasks: list[tuple[str, dict]], chunk: int | None = None,
+            on_result=None) -> list:
         """Run every (function name, kwargs) task; return the results in task order.
 
         Work is handed out on demand: the tasks are cut into small chunks (``chunk`` tasks
         each, or the pool's batch size, or about a 16th of each actor's share), each actor
         holds at most two in flight, and whichever finishes first takes the next chunk.
         Results are placed by index, so they never depend on which actor ran what.
+        ``on_result(index, result)``, if given, is told each result as its chunk comes in
+        (in the order chunks finish), on this thread.
         """
         import ray
 
@@ -288,6 +291,9 @@ class WorkerPool:
             for i, value in zip(chunks[k], values):
                 results[i] = value
             submit(actor)
+            if on_result is not None:
+                for i in chunks[k]:
+                    on_result(i, results[i])
         return results
 
     def stream(self) -> "TaskStream":
@@ -339,11 +345,15 @@ class InProcessPool:
         """One worker: this process."""
         return 1
 
-    def map(self, tasks: list[tuple[str, dict]], chunk: int | None = None) -> list:
-        """Run every task here, in order."""
+    def map(self, tasks: list[tuple[str, dict]], chunk: int | None = None,
+            on_result=None) -> list:
+        """Run every task here, in order (``on_result(index, result)`` told of each)."""
         if self._actor is None:
             raise RuntimeError("InProcessPool.map() needs start() first")
-        return self._actor.run(list(tasks))
+        results = self._actor.run(list(tasks))
+        for i, result in enumerate(results if on_result is not None else ()):
+            on_result(i, result)
+        return results
 
     def stream(self) -> "SequentialStream":
         """A :class:`SequentialStream` on :meth:`map`."""

@@ -40,8 +40,8 @@ class RecordingPool:
         self.pool, self.results = pool, {}
         self.size, self.events = pool.size, pool.events
 
-    def map(self, tasks: list) -> list:
-        results = self.pool.map(tasks)
+    def map(self, tasks: list, on_result=None) -> list:
+        results = self.pool.map(tasks, on_result=on_result)
         for task, result in zip(tasks, results):
             self.results[task_key(task)] = result
         return results
@@ -103,6 +103,7 @@ class SimulatedPool:
         self.clock = 0.0
         self.split = {"windows_s": 0.0, "race_s": 0.0, "driver_s": 0.0}
         self.estimated_walks = 0
+        self.arrival = None  # inside a map's on_result: the virtual time the result came in
         self._left = time.perf_counter()
 
     def enter(self) -> None:
@@ -114,16 +115,24 @@ class SimulatedPool:
     def leave(self) -> None:
         self._left = time.perf_counter()
 
-    def map(self, tasks: list) -> list:
+    def map(self, tasks: list, on_result=None) -> list:
         self.enter()
         n = len(tasks)
         per_call = max(1, n // (IN_FLIGHT * 4 * self.size))
         free = [0.0] * self.size
         results = [_with_index(self.results[task_key(t)], t) for t in tasks]
+        finished = []  # (finish, first index, last index + 1) of each chunk
         for start in range(0, n, per_call):  # on demand: the first free worker takes it
             chunk = results[start:start + per_call]
-            heapq.heappush(free, heapq.heappop(free) + sum(r.compute_s for r in chunk))
+            end = heapq.heappop(free) + sum(r.compute_s for r in chunk)
+            heapq.heappush(free, end)
+            finished.append((end, start, min(start + per_call, n)))
         makespan = max(free)
+        for end, first, last in sorted(finished) if on_result is not None else ():
+            self.arrival = self.clock + end  # when the chunk's results come in
+            for i in range(first, last):
+                on_result(i, results[i])
+        self.arrival = None
         self.clock += makespan
         self.split["windows_s"] += makespan
         self.leave()
@@ -167,8 +176,10 @@ class _SimulatedLearner:
             return
         self._waiting[n] = result
         self.fed += 1
-        self.pool.enter()
-        now = self.pool.clock
+        inside = self.pool.arrival is not None  # a map's on_result: its time is off the clock
+        if not inside:
+            self.pool.enter()
+        now = self.pool.arrival if inside else self.pool.clock
         while self._next in self._waiting:
             r, agent = self._waiting.pop(self._next), self.agents[self._next]
             t0 = time.perf_counter()
@@ -177,7 +188,8 @@ class _SimulatedLearner:
             self.learning_s += duration
             self.finish = max(self.finish, now) + duration
             self._next += 1
-        self.pool.leave()
+        if not inside:
+            self.pool.leave()
 
     @property
     def done(self) -> bool:

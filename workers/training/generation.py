@@ -23,7 +23,8 @@ class GenerationContext:
     actor_kind: str
     """Actor kind of both agents' genomes."""
     map: object
-    """Runs a list of pool tasks, returning results in task order."""
+    """``map(tasks, on_result=None)``: runs a list of pool tasks, returning results in task
+    order; ``on_result(index, result)``, if given, is told each result as it comes in."""
     incumbent: dict
     """The champion pair so far (agent -> genome)."""
     memory: dict

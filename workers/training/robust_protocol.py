@@ -206,11 +206,14 @@ class RobustProtocol:
         partner = self._partner(ctx)
         jobs = self._plan(ctx, pops, partner)
         tasks = self._window_tasks(ctx, jobs, frozen)
+        learner, learned_ahead = self._learner(ctx, jobs, tasks, frozen)
         t0 = time.perf_counter()
-        results = ctx.map(tasks)
+        results = ctx.map(tasks, on_result=learner.feed)  # TD updates as windows come in
         rollout_s = time.perf_counter() - t0
+        for n, result in enumerate(results):  # whatever the map did not hand the learner
+            learner.feed(n, result)
+        learning = Adopted(learner, critics)  # joined beside the race at the latest
         scores = self._reduce(ctx, jobs, results, pops[AGENTS[0]].shape[0])
-        learning, learned_ahead = self._learning(ctx, jobs, tasks, results, critics)
         best = {a: pops[a][scores.order[a][0]] for a in AGENTS}
         ahead = _WorkAhead(self, ctx, learning, critics, scores.fitness, best)
         t0 = time.perf_counter()
@@ -232,26 +235,20 @@ class RobustProtocol:
                      "champion_compute_s": sum(w.compute_s for w in chosen.walks)})
 
     @staticmethod
-    def _learning(ctx: GenerationContext, jobs: list, tasks: list, results: list,
-                  critics: dict):
-        """The critics' TD updates on the windows, in task order, beside the race (which
-        walks the frozen critics): the last generation's learner of these very windows,
-        adopted (``learning_ahead``), or a fresh run of them. Returns the handle to join
-        and how many windows the learner had been handed before this generation began."""
+    def _learner(ctx: GenerationContext, jobs: list, tasks: list, frozen: dict):
+        """The learner of the critics' TD updates on this generation's windows, in task
+        order as their results come in, on copies of the critics (``frozen``, as the
+        generation found them) that the generation adopts: the last generation's learner
+        of these very windows (``learning_ahead``), or a new one. Returns it and how many
+        windows it had been handed before this generation began."""
+        keys = tuple(task_key(t) for t in tasks)
         prior = ctx.learning_ahead
+        if prior is not None and prior.keys == keys:
+            return prior, prior.fed
         if prior is not None:
-            if prior.keys == tuple(task_key(t) for t in tasks):
-                handed = prior.fed
-                for n, result in enumerate(results):
-                    prior.feed(n, result)
-                return Adopted(prior, critics), handed
             prior.cancel()
-
-        def learn() -> None:
-            for (agent, _, _, _), r in zip(jobs, results):
-                ctx.learn(critics[agent], r.agents[agent].transitions)
-
-        return ctx.run_beside(learn), 0
+        return ctx.stream_learning({a: critic_from_dict(frozen[a]) for a in AGENTS},
+                                   [job[0] for job in jobs], keys), 0
 
     # ------------------------------------------------------------------ 1. plan
     @staticmethod

@@ -246,14 +246,20 @@ class Trainer:
             return out
         return ask_next
 
-    def _map(self, tasks: list) -> list:
+    def _map(self, tasks: list, on_result=None) -> list:
         """The pool's results of ``tasks`` in order; those the last generation computed
-        ahead (``GenerationOutcome.ahead``, matched by ``task_key``) are not run again."""
+        ahead (``GenerationOutcome.ahead``, matched by ``task_key``) are not run again.
+        ``on_result(index, result)``, if given, is told each result as it comes in: those
+        from ahead first, then the pool's as they finish."""
         ahead = self._ahead  # the generation's ctx.ahead: what is taken here is popped
         keys = [task_key(t) for t in tasks] if ahead else [None] * len(tasks)
-        todo = [t for t, k in zip(tasks, keys) if k not in ahead]
-        ran = iter(self.pool.map(todo) if todo else [])
-        results = [ahead.pop(k) if k in ahead else next(ran) for k in keys]
+        taken = {n: ahead.pop(k) for n, k in enumerate(keys) if k in ahead}
+        todo = [n for n in range(len(tasks)) if n not in taken]
+        for n, result in taken.items() if on_result is not None else ():
+            on_result(n, result)
+        told = None if on_result is None else (lambda i, result: on_result(todo[i], result))
+        ran = iter(self.pool.map([tasks[n] for n in todo], on_result=told) if todo else [])
+        results = [taken[n] if n in taken else next(ran) for n in range(len(tasks))]
         if [r.index for r in results] != [t[1]["index"] for t in tasks]:
             raise RuntimeError("pool returned results out of order")
         return results
