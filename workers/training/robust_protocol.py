@@ -186,10 +186,10 @@ class _WorkAhead:
         """Keep what finished, by ``task_key``."""
         if self.learner is not None:
             self._feed(results)
-        named = [(("ahead", n), t) for n, t in enumerate(self.window_tasks)]
-        named += [(("walk", n), t) for n, t in enumerate(self.walk_tasks)]
-        self.results = {task_key(task): results[name] for name, task in named
-                        if name in results}
+        window_keys = self.learner.keys if self.learner is not None else ()  # hashed once
+        named = [(("ahead", n), k) for n, k in enumerate(window_keys)]
+        named += [(("walk", n), task_key(t)) for n, t in enumerate(self.walk_tasks)]
+        self.results = {key: results[name] for name, key in named if name in results}
 
 
 class RobustProtocol:
